@@ -1,0 +1,23 @@
+//! The `speedbump` binary: parses the command line, runs it, prints errors with their cause
+//! chain and maps the outcome to the exit code (0 ok, 1 some cases failed, 2 unusable input).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use speedbump::cli::{Cli, Outcome, is_input_error, run};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::SomeCasesFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if is_input_error(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(3)
+            }
+        }
+    }
+}

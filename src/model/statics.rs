@@ -1,0 +1,86 @@
+//! Static axle loads and the load transfer under a steady longitudinal acceleration.
+//!
+//! Static tyre loads come from static equilibrium with gravity on every mass: solve
+//! `K·q = f_g`, `f_g = -g·[m_b, 0, m_1, ..., m_n]`, and read the tyre forces `W_i = -kt_i·z_i`
+//! (compression positive). This holds for statically indeterminate vehicles too (two steered
+//! front axles, say), where the springs decide the split. For the seed study's 6x4 it reduces to
+//! `W_1 = m_b·g·(x_t - a)/x_t + m_1·g`, `W_2 = W_3 = m_b·g·a/(2·x_t) + m_i·g`.
+//!
+//! A steady longitudinal acceleration `a_x` acts as a pitch moment `m·a_x·h` on the body (all of
+//! the vehicle's inertia at its CoG height `h`): on the seed study's truck the front axle loses,
+//! and the tandem gains, `m·a_x·h/x_t` (the paper's eqs. 1-8).
+//!
+//! References: the seed study (JIFS 2018, doi 10.3233/JIFS-169402), eqs. 1-8; MODEL.md section 1.
+
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+
+use super::assembly::{Matrices, axle_dof};
+use super::vehicle::Vehicle;
+use crate::G;
+
+/// Static tyre loads of a vehicle (in its load state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticLoads {
+    /// Static tyre force of each axle, N.
+    pub tyre_force: Vec<f64>,
+    /// Static displacement of each coordinate from the unloaded springs, m or rad.
+    pub q: Vec<f64>,
+}
+
+impl StaticLoads {
+    /// Axle loads in kg (force / g).
+    pub fn axle_mass(&self) -> Vec<f64> {
+        self.tyre_force.iter().map(|f| f / G).collect()
+    }
+
+    /// Sum of the tyre forces, N.
+    pub fn total(&self) -> f64 {
+        self.tyre_force.iter().sum()
+    }
+}
+
+/// Tyre forces under a generalised force `f` applied statically: solves `K·q = f`.
+fn tyre_forces_under(m: &Matrices, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let rhs = Mat::<f64>::from_fn(f.len(), 1, |r, _| f[r]);
+    let q = m.stiffness.partial_piv_lu().solve(&rhs);
+    let q: Vec<f64> = (0..f.len()).map(|r| q[(r, 0)]).collect();
+    let w = (0..m.n_axles())
+        .map(|i| -m.tyre_stiffness[i] * q[axle_dof(i)])
+        .collect();
+    (w, q)
+}
+
+/// Static axle loads from static equilibrium under gravity.
+///
+/// ```
+/// let v = speedbump::samples::sx3255dr434c();
+/// let w = speedbump::model::static_loads(&v);
+/// let weight = v.total_mass() * speedbump::G;
+/// assert!((w.total() - weight).abs() < 1e-6 * weight);
+/// ```
+pub fn static_loads(v: &Vehicle) -> StaticLoads {
+    let m = Matrices::new(v);
+    let mut f: Vec<f64> = m.mass.iter().map(|mi| -G * mi).collect();
+    f[1] = 0.0; // gravity acts through the body's CoG: no pitch moment
+    let (tyre_force, q) = tyre_forces_under(&m, &f);
+    StaticLoads { tyre_force, q }
+}
+
+/// Change of each tyre load, N, under a steady longitudinal acceleration `ax` (m/s², positive
+/// forwards): the inertial pitch moment `m·ax·h` lifts the front.
+///
+/// ```
+/// // Seed study's 6x4: the front axle loses m·a_x·h/x_t, the tandem gains it.
+/// let v = speedbump::samples::sx3255dr434c().with_payload(12_500.0);
+/// let dw = speedbump::model::statics::load_transfer(&v, 2.0);
+/// let closed = v.total_mass() * 2.0 * v.cog_height() / 5.0;
+/// assert!((dw[0] + closed).abs() < 1e-6 * closed);
+/// assert!((dw[1] + dw[2] - closed).abs() < 1e-6 * closed);
+/// ```
+pub fn load_transfer(v: &Vehicle, ax: f64) -> Vec<f64> {
+    let m = Matrices::new(v);
+    let mut f = vec![0.0; m.n_dof()];
+    f[1] = v.total_mass() * ax * v.cog_height();
+    tyre_forces_under(&m, &f).0
+}

@@ -1,0 +1,295 @@
+//! The vehicle's elements and their validation.
+
+use crate::keypath::KeyPath;
+
+/// A model that cannot be simulated, with the value that makes it so.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// A number outside its physical range.
+    #[error("`{key}` = {value} is out of range: {range}")]
+    OutOfRange {
+        key: KeyPath,
+        value: f64,
+        range: String,
+    },
+    /// A structural problem, such as an axle with no suspension.
+    #[error("`{key}`: {reason}")]
+    Invalid { key: KeyPath, reason: String },
+}
+
+/// The sprung body of the curb vehicle (no payload).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Sprung mass `m_b` [m2], kg; > 0.
+    pub mass: f64,
+    /// Pitch inertia `J` [J2x] about the body's centre of gravity, kg·m²; > 0.
+    pub pitch_inertia: f64,
+    /// Distance `a` of the CoG behind the front axle, m; within the wheelbase.
+    pub cog_x: f64,
+    /// Height of the whole curb vehicle's CoG above the road, m; > 0. Only the load transfer
+    /// under longitudinal acceleration uses it.
+    pub cog_height: f64,
+}
+
+/// One axle: an unsprung mass on its tyre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axle {
+    /// Name, unique within the vehicle (such as `front`).
+    pub name: String,
+    /// Distance `x_i` behind the front axle, m; the first axle is at 0, then strictly increasing.
+    pub x: f64,
+    /// Unsprung mass `m_i` [m1V, m1m, m1H], kg; > 0.
+    pub mass: f64,
+    /// Tyre vertical stiffness `kt_i` [C1V, C1m, C1H], N/m; > 0 (all tyres of the axle together).
+    pub tyre_stiffness: f64,
+    /// Tyre vertical damping `ct_i`, N·s/m; >= 0 (the seed study uses 0).
+    pub tyre_damping: f64,
+    /// Loaded tyre radius `R`, m; > 0. Used by rolling contact only.
+    pub tyre_radius: f64,
+}
+
+/// What a suspension connects the body to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mount {
+    /// A plain suspension on one axle (0-based index), acting at the body point above it.
+    Axle(usize),
+    /// A massless walking (balance) beam on two adjacent axles `j` and `j + 1`, pivoting at a
+    /// trunnion midway between them and sharing its force equally.
+    WalkingBeam(usize, usize),
+}
+
+/// A spring and damper between the body and a [`Mount`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suspension {
+    /// Name, unique among axles and suspensions (such as `tandem`).
+    pub name: String,
+    pub mount: Mount,
+    /// Stiffness `k` [C2V, C2H], N/m; > 0.
+    pub stiffness: f64,
+    /// Damping `c` [d2V, d2H], N·s/m; >= 0.
+    pub damping: f64,
+}
+
+/// Where a payload sits and how much the vehicle is rated to carry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PayloadBay {
+    /// Payload centroid `x_p` behind the front axle, m; within the wheelbase.
+    pub x: f64,
+    /// Length `l_p` of the bed the payload is spread over uniformly, m; > 0.
+    pub length: f64,
+    /// Rated payload, kg; >= 0.
+    pub rated: f64,
+    /// Height of the payload's centroid above the road, m; > 0.
+    pub cog_height: f64,
+}
+
+/// A pitch-plane vehicle, validated, in SI units. With a payload applied the body holds the
+/// combined sprung mass (see [`Vehicle::with_payload`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vehicle {
+    pub name: String,
+    pub body: Body,
+    pub axles: Vec<Axle>,
+    pub suspensions: Vec<Suspension>,
+    pub payload_bay: PayloadBay,
+    /// Payload carried, kg (0 for the curb vehicle).
+    pub payload: f64,
+}
+
+fn positive(key: KeyPath, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            range: "must be finite and > 0".into(),
+        })
+    }
+}
+
+fn non_negative(key: KeyPath, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            range: "must be finite and >= 0".into(),
+        })
+    }
+}
+
+fn within(key: KeyPath, value: f64, lo: f64, hi: f64, what: &str) -> Result<(), ModelError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            range: format!("{lo} <= value <= {hi} m ({what})"),
+        })
+    }
+}
+
+impl Vehicle {
+    /// Number of axles `n`.
+    pub fn n_axles(&self) -> usize {
+        self.axles.len()
+    }
+
+    /// Number of degrees of freedom, `n + 2` (bounce, pitch, one per axle).
+    pub fn n_dof(&self) -> usize {
+        self.axles.len() + 2
+    }
+
+    /// Distance of the rearmost axle behind the front axle, m.
+    pub fn wheelbase(&self) -> f64 {
+        self.axles.last().map_or(0.0, |a| a.x)
+    }
+
+    /// Whole vehicle mass (sprung, unsprung and payload), kg.
+    pub fn total_mass(&self) -> f64 {
+        self.body.mass + self.axles.iter().map(|a| a.mass).sum::<f64>()
+    }
+
+    /// Height of the whole vehicle's CoG, m: the curb vehicle's and the payload's combined by
+    /// mass (MODEL.md section 1, "Loads").
+    pub fn cog_height(&self) -> f64 {
+        let m = self.total_mass();
+        let curb = m - self.payload;
+        (curb * self.body.cog_height + self.payload * self.payload_bay.cog_height) / m
+    }
+
+    /// Checks every element against its physical range and the structure (axles in order, every
+    /// axle carried by exactly one suspension, walking beams on adjacent axles).
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let root = KeyPath::root();
+        if self.axles.len() < 2 {
+            return Err(ModelError::Invalid {
+                key: root.key("axle"),
+                reason: format!("a vehicle needs at least 2 axles, found {}", self.axles.len()),
+            });
+        }
+        self.validate_axles()?;
+        let wb = self.wheelbase();
+        let body = root.key("body");
+        positive(body.key("mass"), self.body.mass)?;
+        positive(body.key("pitch_inertia"), self.body.pitch_inertia)?;
+        within(body.key("cog_x"), self.body.cog_x, 0.0, wb, "within the wheelbase")?;
+        positive(body.key("cog_height"), self.body.cog_height)?;
+        let bay = root.key("payload");
+        within(bay.key("x"), self.payload_bay.x, 0.0, wb, "within the wheelbase")?;
+        positive(bay.key("length"), self.payload_bay.length)?;
+        non_negative(bay.key("rated"), self.payload_bay.rated)?;
+        positive(bay.key("cog_height"), self.payload_bay.cog_height)?;
+        self.validate_suspensions()
+    }
+
+    fn validate_axles(&self) -> Result<(), ModelError> {
+        let root = KeyPath::root();
+        for (i, axle) in self.axles.iter().enumerate() {
+            let p = root.key("axle").index(i);
+            if i == 0 && axle.x != 0.0 {
+                return Err(ModelError::OutOfRange {
+                    key: p.key("x"),
+                    value: axle.x,
+                    range: "the first (front) axle is the origin: x = 0".into(),
+                });
+            }
+            if i > 0 {
+                let prev = self.axles[i - 1].x;
+                if !(axle.x.is_finite() && axle.x > prev) {
+                    return Err(ModelError::OutOfRange {
+                        key: p.key("x"),
+                        value: axle.x,
+                        range: format!(
+                            "axles must be listed front to rear: x > {prev} m (axle `{}`)",
+                            self.axles[i - 1].name
+                        ),
+                    });
+                }
+            }
+            positive(p.key("mass"), axle.mass)?;
+            positive(p.key("tyre_stiffness"), axle.tyre_stiffness)?;
+            non_negative(p.key("tyre_damping"), axle.tyre_damping)?;
+            positive(p.key("tyre_radius"), axle.tyre_radius)?;
+        }
+        Ok(())
+    }
+
+    fn validate_suspensions(&self) -> Result<(), ModelError> {
+        let root = KeyPath::root();
+        let mut carried_by: Vec<Option<usize>> = vec![None; self.axles.len()];
+        for (s, susp) in self.suspensions.iter().enumerate() {
+            let p = root.key("suspension").index(s);
+            positive(p.key("stiffness"), susp.stiffness)?;
+            non_negative(p.key("damping"), susp.damping)?;
+            let axles = match susp.mount {
+                Mount::Axle(i) => vec![i],
+                Mount::WalkingBeam(j, k) => {
+                    if k != j + 1 {
+                        return Err(ModelError::Invalid {
+                            key: p.key("axles"),
+                            reason: "a walking beam rides on two adjacent axles".into(),
+                        });
+                    }
+                    vec![j, k]
+                }
+            };
+            for i in axles {
+                if i >= self.axles.len() {
+                    return Err(ModelError::Invalid {
+                        key: p.key("axles"),
+                        reason: format!("axle index {i} does not exist"),
+                    });
+                }
+                if let Some(other) = carried_by[i] {
+                    return Err(ModelError::Invalid {
+                        key: p.key("axles"),
+                        reason: format!(
+                            "axle `{}` is already carried by suspension `{}`",
+                            self.axles[i].name, self.suspensions[other].name
+                        ),
+                    });
+                }
+                carried_by[i] = Some(s);
+            }
+        }
+        if let Some(i) = carried_by.iter().position(Option::is_none) {
+            return Err(ModelError::Invalid {
+                key: root.key("axle").index(i),
+                reason: format!("axle `{}` is carried by no suspension", self.axles[i].name),
+            });
+        }
+        Ok(())
+    }
+
+    /// The vehicle carrying a payload of `mass` kg (MODEL.md section 1, "Loads"): the payload,
+    /// spread uniformly over the bed with its centroid at `x_p`, joins the sprung body:
+    /// `m_b' = m_b + m_p`, `a' = (m_b·a + m_p·x_p)/m_b'`,
+    /// `J' = J + m_b·(a - a')² + m_p·l_p²/12 + m_p·(x_p - a')²`.
+    ///
+    /// ```
+    /// let v = speedbump::samples::sx3255dr434c();
+    /// let laden = v.with_payload(1000.0);
+    /// assert_eq!(laden.body.mass, v.body.mass + 1000.0);
+    /// assert_eq!(laden.payload, 1000.0);
+    /// ```
+    pub fn with_payload(&self, mass: f64) -> Vehicle {
+        let b = &self.body;
+        let bay = &self.payload_bay;
+        let m = b.mass + mass;
+        let a = (b.mass * b.cog_x + mass * bay.x) / m;
+        let j = b.pitch_inertia
+            + b.mass * (b.cog_x - a).powi(2)
+            + mass * bay.length.powi(2) / 12.0
+            + mass * (bay.x - a).powi(2);
+        let mut v = self.clone();
+        v.body.mass = m;
+        v.body.cog_x = a;
+        v.body.pitch_inertia = j;
+        v.payload = self.payload + mass;
+        v
+    }
+}

@@ -1,0 +1,4 @@
+//! What a study leaves behind: the summary table (MODEL.md section 8) and its console form.
+
+pub mod summary;
+pub mod table;

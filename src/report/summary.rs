@@ -1,0 +1,155 @@
+//! The summary table: one row per case, the MODEL.md section 8 columns first, then extras.
+//!
+//! Fixed columns: `case`, `vehicle`, `load`, `payload_kg`, `speed_kmh`, `bump`, `bump_height_m`,
+//! `bump_width_m`, `critical_speed_kmh`, `jumps`, `lift_off`, `peak_acc_body_ms2`,
+//! `peak_acc_pitch_rads2`, `peak_acc_axle{i}_ms2`, `decay_body_s`, `decay_pitch_s`,
+//! `decay_axle{i}_s` (empty where a signal never settles), `required_distance_m`. Extras:
+//! `bump_name`, `contact`, `outcome`, `reason`, `min_tyre_force_axle{i}_n`, `t_exit_s`.
+//! Vehicles with fewer axles than the study's largest leave the extra axle columns empty.
+
+use std::io::Write;
+use std::path::Path;
+
+use polars::prelude::*;
+
+use crate::model::Signal;
+use crate::sim::CaseResult;
+use crate::study::{CaseRow, Study};
+
+fn res(r: &CaseRow) -> Option<&CaseResult> {
+    r.result.as_ref()
+}
+
+fn column_f64(name: &str, values: Vec<Option<f64>>) -> Column {
+    Column::new(name.into(), values)
+}
+
+/// Builds the summary table of a run.
+pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame> {
+    let n_axles = study.vehicles.iter().map(|v| v.n_axles()).max().unwrap_or(0);
+    let per_row_f64 = |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter().map(f).collect()
+    };
+    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
+    let decay = |s: Signal| {
+        move |r: &CaseRow| {
+            res(r)
+                .and_then(|c| c.signal(s))
+                .and_then(|x| x.decay.clone().ok())
+        }
+    };
+    let bump = |r: &CaseRow| &study.bumps[r.case.bump];
+
+    let mut cols = vec![
+        Column::new(
+            "case".into(),
+            rows.iter().map(|r| r.case.index as u64).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "vehicle".into(),
+            rows.iter()
+                .map(|r| study.vehicles[r.case.vehicle].name.clone())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "load".into(),
+            rows.iter()
+                .map(|r| study.loads[r.case.load].name.clone())
+                .collect::<Vec<_>>(),
+        ),
+        column_f64("payload_kg", per_row_f64(&|r| Some(r.payload_kg))),
+        column_f64("speed_kmh", per_row_f64(&|r| Some(r.case.speed_kmh))),
+        Column::new(
+            "bump".into(),
+            rows.iter()
+                .map(|r| bump(r).profile.kind())
+                .collect::<Vec<_>>(),
+        ),
+        column_f64("bump_height_m", per_row_f64(&|r| Some(bump(r).profile.height()))),
+        column_f64("bump_width_m", per_row_f64(&|r| Some(bump(r).profile.width()))),
+        column_f64(
+            "critical_speed_kmh",
+            per_row_f64(&|r| res(r).map(|c| c.critical_speed * 3.6)),
+        ),
+        Column::new(
+            "jumps".into(),
+            rows.iter().map(|r| res(r).map(|c| c.jumps)).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "lift_off".into(),
+            rows.iter()
+                .map(|r| res(r).map(|c| c.lift_off.is_some()))
+                .collect::<Vec<_>>(),
+        ),
+        column_f64("peak_acc_body_ms2", per_row_f64(&peak(Signal::BodyAcc))),
+        column_f64("peak_acc_pitch_rads2", per_row_f64(&peak(Signal::PitchAcc))),
+    ];
+    for i in 0..n_axles {
+        let name = format!("peak_acc_axle{}_ms2", i + 1);
+        cols.push(column_f64(&name, per_row_f64(&peak(Signal::AxleAcc(i)))));
+    }
+    cols.push(column_f64("decay_body_s", per_row_f64(&decay(Signal::BodyAcc))));
+    cols.push(column_f64("decay_pitch_s", per_row_f64(&decay(Signal::PitchAcc))));
+    for i in 0..n_axles {
+        let name = format!("decay_axle{}_s", i + 1);
+        cols.push(column_f64(&name, per_row_f64(&decay(Signal::AxleAcc(i)))));
+    }
+    cols.push(column_f64(
+        "required_distance_m",
+        per_row_f64(&|r| res(r).and_then(|c| c.required_distance.clone().ok())),
+    ));
+    cols.push(Column::new(
+        "bump_name".into(),
+        rows.iter().map(|r| bump(r).name.clone()).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "contact".into(),
+        rows.iter()
+            .map(|r| if bump(r).rolling { "rolling" } else { "point" })
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "outcome".into(),
+        rows.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "reason".into(),
+        rows.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),
+    ));
+    for i in 0..n_axles {
+        let name = format!("min_tyre_force_axle{}_n", i + 1);
+        let f = move |r: &CaseRow| res(r).and_then(|c| c.min_tyre_force.get(i).copied());
+        cols.push(column_f64(&name, per_row_f64(&f)));
+    }
+    cols.push(column_f64("t_exit_s", per_row_f64(&|r| res(r).map(|c| c.t_exit))));
+    DataFrame::new_infer_height(cols)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
+/// reader (or an interrupted run) sees the old file or the new one, never a part.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{file_name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The summary as CSV text.
+pub fn to_csv(df: &mut DataFrame) -> PolarsResult<Vec<u8>> {
+    let mut buf = Vec::new();
+    CsvWriter::new(&mut buf).finish(df)?;
+    Ok(buf)
+}

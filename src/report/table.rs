@@ -1,0 +1,116 @@
+//! The console form of a run: for each vehicle, load and bump, a table of peak accelerations
+//! and decay times of every degree of freedom and the required distance, by speed (the layout of
+//! the seed study's Tables 3 and 4).
+
+use std::fmt::Write;
+
+use crate::model::Signal;
+use crate::study::{CaseOutcome, CaseRow, Study};
+
+/// Renders the run as text tables.
+pub fn render(study: &Study, rows: &[CaseRow]) -> String {
+    let mut out = String::new();
+    let mut start = 0;
+    while start < rows.len() {
+        let c = rows[start].case;
+        let end = rows[start..]
+            .iter()
+            .position(|r| (r.case.vehicle, r.case.load, r.case.bump) != (c.vehicle, c.load, c.bump))
+            .map_or(rows.len(), |n| start + n);
+        render_group(study, &rows[start..end], &mut out);
+        start = end;
+    }
+    out
+}
+
+fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
+    let c = rows[0].case;
+    let v = &study.vehicles[c.vehicle];
+    let b = &study.bumps[c.bump];
+    let n = v.n_axles();
+    let contact = if b.rolling { "rolling" } else { "point" };
+    let _ = writeln!(
+        out,
+        "\n{} · {} ({:.0} kg payload) · bump `{}`: {} {:.0} × {:.0} mm, {contact} contact",
+        v.name,
+        study.loads[c.load].name,
+        rows[0].payload_kg,
+        b.name,
+        b.profile.kind(),
+        b.profile.height() * 1e3,
+        b.profile.width() * 1e3,
+    );
+    let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
+    signals.extend((0..n).map(Signal::AxleAcc));
+    let names: Vec<String> = signals.iter().map(Signal::name).collect();
+    let w = 8;
+    let block = names.len() * w;
+    let eps = study.settings.epsilon * 100.0;
+    let _ = writeln!(
+        out,
+        "{:>7} {:^block$} │{:^block$} │ {:>9}  outcome",
+        "",
+        "peak acceleration (m/s², pitch rad/s²)",
+        format!("decay time to {eps:.0} % of peak (s)"),
+        "distance"
+    );
+    let mut header = format!("{:>7} ", "km/h");
+    for part in 0..2 {
+        for name in &names {
+            let _ = write!(header, "{name:>w$}");
+        }
+        header.push_str(if part == 0 { " │" } else { " │" });
+    }
+    let _ = writeln!(out, "{header} {:>9}", "m");
+    let mut unsettled = Vec::new();
+    for r in rows {
+        let mut line = format!("{:>7.2} ", r.case.speed_kmh);
+        match &r.result {
+            Some(res) => {
+                for s in &signals {
+                    let p = res.signal(*s).map_or(f64::NAN, |x| x.peak);
+                    let _ = write!(line, "{p:>w$.3}");
+                }
+                line.push_str(" │");
+                for s in &signals {
+                    match res.signal(*s).map(|x| &x.decay) {
+                        Some(Ok(t)) => {
+                            let _ = write!(line, "{t:>w$.3}");
+                        }
+                        Some(Err(e)) => {
+                            let _ = write!(line, "{:>w$}", "never");
+                            unsettled.push(format!("{} km/h: {e}", r.case.speed_kmh));
+                        }
+                        None => {
+                            let _ = write!(line, "{:>w$}", "");
+                        }
+                    }
+                }
+                line.push_str(" │");
+                match &res.required_distance {
+                    Ok(d) => {
+                        let _ = write!(line, " {d:>9.2}");
+                    }
+                    Err(_) => {
+                        let _ = write!(line, " {:>9}", "—");
+                    }
+                }
+            }
+            None => {
+                let _ = write!(line, "{:^width$}", "", width = 2 * block + 14);
+            }
+        }
+        let _ = write!(line, "  {}", r.outcome.as_str());
+        if r.outcome != CaseOutcome::Ok {
+            let _ = write!(line, ": {}", r.reason);
+        }
+        let _ = writeln!(out, "{line}");
+    }
+    if let Some(first) = unsettled.first() {
+        let _ = writeln!(
+            out,
+            "  never = does not settle ({} signal-cases), e.g. {first}",
+            unsettled.len()
+        );
+    }
+}

@@ -1,0 +1,115 @@
+//! Exact discretisation of `ẋ = A·x + B·w` under a first-order hold on `w`.
+//!
+//! With `w` linear between samples, `x_{k+1} = Φ·x_k + Γ0·w_k + Γ1·w_{k+1}`, where `Φ`, `Γ0`, `Γ1`
+//! are read off the exponential of the block matrix
+//! `E = expm([[A·dt, B·dt, 0], [0, 0, I], [0, 0, 0]])`: `Φ = E11`, `Γ1 = E13`, `Γ0 = E12 - E13`.
+//! This is the method of `scipy.signal.lsim` with `interp=True`; it is exact for piecewise-linear
+//! inputs, so its only error is the hold itself.
+//!
+//! References: MODEL.md section 3; G. F. Franklin, J. D. Powell, M. Workman, *Digital Control of
+//! Dynamic Systems*, 3rd ed., 1998, section 6.3 (triangle hold equivalent).
+
+use faer::{Mat, MatRef};
+
+use super::expm::expm;
+
+/// `Φ`, `Γ0`, `Γ1` for one model and time step, stored row-major for the stepping loop.
+#[derive(Debug, Clone)]
+pub struct Discretized {
+    /// Time step, s.
+    pub dt: f64,
+    n: usize,
+    m: usize,
+    phi: Vec<f64>,
+    gamma0: Vec<f64>,
+    gamma1: Vec<f64>,
+}
+
+fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
+    let mut out = Vec::with_capacity(a.nrows() * a.ncols());
+    for r in 0..a.nrows() {
+        for c in 0..a.ncols() {
+            out.push(a[(r, c)]);
+        }
+    }
+    out
+}
+
+impl Discretized {
+    /// Builds the first-order-hold discretisation of `(A, B)` at step `dt` (s, > 0).
+    pub fn new(a: MatRef<'_, f64>, b: MatRef<'_, f64>, dt: f64) -> Self {
+        let n = a.nrows();
+        let m = b.ncols();
+        let size = n + 2 * m;
+        let mut block = Mat::<f64>::zeros(size, size);
+        for r in 0..n {
+            for c in 0..n {
+                block[(r, c)] = a[(r, c)] * dt;
+            }
+            for c in 0..m {
+                block[(r, n + c)] = b[(r, c)] * dt;
+            }
+        }
+        for i in 0..m {
+            block[(n + i, n + m + i)] = 1.0;
+        }
+        let e = expm(block.as_ref());
+        let phi = e.as_ref().submatrix(0, 0, n, n);
+        let e12 = e.as_ref().submatrix(0, n, n, m);
+        let e13 = e.as_ref().submatrix(0, n + m, n, m);
+        let gamma0 = Mat::<f64>::from_fn(n, m, |r, c| e12[(r, c)] - e13[(r, c)]);
+        Self {
+            dt,
+            n,
+            m,
+            phi: row_major(phi),
+            gamma0: row_major(gamma0.as_ref()),
+            gamma1: row_major(e13),
+        }
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.n
+    }
+
+    /// Number of inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.m
+    }
+
+    /// `Φ` as a row-major slice.
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+
+    /// One step: `next = Φ·x + Γ0·w0 + Γ1·w1`. No allocation.
+    #[inline]
+    pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
+        let (n, m) = (self.n, self.m);
+        for r in 0..n {
+            let phi = &self.phi[r * n..(r + 1) * n];
+            let g0 = &self.gamma0[r * m..(r + 1) * m];
+            let g1 = &self.gamma1[r * m..(r + 1) * m];
+            let mut acc = dot(phi, x);
+            acc += dot(g0, w0);
+            acc += dot(g1, w1);
+            next[r] = acc;
+        }
+    }
+
+    /// One input-free step: `next = Φ·x`.
+    #[inline]
+    pub fn step_free(&self, x: &[f64], next: &mut [f64]) {
+        let n = self.n;
+        for r in 0..n {
+            next[r] = dot(&self.phi[r * n..(r + 1) * n], x);
+        }
+    }
+}
+
+/// Dot product of two equal-length slices.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}

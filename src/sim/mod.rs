@@ -1,0 +1,13 @@
+//! Time-domain simulation: matrix exponential, first-order-hold discretisation, stepping, the
+//! free-response bound and the metrics of a crossing.
+
+pub mod bound;
+pub mod case;
+pub mod discretize;
+pub mod expm;
+pub mod metrics;
+pub mod plant;
+
+pub use case::{CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Workspace, run_case};
+pub use discretize::Discretized;
+pub use plant::Plant;

@@ -1,0 +1,67 @@
+//! Everything about one vehicle in one load state at one time step that does not depend on the
+//! crossing: matrices, state space, outputs, static loads, modes, the free-response bound and the
+//! discretisation. Built once and shared read-only by every speed and bump.
+
+use faer::Mat;
+
+use super::bound::ModalBound;
+use super::discretize::Discretized;
+use crate::model::{
+    Matrices, Mode, ModelError, OutputMap, StateSpace, StaticLoads, Vehicle, modes, static_loads,
+};
+
+/// A vehicle in a load state, ready to simulate at a fixed `dt`.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    pub vehicle: Vehicle,
+    pub matrices: Matrices,
+    pub state_space: StateSpace,
+    pub outputs: OutputMap,
+    pub static_loads: StaticLoads,
+    pub modes: Vec<Mode>,
+    pub disc: Discretized,
+    pub(crate) bound: ModalBound,
+    /// `Cy` and `Dy` row-major, for the stepping loop.
+    pub(crate) c_rm: Vec<f64>,
+    pub(crate) d_rm: Vec<f64>,
+}
+
+fn row_major(a: &Mat<f64>) -> Vec<f64> {
+    (0..a.nrows())
+        .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
+        .collect()
+}
+
+impl Plant {
+    /// Validates the vehicle and builds its model at time step `dt` (s).
+    pub fn new(vehicle: Vehicle, dt: f64) -> Result<Self, ModelError> {
+        vehicle.validate()?;
+        let matrices = Matrices::new(&vehicle);
+        let state_space = StateSpace::new(&matrices);
+        let outputs = OutputMap::new(&matrices, &state_space);
+        let static_loads = static_loads(&vehicle);
+        let modes = modes(&state_space, matrices.n_dof());
+        let (lambda, v) = crate::model::modes::eigen(&state_space);
+        let bound = ModalBound::new(lambda, v.as_ref(), outputs.c.as_ref());
+        let disc = Discretized::new(state_space.a.as_ref(), state_space.b.as_ref(), dt);
+        let c_rm = row_major(&outputs.c);
+        let d_rm = row_major(&outputs.d);
+        Ok(Self {
+            vehicle,
+            matrices,
+            state_space,
+            outputs,
+            static_loads,
+            modes,
+            disc,
+            bound,
+            c_rm,
+            d_rm,
+        })
+    }
+
+    /// Number of output signals.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.signals.len()
+    }
+}

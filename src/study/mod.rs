@@ -1,0 +1,118 @@
+//! Study files: what to run, resolved from the file as written into cases.
+//!
+//! Two stages: [`raw`] deserialises the file exactly as written and rejects unknown keys and
+//! wrong types; [`resolve`] converts units, reads the vehicle and polyline files, checks every
+//! range and yields a [`Study`]. Its cases expand in a fixed, documented order — vehicle, then
+//! load, then bump, then speed (speed varies fastest) — so that `case` numbers are stable.
+
+pub mod raw;
+pub mod resolve;
+pub mod runner;
+pub mod source;
+pub mod vehicle_file;
+
+use std::path::PathBuf;
+
+pub use resolve::load_study;
+pub use runner::{CaseOutcome, CaseRow, Par, run_study};
+pub use source::{InputError, ReadError, Source};
+pub use vehicle_file::load_vehicle;
+
+use crate::model::Vehicle;
+use crate::road::Profile;
+use crate::sim::Settings;
+
+/// Why a study cannot be run.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error(transparent)]
+    Read(#[from] ReadError),
+}
+
+/// A named load state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadState {
+    pub name: String,
+    /// Payload, kg, resolved per vehicle (a fraction of the rated payload depends on it).
+    pub payload: LoadAmount,
+}
+
+/// How much a load state carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoadAmount {
+    /// kg.
+    Mass(f64),
+    /// Fraction of the vehicle's rated payload.
+    Fraction(f64),
+}
+
+impl LoadAmount {
+    /// Payload in kg on vehicle `v`.
+    pub fn kg(&self, v: &Vehicle) -> f64 {
+        match *self {
+            LoadAmount::Mass(m) => m,
+            LoadAmount::Fraction(f) => f * v.payload_bay.rated,
+        }
+    }
+}
+
+/// A bump of the study: its profile and how the tyres follow it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bump {
+    pub name: String,
+    pub profile: Profile,
+    /// `false`: point contact (the seed study); `true`: a rigid wheel of each axle's tyre radius.
+    pub rolling: bool,
+}
+
+/// One case of a study's expansion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Case {
+    /// 0-based index in expansion order.
+    pub index: usize,
+    pub vehicle: usize,
+    pub load: usize,
+    pub bump: usize,
+    /// Speed, km/h, as written.
+    pub speed_kmh: f64,
+}
+
+/// A resolved study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub name: String,
+    pub description: String,
+    /// The study file.
+    pub file: PathBuf,
+    pub vehicles: Vec<Vehicle>,
+    pub loads: Vec<LoadState>,
+    pub bumps: Vec<Bump>,
+    /// Speeds, km/h.
+    pub speeds_kmh: Vec<f64>,
+    pub settings: Settings,
+}
+
+impl Study {
+    /// The cases in expansion order: vehicle, load, bump, speed (speed fastest).
+    pub fn cases(&self) -> Vec<Case> {
+        let mut out = Vec::new();
+        for vehicle in 0..self.vehicles.len() {
+            for load in 0..self.loads.len() {
+                for bump in 0..self.bumps.len() {
+                    for &speed_kmh in &self.speeds_kmh {
+                        out.push(Case {
+                            index: out.len(),
+                            vehicle,
+                            load,
+                            bump,
+                            speed_kmh,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,135 @@
+//! Study and vehicle files exactly as written: deserialised, not yet interpreted. Units are SI
+//! unless the key says otherwise (`speeds_kmh`). `studies/README.md` documents every key.
+
+use serde::Deserialize;
+
+/// A vehicle file (`studies/vehicles/*.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicle {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub body: RawBody,
+    pub axle: Vec<RawAxle>,
+    pub suspension: Vec<RawSuspension>,
+    pub payload: RawPayload,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    pub mass: f64,
+    pub pitch_inertia: f64,
+    pub cog_x: f64,
+    pub cog_height: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAxle {
+    pub name: String,
+    pub x: f64,
+    pub mass: f64,
+    pub tyre_stiffness: f64,
+    #[serde(default)]
+    pub tyre_damping: f64,
+    pub tyre_radius: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawSuspensionKind {
+    Plain,
+    WalkingBeam,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSuspension {
+    pub name: String,
+    pub kind: RawSuspensionKind,
+    /// Axle names: one for `plain`, two adjacent ones for `walking_beam`.
+    pub axles: Vec<String>,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPayload {
+    pub x: f64,
+    pub length: f64,
+    pub rated: f64,
+    pub cog_height: f64,
+}
+
+/// A study file (`studies/*.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudy {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Vehicle files, relative to the study file.
+    pub vehicles: Vec<String>,
+    /// Crossing speeds, km/h.
+    pub speeds_kmh: Vec<f64>,
+    pub load: Vec<RawLoad>,
+    pub bump: Vec<RawBump>,
+    #[serde(default)]
+    pub settings: RawSettings,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLoad {
+    pub name: String,
+    /// Payload, kg.
+    pub payload: Option<f64>,
+    /// Payload as a fraction of the vehicle's rated payload.
+    pub payload_fraction: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawBumpKind {
+    Arc,
+    Cosine,
+    Trapezoid,
+    Polyline,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawContact {
+    #[default]
+    Point,
+    Rolling,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBump {
+    pub name: String,
+    pub kind: RawBumpKind,
+    pub height: Option<f64>,
+    pub width: Option<f64>,
+    /// Ramp length of a trapezoid, m.
+    pub ramp: Option<f64>,
+    /// CSV file of a polyline (columns `s_m,h_m`), relative to the study file.
+    pub file: Option<String>,
+    /// `point` (the seed study) or `rolling` (a rigid wheel of each axle's tyre radius).
+    #[serde(default)]
+    pub contact: RawContact,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSettings {
+    pub dt: Option<f64>,
+    pub epsilon: Option<f64>,
+    pub criterion: Option<String>,
+    pub max_horizon: Option<f64>,
+    pub horizon_safety: Option<f64>,
+}

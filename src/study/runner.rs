@@ -1,0 +1,167 @@
+//! Runs a study's cases, sequentially or on a thread pool, and reduces each to a row.
+//!
+//! A plant (matrices, modes, bound, discretisation) is built once per (vehicle, load) and a road
+//! path once per (vehicle, bump); both are shared read-only by every case. One bad case never
+//! stops the run: it becomes an outcome with a reason.
+
+use rayon::prelude::*;
+
+use super::{Case, Study};
+use crate::road::{Contact, RoadPath};
+use crate::sim::{CaseResult, Plant, Workspace, run_case};
+
+/// How to run: on this thread, or on a pool of `n` threads (0: one per core).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Par {
+    Seq,
+    Threads(usize),
+}
+
+/// What became of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaseOutcome {
+    /// Every figure is valid.
+    Ok,
+    /// The speed is above the bump's critical speed: the linear model does not hold there.
+    Jumps,
+    /// A tyre's total force went below zero.
+    LiftOff,
+    /// The criterion signal never settles into its band.
+    NotSettled,
+    /// The case could not be simulated (an invalid parameter combination).
+    Invalid,
+}
+
+impl CaseOutcome {
+    /// Name as written in the `outcome` column.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CaseOutcome::Ok => "ok",
+            CaseOutcome::Jumps => "jumps",
+            CaseOutcome::LiftOff => "lift_off",
+            CaseOutcome::NotSettled => "not_settled",
+            CaseOutcome::Invalid => "invalid",
+        }
+    }
+}
+
+/// One case and what it gave.
+#[derive(Debug, Clone)]
+pub struct CaseRow {
+    pub case: Case,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    pub outcome: CaseOutcome,
+    /// Why the outcome is not `ok` (empty when it is).
+    pub reason: String,
+    /// The simulation, unless the case was invalid.
+    pub result: Option<CaseResult>,
+}
+
+/// Road paths of every axle of a vehicle over one bump.
+fn axle_paths(study: &Study, vehicle: usize, bump: usize) -> Result<Vec<RoadPath>, String> {
+    let b = &study.bumps[bump];
+    study.vehicles[vehicle]
+        .axles
+        .iter()
+        .map(|a| {
+            let contact = if b.rolling {
+                Contact::Rolling {
+                    radius: a.tyre_radius,
+                }
+            } else {
+                Contact::Point
+            };
+            RoadPath::new(b.profile.clone(), contact).map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// Runs every case of `study`. Rows come back in case order whatever `par` is, and are
+/// identical for every thread count.
+pub fn run_study(study: &Study, par: Par) -> Vec<CaseRow> {
+    let nl = study.loads.len();
+    let nb = study.bumps.len();
+    let plants: Vec<Result<Plant, String>> = study
+        .vehicles
+        .iter()
+        .flat_map(|v| study.loads.iter().map(move |l| (v, l)))
+        .map(|(v, l)| {
+            Plant::new(v.with_payload(l.payload.kg(v)), study.settings.dt)
+                .map_err(|e| e.to_string())
+        })
+        .collect();
+    let paths: Vec<Result<Vec<RoadPath>, String>> = (0..study.vehicles.len())
+        .flat_map(|v| (0..nb).map(move |b| (v, b)))
+        .map(|(v, b)| axle_paths(study, v, b))
+        .collect();
+    let cases = study.cases();
+    let run = |ws: &mut Workspace, case: &Case| -> CaseRow {
+        let plant = &plants[case.vehicle * nl + case.load];
+        let path = &paths[case.vehicle * nb + case.bump];
+        let payload_kg = study.loads[case.load]
+            .payload
+            .kg(&study.vehicles[case.vehicle]);
+        match (plant, path) {
+            (Ok(plant), Ok(path)) => {
+                let r = run_case(plant, path, case.speed_kmh / 3.6, &study.settings, ws);
+                row(*case, payload_kg, r)
+            }
+            (Err(e), _) | (_, Err(e)) => CaseRow {
+                case: *case,
+                payload_kg,
+                outcome: CaseOutcome::Invalid,
+                reason: e.clone(),
+                result: None,
+            },
+        }
+    };
+    match par {
+        Par::Seq => {
+            let mut ws = Workspace::default();
+            cases.iter().map(|c| run(&mut ws, c)).collect()
+        }
+        Par::Threads(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .expect("a thread pool can be built");
+            pool.install(|| {
+                cases
+                    .par_iter()
+                    .map_init(Workspace::default, run)
+                    .collect()
+            })
+        }
+    }
+}
+
+fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
+    let (outcome, reason) = if r.jumps {
+        (
+            CaseOutcome::Jumps,
+            format!(
+                "{:.2} km/h is above the bump's critical speed {:.2} km/h: the wheel leaves the \
+                 crest, the linear model does not hold",
+                r.speed * 3.6,
+                r.critical_speed * 3.6
+            ),
+        )
+    } else if let Some(l) = r.lift_off {
+        (
+            CaseOutcome::LiftOff,
+            format!("tyre of axle {} lifts off at t = {:.3} s", l.axle + 1, l.time),
+        )
+    } else if let Err(e) = &r.required_distance {
+        (CaseOutcome::NotSettled, e.to_string())
+    } else {
+        (CaseOutcome::Ok, String::new())
+    };
+    CaseRow {
+        case,
+        payload_kg,
+        outcome,
+        reason,
+        result: Some(r),
+    }
+}

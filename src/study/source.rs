@@ -1,0 +1,175 @@
+//! Input files and the errors that point into them.
+//!
+//! Every rejection of an input names the file, the line, the key and what would be valid. The
+//! file layer parses the text a second time into a spanned document to turn a [`KeyPath`] into a
+//! line number, and to turn the span of a deserialisation error into the key it belongs to.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use crate::keypath::{KeyPath, Seg};
+
+/// An input that cannot be used. Its display is one line: `file:line: key `k`: message`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{}: key `{key}`: {message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct InputError {
+    pub file: PathBuf,
+    /// 1-based line, where the key (or the table it is missing from) is found.
+    pub line: Option<usize>,
+    pub key: KeyPath,
+    pub message: String,
+}
+
+/// A file that cannot be read at all.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot read {}: {source}", file.display())]
+pub struct ReadError {
+    pub file: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// A TOML document kept with its text, for locating keys.
+#[derive(Debug, Clone)]
+pub struct Source {
+    pub path: PathBuf,
+    pub text: String,
+}
+
+impl Source {
+    /// Reads a file. The path is kept as given, for messages.
+    pub fn read(path: &Path) -> Result<Self, ReadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ReadError {
+            file: path.to_owned(),
+            source,
+        })?;
+        Ok(Self {
+            path: path.to_owned(),
+            text,
+        })
+    }
+
+    /// A source from text, for tests and for documents that are not files.
+    pub fn from_text(path: impl Into<PathBuf>, text: impl Into<String>) -> Self {
+        Self {
+            path: path.into(),
+            text: text.into(),
+        }
+    }
+
+    /// Deserialises the document, turning a TOML or serde error into an [`InputError`] that
+    /// names the key.
+    pub fn parse<T: DeserializeOwned>(&self) -> Result<T, InputError> {
+        toml::from_str(&self.text).map_err(|e| self.deserialize_error(&e))
+    }
+
+    fn deserialize_error(&self, e: &toml::de::Error) -> InputError {
+        let message = e.message().trim().to_owned();
+        let (mut key, line) = match e.span() {
+            Some(span) => {
+                let key = DeTable::parse(&self.text)
+                    .map(|doc| key_at(doc.get_ref(), &span, KeyPath::root()))
+                    .unwrap_or_default();
+                (key, Some(self.line_of(span.start)))
+            }
+            None => (KeyPath::root(), None),
+        };
+        // serde names a missing or unknown field only in its message; the span is the table's.
+        for prefix in ["missing field `", "unknown field `"] {
+            if let Some(rest) = message.strip_prefix(prefix)
+                && let Some(name) = rest.split('`').next()
+                && key.last_key() != Some(name)
+            {
+                key = key.key(name);
+            }
+        }
+        InputError {
+            file: self.path.clone(),
+            line,
+            key,
+            message,
+        }
+    }
+
+    /// 1-based line of a byte offset.
+    pub fn line_of(&self, offset: usize) -> usize {
+        let end = offset.min(self.text.len());
+        self.text.as_bytes()[..end]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count()
+            + 1
+    }
+
+    /// Line of the value at `key`, or of the deepest table on the way to it that exists (the
+    /// place a missing key belongs).
+    pub fn line_of_key(&self, key: &KeyPath) -> Option<usize> {
+        let doc = DeTable::parse(&self.text).ok()?;
+        let mut span = doc.span();
+        let mut value: Option<&DeValue<'_>> = None;
+        let mut table = Some(doc.get_ref());
+        for seg in &key.0 {
+            let next: Option<&Spanned<DeValue<'_>>> = match (seg, table, value) {
+                (Seg::Key(k), Some(t), _) => t
+                    .iter()
+                    .find(|(name, _)| name.get_ref().as_ref() == k.as_str())
+                    .map(|(name, v)| {
+                        span = name.span();
+                        v
+                    }),
+                (Seg::Index(i), _, Some(DeValue::Array(items))) => items.iter().nth(*i),
+                _ => None,
+            };
+            let Some(next) = next else { break };
+            if matches!(seg, Seg::Index(_)) {
+                span = next.span();
+            }
+            value = Some(next.get_ref());
+            table = next.get_ref().as_table();
+        }
+        Some(self.line_of(span.start))
+    }
+
+    /// An [`InputError`] at `key`, with the line looked up.
+    pub fn error(&self, key: KeyPath, message: impl Into<String>) -> InputError {
+        InputError {
+            file: self.path.clone(),
+            line: self.line_of_key(&key),
+            key,
+            message: message.into(),
+        }
+    }
+}
+
+/// The deepest key whose value's span contains `span`.
+fn key_at(table: &DeTable<'_>, span: &Range<usize>, here: KeyPath) -> KeyPath {
+    for (name, value) in table.iter() {
+        let vs = value.span();
+        let ks = name.span();
+        let inside = |r: &Range<usize>| r.start <= span.start && span.end <= r.end.max(r.start + 1);
+        if inside(&vs) || inside(&ks) {
+            return value_key(value.get_ref(), span, here.key(name.get_ref().as_ref()));
+        }
+    }
+    here
+}
+
+fn value_key(value: &DeValue<'_>, span: &Range<usize>, here: KeyPath) -> KeyPath {
+    match value {
+        DeValue::Table(t) => key_at(t, span, here),
+        DeValue::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                let s = item.span();
+                if s.start <= span.start && span.end <= s.end.max(s.start + 1) {
+                    return value_key(item.get_ref(), span, here.index(i));
+                }
+            }
+            here
+        }
+        _ => here,
+    }
+}
