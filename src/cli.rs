@@ -182,8 +182,10 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
         dofs.join(", ")
     )?;
     for m in &plant.modes {
+        // ζ of an undamped mode comes back as ±1e-16; print it as the 0 it is.
+        let zeta = if m.damping_ratio.abs() < 1e-9 { 0.0 } else { m.damping_ratio };
         let shape: Vec<String> = m.shape.iter().map(|x| format!("{x:+.3}")).collect();
-        let note = if m.damping_ratio.abs() < 1e-9 {
+        let note = if zeta == 0.0 {
             "  undamped"
         } else if m.damping_ratio >= 1.0 {
             "  overdamped"
@@ -194,7 +196,7 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
             s,
             "    {:>8.3} {:>9.4} {:>9.3}  {:<14} [{}]{note}",
             m.frequency_hz,
-            m.damping_ratio,
+            zeta,
             m.damped_frequency_hz,
             dofs[m.dominant_dof()],
             shape.join(", ")

@@ -2,8 +2,9 @@
 //! implementation (nalgebra's `exp`, Al-Mohy & Higham 2009), and the first-order-hold block
 //! matrix the discretisation builds.
 //!
-//! Tolerances are relative to the size of the result and pinned a few times above the largest
-//! error seen over the seeded cases, so a regression of one digit fails.
+//! Tolerances are relative to the size of the result and pinned within about ten times the
+//! largest error seen over the seeded cases (each test says what it saw), so losing a digit
+//! fails.
 
 use faer::{Mat, MatRef};
 use speedbump::sim::expm::expm;
@@ -11,7 +12,7 @@ use speedbump::sim::expm::expm;
 /// Unit roundoff of `f64`, `2⁻⁵³`.
 const U: f64 = f64::EPSILON / 2.0;
 
-/// Thresholds from Higham 2005, Table 2.3, to put test cases on both sides of each branch.
+/// Thresholds θ_m from Higham 2005, to put test cases on both sides of each branch.
 const THETAS: [f64; 5] = [
     1.495_585_217_958_292e-2,
     2.539_398_330_063_23e-1,
@@ -67,8 +68,9 @@ fn scaled(a: MatRef<'_, f64>, c: f64) -> Mat<f64> {
 /// and with scaling.
 const NORMS: [f64; 9] = [1e-3, 1e-2, 0.1, 0.5, 1.0, 2.5, 4.0, 10.0, 100.0];
 
-/// Rotation angles on both sides of every θ_m and halfway into the next band (where a θ_m set
-/// too large would leave a visible truncation error), plus large ones that need many squarings.
+/// Rotation angles on both sides of every θ_m and at 1.5·θ_m, plus large ones that need many
+/// squarings. A θ₉ or θ₁₃ set 1.5 times too large leaves a visible truncation error there; for
+/// the lower degrees the forward error stays below u even then, by the choice of the θ_m.
 fn rotation_angles() -> Vec<f64> {
     let mut angles = vec![1e-8, 1e-3, 1.0, 3.0, 10.0, 50.0, 200.0, 1000.0];
     for theta in THETAS {
@@ -81,7 +83,7 @@ fn rotation_angles() -> Vec<f64> {
 fn oscillator_generator_integrates_to_a_rotation() {
     // Undamped oscillator x' = w·v, v' = −w·x: exp([[0, w],[−w, 0]]·t) is the rotation
     // [[cos wt, sin wt],[−sin wt, cos wt]] (any ODE text, e.g. Hirsch, Smale & Devaney,
-    // "Differential Equations, Dynamical Systems", ch. 3).
+    // "Differential Equations, Dynamical Systems").
     for w in [1.0, 2.0 * std::f64::consts::PI * 1.7, 37.0] {
         for angle in rotation_angles() {
             let wt = w * (angle / w);
@@ -159,7 +161,7 @@ fn nilpotent_taylor(nil: MatRef<'_, f64>) -> Mat<f64> {
 #[test]
 fn nilpotent_matrix_gives_finite_taylor_series() {
     // A strictly upper triangular N has Nⁿ = 0, so the exponential series terminates
-    // (Higham, "Functions of Matrices", SIAM 2008, eq. 10.1 with Nᵏ = 0 for k ≥ n).
+    // (Higham, "Functions of Matrices", SIAM 2008: the series with Nᵏ = 0 for k ≥ n).
     let mut rng = SplitMix64(0x5eed_0001);
     for n in [2, 4, 7, 12] {
         for norm in [1e-2, 1.0, 30.0] {
@@ -204,7 +206,7 @@ fn empty_matrix_gives_empty_matrix() {
 #[test]
 fn square_of_exp_is_exp_of_double() {
     // exp(A)·exp(A) = exp(2A) because A commutes with itself (Higham, "Functions of
-    // Matrices", SIAM 2008, Theorem 10.2).
+    // Matrices", SIAM 2008, ch. 10).
     let mut rng = SplitMix64(0x5eed_0002);
     for n in [2, 3, 5, 10, 20, 30] {
         for norm in NORMS {
@@ -214,7 +216,7 @@ fn square_of_exp_is_exp_of_double() {
             let double = expm(scaled(a.as_ref(), 2.0).as_ref());
             if one_norm(a.as_ref()) > THETAS[4] / 2.0 {
                 // 2A needs one more halving than A, and 2A/2ˢ⁺¹ = A/2ˢ exactly, so exp(2A) is
-                // exp(A) followed by one more squaring, bit for bit (Higham 2005, Alg. 2.3).
+                // exp(A) followed by one more squaring, bit for bit (Higham 2005).
                 assert_eq!(square, double, "n = {n}, ‖A‖₁ = {norm}: squaring count");
                 continue;
             }
@@ -268,7 +270,7 @@ fn stable_matrix(rng: &mut SplitMix64, n: usize, norm: f64) -> Mat<f64> {
 fn first_order_hold_block_contains_exp_of_a_dt() {
     // The exact first-order-hold discretisation takes the exponential of
     // M = [[A·dt, B·dt, 0], [0, 0, I], [0, 0, 0]] (Franklin, Powell & Workman, "Digital
-    // Control of Dynamic Systems", 3rd ed., §6.3.2). M is block upper triangular, so its
+    // Control of Dynamic Systems", 3rd ed.). M is block upper triangular, so its
     // top-left block is exp(A·dt), its top-middle block is Γ = A⁻¹(exp(A·dt) − I)·B, and its
     // bottom-right 2×2 block is exp([[0, I], [0, 0]]) = [[I, I], [0, I]].
     let mut rng = SplitMix64(0x5eed_0004);

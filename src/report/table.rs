@@ -55,11 +55,11 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
         "distance"
     );
     let mut header = format!("{:>7} ", "km/h");
-    for part in 0..2 {
+    for _ in 0..2 {
         for name in &names {
             let _ = write!(header, "{name:>w$}");
         }
-        header.push_str(if part == 0 { " │" } else { " │" });
+        header.push_str(" │");
     }
     let _ = writeln!(out, "{header} {:>9}", "m");
     let mut unsettled = Vec::new();

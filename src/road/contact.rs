@@ -33,11 +33,9 @@ impl Contact {
         match *self {
             Contact::Point => Ok(()),
             Contact::Rolling { radius } if radius.is_finite() && radius > 0.0 => Ok(()),
-            Contact::Rolling { radius } => Err(ProfileError::tyre(
-                "radius",
-                radius,
-                "0 < radius < inf",
-            )),
+            Contact::Rolling { radius } => {
+                Err(ProfileError::tyre("radius", radius, "0 < radius < inf"))
+            }
         }
     }
 }

@@ -20,8 +20,8 @@
 
 use std::f64::consts::PI;
 
-/// Newton stops once a step is below this, m. Quadratic convergence leaves the contact point
-/// far closer than that, and `p` moves by `q'·δx ≈ 0` near the crest and `< δx` elsewhere.
+/// Newton stops once a step is below this, m: quadratic convergence then leaves the contact
+/// point within rounding of the root, and `p` moves by only `q'·δx < δx` with an error `δx`.
 const X_TOL: f64 = 1e-13;
 
 /// Bracketing guarantees convergence; 200 halvings exhaust any f64 interval.
@@ -83,31 +83,34 @@ impl CosineEnvelope {
         bisect(|x| self.lift(x), fold, width / 2.0)
     }
 
-    /// Solves `S(x) = s` for the contact point, with `s` inside the support.
+    /// Solves `S(x) = s` for the contact point, with `s` inside the support: Newton's method,
+    /// kept inside a bracket that bisection shrinks whenever a step would leave it.
     fn contact_for(&self, s: f64) -> f64 {
         let (mut lo, mut hi) = self.contacts;
         let mut x = s.clamp(lo, hi);
         for _ in 0..MAX_ITER {
             let miss = self.centre(x) - s;
-            if miss == 0.0 {
-                return x;
+            let rate = 1.0 - self.radius * self.curvature(x);
+            let step = miss / rate;
+            // Tested before the bracket: once converged, rounding may put the Newton point a
+            // hair outside, and bisecting from there would throw the answer away.
+            if rate > 0.0 && step.abs() <= X_TOL {
+                return x - step;
             }
             if miss > 0.0 {
                 hi = x;
             } else {
                 lo = x;
             }
-            let rate = 1.0 - self.radius * self.curvature(x);
-            let newton = x - miss / rate;
-            let next = if rate > 0.0 && newton > lo && newton < hi {
+            let newton = x - step;
+            x = if rate > 0.0 && newton > lo && newton < hi {
                 newton
             } else {
                 0.5 * (lo + hi)
             };
-            if (next - x).abs() <= X_TOL {
-                return next;
+            if hi - lo <= X_TOL {
+                return x;
             }
-            x = next;
         }
         x
     }

@@ -135,13 +135,19 @@ fn vertex_positive_interval(vertex: (f64, f64), radius: f64) -> Option<(f64, f64
     Some((vertex.0 - half, vertex.0 + half))
 }
 
+/// Candidates closer than this are a tie, m: a few rounding errors of a height of order 1 m,
+/// so that at a kink (e.g. where the wheel leaves the ground) rounding cannot pick the wrong
+/// side's slope.
+const TIE: f64 = 1e-15;
+
 /// Larger of two `(p, p')` candidates; on a tie the larger slope, which is the right
 /// derivative of their maximum.
 fn higher(best: (f64, f64), other: (f64, f64)) -> (f64, f64) {
-    if other.0 > best.0 || (other.0 == best.0 && other.1 > best.1) {
-        other
+    let value = best.0.max(other.0);
+    if other.0 > best.0 + TIE || (other.0 >= best.0 - TIE && other.1 > best.1) {
+        (value, other.1)
     } else {
-        best
+        (value, best.1)
     }
 }
 

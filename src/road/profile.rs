@@ -278,7 +278,11 @@ fn positive(field: &str, value: f64) -> Result<(), ProfileError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ProfileError::bump(field, value, format!("0 < {field} < inf")))
+        Err(ProfileError::bump(
+            field,
+            value,
+            format!("0 < {field} < inf"),
+        ))
     }
 }
 
@@ -314,7 +318,8 @@ fn validate_point(points: &[(f64, f64)], i: usize, s: f64, h: f64) -> Result<(),
     if !s.is_finite() {
         return Err(ProfileError::bump(format!("points[{i}].s"), s, "finite"));
     }
-    if let Some(&(previous, _)) = i.checked_sub(1).map(|j| &points[j]) {
+    if i > 0 {
+        let previous = points[i - 1].0;
         if s <= previous {
             let range = format!("s > points[{}].s = {previous} m", i - 1);
             return Err(ProfileError::bump(format!("points[{i}].s"), s, range));
@@ -323,7 +328,11 @@ fn validate_point(points: &[(f64, f64)], i: usize, s: f64, h: f64) -> Result<(),
     if h.is_finite() && h >= 0.0 {
         Ok(())
     } else {
-        Err(ProfileError::bump(format!("points[{i}].h"), h, "0 <= h < inf"))
+        Err(ProfileError::bump(
+            format!("points[{i}].h"),
+            h,
+            "0 <= h < inf",
+        ))
     }
 }
 
@@ -333,7 +342,11 @@ fn validate_ends(points: &[(f64, f64)]) -> Result<(), ProfileError> {
         let h = points[i].1;
         if h != 0.0 {
             let field = format!("points[{i}].h");
-            return Err(ProfileError::bump(field, h, "h = 0 at the first and last point"));
+            return Err(ProfileError::bump(
+                field,
+                h,
+                "h = 0 at the first and last point",
+            ));
         }
     }
     Ok(())

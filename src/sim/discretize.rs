@@ -87,14 +87,11 @@ impl Discretized {
     #[inline]
     pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
         let (n, m) = (self.n, self.m);
-        for r in 0..n {
+        for (r, out) in next[..n].iter_mut().enumerate() {
             let phi = &self.phi[r * n..(r + 1) * n];
             let g0 = &self.gamma0[r * m..(r + 1) * m];
             let g1 = &self.gamma1[r * m..(r + 1) * m];
-            let mut acc = dot(phi, x);
-            acc += dot(g0, w0);
-            acc += dot(g1, w1);
-            next[r] = acc;
+            *out = dot(phi, x) + dot(g0, w0) + dot(g1, w1);
         }
     }
 
@@ -102,8 +99,8 @@ impl Discretized {
     #[inline]
     pub fn step_free(&self, x: &[f64], next: &mut [f64]) {
         let n = self.n;
-        for r in 0..n {
-            next[r] = dot(&self.phi[r * n..(r + 1) * n], x);
+        for (out, phi) in next[..n].iter_mut().zip(self.phi.chunks_exact(n)) {
+            *out = dot(phi, x);
         }
     }
 }

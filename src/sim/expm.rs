@@ -1,6 +1,6 @@
 //! Matrix exponential `exp(A) = I + A + A²/2! + A³/3! + …` of a small dense real matrix.
 //!
-//! Scaling and squaring with diagonal Padé approximants (Higham 2005, Algorithm 2.3): if
+//! Scaling and squaring with diagonal Padé approximants (Higham 2005): if
 //! `‖A‖₁ ≤ θ_m` for a Padé degree `m ∈ {3, 5, 7, 9}`, `exp(A) ≈ r_m(A) = q_m(A)⁻¹ p_m(A)`;
 //! otherwise `A` is scaled by `2⁻ˢ`, with `s ≥ 0` the smallest integer that gives
 //! `‖2⁻ˢA‖₁ ≤ θ₁₃`, and `exp(A) ≈ r₁₃(2⁻ˢA)^(2ˢ)` by `s` squarings. `θ_m` is the largest norm for
@@ -10,26 +10,17 @@
 //! factorisation with partial pivoting.
 //!
 //! References: N. J. Higham, "The scaling and squaring method for the matrix exponential
-//! revisited", SIAM J. Matrix Anal. Appl. 26(4):1179–1193, 2005, doi 10.1137/04061101X.
+//! revisited", SIAM J. Matrix Anal. Appl. 26(4):1179–1193, 2005.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
 use faer::{Accum, Mat, MatRef, Par};
 
-/// `(m, θ_m)` for the Padé degrees tried before scaling, smallest (cheapest) first
-/// (Higham 2005, Table 2.3).
-const THETA_LOW: [(usize, f64); 4] = [
-    (3, 1.495_585_217_958_292e-2),
-    (5, 2.539_398_330_063_23e-1),
-    (7, 9.504_178_996_162_932e-1),
-    (9, 2.097_847_961_257_068),
-];
-
-/// `θ₁₃`: the scaled matrix is brought below this 1-norm (Higham 2005, Table 2.3).
+/// `θ₁₃`: the scaled matrix is brought below this 1-norm (Higham 2005).
 const THETA_13: f64 = 5.371_920_351_148_152;
 
 /// Coefficients `b_0 … b_m` of the degree-`m` Padé numerator `p_m(x) = Σ b_j x^j`; the
-/// denominator is `q_m(x) = p_m(−x)` (Higham 2005, Section 2).
+/// denominator is `q_m(x) = p_m(−x)` (Higham 2005).
 const B3: [f64; 4] = [120.0, 60.0, 12.0, 1.0];
 const B5: [f64; 6] = [30_240.0, 15_120.0, 3_360.0, 420.0, 30.0, 1.0];
 const B7: [f64; 8] = [
@@ -71,12 +62,21 @@ const B13: [f64; 14] = [
     1.0,
 ];
 
+/// `(θ_m, b_m)` for the Padé degrees `m = 3, 5, 7, 9` tried before scaling, cheapest first
+/// (Higham 2005).
+const PADE_LOW: [(f64, &[f64]); 4] = [
+    (1.495_585_217_958_292e-2, &B3),
+    (2.539_398_330_063_23e-1, &B5),
+    (9.504_178_996_162_932e-1, &B7),
+    (2.097_847_961_257_068, &B9),
+];
+
 /// exp(A) of a square real matrix.
 ///
-/// Accuracy: for the Padé step the backward error is at most the unit roundoff relative to
-/// `‖A‖₁`; each squaring can amplify rounding errors, so for matrices of large norm (many
-/// squarings) expect a relative error of roughly `‖A‖₁ · 1e-16` times the conditioning of
-/// `exp` at `A`.
+/// Accuracy: the Padé step has a backward error of at most `u·‖A‖₁` (`u = 2⁻⁵³`), and the
+/// squarings can amplify rounding, so the relative error grows with `‖A‖₁` and with the
+/// conditioning of `exp` at `A`. In the crate's tests (random, diagonal, rotation and
+/// nilpotent matrices up to `‖A‖₁ = 1000`) it stays below about `2u·max(1, ‖A‖₁)`.
 ///
 /// Non-finite input: if any entry of `a` is NaN or ±∞, or its 1-norm overflows `f64`, the
 /// result is the matrix of the same size filled with NaN (the scaling exponent would be
@@ -110,19 +110,14 @@ pub fn expm(a: MatRef<'_, f64>) -> Mat<f64> {
         return Mat::full(n, n, f64::NAN);
     }
 
-    if let Some(&(m, _)) = THETA_LOW.iter().find(|&&(_, theta)| norm <= theta) {
-        let b: &[f64] = match m {
-            3 => &B3,
-            5 => &B5,
-            7 => &B7,
-            _ => &B9,
-        };
+    if let Some(&(_, b)) = PADE_LOW.iter().find(|&&(theta, _)| norm <= theta) {
         let (u, v) = pade_low_parts(a, b);
         return pade_quotient(u, v);
     }
 
     let s = scaling_exponent(norm);
-    let scaled = Mat::from_fn(n, n, |i, j| a[(i, j)] * pow2(-s));
+    let factor = pow2(-s);
+    let scaled = Mat::from_fn(n, n, |i, j| a[(i, j)] * factor);
     let (u, v) = pade13_parts(scaled.as_ref());
     let mut x = pade_quotient(u, v);
     square_in_place(&mut x, s);
@@ -173,8 +168,8 @@ fn combine(n: usize, identity: f64, terms: &[(f64, MatRef<'_, f64>)]) -> Mat<f64
 /// Odd part `U = A Σ_k b_{2k+1} A^{2k}` and even part `V = Σ_k b_{2k} A^{2k}` of `p_m(A)` for
 /// `m ≤ 9`, with `b` the `m + 1` coefficients.
 ///
-/// The even powers come from repeated products with `A²`, `(m + 1) / 2` products in all plus
-/// the one for `U` (Higham 2005, Table 2.2).
+/// `(m − 1)/2` products for the even powers `A², …, A^{m−1}` and one for `U`, the cost
+/// Higham 2005 counts for these degrees.
 fn pade_low_parts(a: MatRef<'_, f64>, b: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let n = a.nrows();
     let half = (b.len() - 1) / 2;
@@ -196,7 +191,7 @@ fn pade_low_parts(a: MatRef<'_, f64>, b: &[f64]) -> (Mat<f64>, Mat<f64>) {
     (u, v)
 }
 
-/// `U` and `V` of `p₁₃(A)` in Higham's six-product form (Higham 2005, eq. 2.9 / Table 2.2):
+/// `U` and `V` of `p₁₃(A)` in Higham's six-product form (Higham 2005):
 /// `U = A [A⁶(b₁₃A⁶ + b₁₁A⁴ + b₉A²) + b₇A⁶ + b₅A⁴ + b₃A² + b₁I]`,
 /// `V = A⁶(b₁₂A⁶ + b₁₀A⁴ + b₈A²) + b₆A⁶ + b₄A⁴ + b₂A² + b₀I`.
 fn pade13_parts(a: MatRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
@@ -220,7 +215,7 @@ fn pade13_parts(a: MatRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
 
 /// `r_m = (V − U)⁻¹ (V + U)`, since `p_m(A) = V + U` and `q_m(A) = p_m(−A) = V − U`.
 ///
-/// `V − U` is well conditioned for `‖A‖₁ ≤ θ_m` (Higham 2005, Table 2.2 bounds its condition
+/// `V − U` is well conditioned for `‖A‖₁ ≤ θ_m` (Higham 2005 bounds its condition
 /// number), so partial pivoting suffices.
 fn pade_quotient(u: Mat<f64>, v: Mat<f64>) -> Mat<f64> {
     let denominator = &v - &u;

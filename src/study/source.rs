@@ -121,7 +121,7 @@ impl Source {
                         span = name.span();
                         v
                     }),
-                (Seg::Index(i), _, Some(DeValue::Array(items))) => items.iter().nth(*i),
+                (Seg::Index(i), _, Some(DeValue::Array(items))) => items.get(*i),
                 _ => None,
             };
             let Some(next) = next else { break };
@@ -145,31 +145,31 @@ impl Source {
     }
 }
 
-/// The deepest key whose value's span contains `span`.
+/// The deepest key whose key or value span contains `span`. Table and array-of-tables spans
+/// cover only their header, so every entry is searched, not just those inside a parent's span.
 fn key_at(table: &DeTable<'_>, span: &Range<usize>, here: KeyPath) -> KeyPath {
-    for (name, value) in table.iter() {
-        let vs = value.span();
-        let ks = name.span();
-        let inside = |r: &Range<usize>| r.start <= span.start && span.end <= r.end.max(r.start + 1);
-        if inside(&vs) || inside(&ks) {
-            return value_key(value.get_ref(), span, here.key(name.get_ref().as_ref()));
-        }
-    }
-    here
+    find_in_table(table, span, &here).unwrap_or(here)
 }
 
-fn value_key(value: &DeValue<'_>, span: &Range<usize>, here: KeyPath) -> KeyPath {
-    match value {
-        DeValue::Table(t) => key_at(t, span, here),
-        DeValue::Array(items) => {
-            for (i, item) in items.iter().enumerate() {
-                let s = item.span();
-                if s.start <= span.start && span.end <= s.end.max(s.start + 1) {
-                    return value_key(item.get_ref(), span, here.index(i));
-                }
-            }
-            here
-        }
-        _ => here,
+fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
+    outer.start <= inner.start && inner.end <= outer.end.max(outer.start + 1)
+}
+
+fn find_in_table(table: &DeTable<'_>, span: &Range<usize>, here: &KeyPath) -> Option<KeyPath> {
+    table.iter().find_map(|(name, value)| {
+        let p = here.key(name.get_ref().as_ref());
+        find_in_value(value, span, &p)
+            .or_else(|| (contains(&value.span(), span) || contains(&name.span(), span)).then_some(p))
+    })
+}
+
+fn find_in_value(value: &Spanned<DeValue<'_>>, span: &Range<usize>, here: &KeyPath) -> Option<KeyPath> {
+    match value.get_ref() {
+        DeValue::Table(t) => find_in_table(t, span, here),
+        DeValue::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
+            let p = here.index(i);
+            find_in_value(item, span, &p).or_else(|| contains(&item.span(), span).then_some(p))
+        }),
+        _ => None,
     }
 }

@@ -1,0 +1,271 @@
+//! End-to-end: the binary on study files written into a temporary folder.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_speedbump"))
+}
+
+/// A temporary copy of `studies/`, so that results land in the temporary folder.
+fn workdir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies"), &dir.path().join("studies"));
+    dir
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), target).unwrap();
+        }
+    }
+}
+
+/// Parses a CSV with a header into (header, rows); no quoted commas in our tables' numbers.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let text = text.trim_start_matches('\u{feff}');
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
+    let rows = lines
+        .map(|l| split_csv_line(l))
+        .collect();
+    (header, rows)
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(ch),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+fn col<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
+    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    &row[i]
+}
+
+/// Issue 2: the CLI on `studies/paper.toml` writes `results/paper/summary.csv` with the
+/// MODEL.md section 8 columns; the paper's trend holds (distance grows with speed in each load
+/// state), and each distance is v·t_s of the body's decay time.
+#[test]
+fn paper_study_end_to_end() {
+    let dir = workdir();
+    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // Exit 1: some cases are flagged (tandem lift-off at 5.4 and 7.0 km/h under point contact).
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("wrote results/paper/summary.csv"), "{stdout}");
+    let (header, rows) = read_csv(&dir.path().join("results/paper/summary.csv"));
+    for c in [
+        "case", "vehicle", "load", "payload_kg", "speed_kmh", "bump", "bump_height_m",
+        "bump_width_m", "critical_speed_kmh", "jumps", "lift_off", "peak_acc_body_ms2",
+        "peak_acc_pitch_rads2", "peak_acc_axle1_ms2", "peak_acc_axle2_ms2", "peak_acc_axle3_ms2",
+        "decay_body_s", "decay_pitch_s", "decay_axle1_s", "decay_axle2_s", "decay_axle3_s",
+        "required_distance_m", "outcome",
+    ] {
+        assert!(header.iter().any(|h| h == c), "missing column {c}");
+    }
+    assert_eq!(rows.len(), 8);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(col(&header, r, "case"), i.to_string());
+        let v: f64 = col(&header, r, "speed_kmh").parse().unwrap();
+        let t: f64 = col(&header, r, "decay_body_s").parse().unwrap();
+        let d: f64 = col(&header, r, "required_distance_m").parse().unwrap();
+        assert!((d - v / 3.6 * t).abs() < 1e-9 * d);
+        // Type B's critical speed, sqrt(g·r) with r = 0.386 m: 7.0 km/h (MODEL.md section 2).
+        let vc: f64 = col(&header, r, "critical_speed_kmh").parse().unwrap();
+        assert!((vc - 7.0).abs() < 0.01, "{vc}");
+        assert_eq!(col(&header, r, "jumps"), "false");
+        assert_eq!(col(&header, r, "bump"), "arc");
+        // With ct = 0 the tandem's anti-phase mode never decays: empty, never a number.
+        assert_eq!(col(&header, r, "decay_axle2_s"), "");
+        assert_eq!(col(&header, r, "decay_axle3_s"), "");
+    }
+    for load in ["unladen", "laden"] {
+        let d: Vec<f64> = rows
+            .iter()
+            .filter(|r| col(&header, r, "load") == load)
+            .map(|r| col(&header, r, "required_distance_m").parse().unwrap())
+            .collect();
+        assert_eq!(d.len(), 4);
+        assert!(d.windows(2).all(|w| w[1] > w[0]), "{load}: {d:?}");
+    }
+}
+
+struct Broken {
+    /// File under the work dir to rewrite, and the text replacement to make.
+    file: &'static str,
+    from: &'static str,
+    to: &'static str,
+    /// What the message must name.
+    key: &'static str,
+    line: usize,
+    hint: &'static str,
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+fn assert_rejected(b: &Broken) {
+    let dir = workdir();
+    let path: PathBuf = dir.path().join(b.file);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(b.from), "{} has no `{}`", b.file, b.from);
+    std::fs::write(&path, text.replacen(b.from, b.to, 1)).unwrap();
+    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{}: {err}", b.key);
+    let file_name = Path::new(b.file).file_name().unwrap().to_string_lossy();
+    let loc = format!("{file_name}:{}:", b.line);
+    assert!(err.contains(&loc), "expected `{loc}` in: {err}");
+    assert!(err.contains(&format!("`{}`", b.key)), "expected key `{}` in: {err}", b.key);
+    assert!(err.contains(b.hint), "expected `{}` in: {err}", b.hint);
+    assert!(!dir.path().join("results").exists(), "results written despite the error");
+}
+
+/// Issue 2, bad input: each gives exit code 2, names file, line and key and the valid range,
+/// and writes nothing under results/.
+#[test]
+fn bad_inputs_are_rejected_with_file_line_key_and_range() {
+    let study = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml"),
+    )
+    .unwrap();
+    let vehicle = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/vehicles/sx3255dr434c.toml"),
+    )
+    .unwrap();
+    let cases = [
+        Broken {
+            file: "studies/vehicles/sx3255dr434c.toml",
+            from: "mass = 9650.0",
+            to: "mass = 0.0",
+            key: "body.mass",
+            line: line_of(&vehicle, "mass = 9650.0"),
+            hint: "> 0",
+        },
+        Broken {
+            file: "studies/vehicles/sx3255dr434c.toml",
+            from: "stiffness = 2.6e6",
+            to: "stiffness = -2.6e6",
+            key: "suspension[1].stiffness",
+            line: line_of(&vehicle, "stiffness = 2.6e6"),
+            hint: "> 0",
+        },
+        Broken {
+            file: "studies/vehicles/sx3255dr434c.toml",
+            from: "x = 5.70",
+            to: "x = 4.0",
+            key: "axle[2].x",
+            line: line_of(&vehicle, "x = 5.70"),
+            hint: "front to rear",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "height = 0.05 ",
+            to: "height = 0.25 ",
+            key: "bump[0].height",
+            line: line_of(&study, "height = 0.05"),
+            hint: "width/2",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "[1.8, 3.6,",
+            to: "[1.8, -3.6,",
+            key: "speeds_kmh[1]",
+            line: line_of(&study, "speeds_kmh"),
+            hint: "0 < speed",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "height = 0.05 ",
+            to: "heigth = 0.05 ",
+            key: "bump[0].heigth",
+            line: line_of(&study, "height = 0.05"),
+            hint: "unknown field",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "width = 0.38 ",
+            to: "# width = 0.38 ",
+            key: "bump[0].width",
+            line: line_of(&study, "[[bump]]"),
+            hint: "needs `width`",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "epsilon = 0.05",
+            to: "epsilon = \"5 %\"",
+            key: "settings.epsilon",
+            line: line_of(&study, "epsilon = 0.05"),
+            hint: "invalid type",
+        },
+        Broken {
+            file: "studies/vehicles/sx3255dr434c.toml",
+            from: "pitch_inertia = 29550.0",
+            to: "# pitch_inertia = 29550.0",
+            key: "body.pitch_inertia",
+            line: line_of(&vehicle, "[body]"),
+            hint: "missing field",
+        },
+    ];
+    for b in &cases {
+        assert_rejected(b);
+    }
+}
+
+/// A missing vehicle file is an input error naming the study's key.
+#[test]
+fn missing_vehicle_file_is_an_input_error() {
+    let dir = workdir();
+    std::fs::remove_file(dir.path().join("studies/vehicles/sx3255dr434c.toml")).unwrap();
+    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("paper.toml:") && err.contains("`vehicles[0]`"), "{err}");
+    assert!(!dir.path().join("results").exists());
+}
+
+#[test]
+fn modes_prints_frequencies_and_static_loads() {
+    let dir = workdir();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["modes", "studies/vehicles/sx3255dr434c.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let s = String::from_utf8_lossy(&out.stdout);
+    // The tandem's anti-phase mode: sqrt(3.5e6/1100)/2π = 8.978 Hz, undamped with ct = 0.
+    assert!(s.contains("8.978") && s.contains("undamped"), "{s}");
+    assert!(s.contains("7000.1 kg"), "{s}");
+    let out = bin().current_dir(dir.path()).args(["modes", "studies/paper.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(s.contains("unladen") && s.contains("laden"), "{s}");
+}
+
+#[test]
+fn every_command_has_help() {
+    for args in [vec!["--help"], vec!["study", "--help"], vec!["modes", "--help"]] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}

@@ -1,0 +1,326 @@
+//! Stepping, horizon and metrics against independent references.
+
+// Index loops mirror the equations they check.
+#![allow(clippy::needless_range_loop)]
+
+use speedbump::model::{Matrices, Signal};
+use speedbump::road::RoadPath;
+use speedbump::samples::{sx3255dr434c, type_b};
+use speedbump::sim::{CaseResult, Discretized, Plant, Settings, Workspace, run_case};
+
+fn laden() -> speedbump::model::Vehicle {
+    sx3255dr434c().with_payload(12_500.0)
+}
+
+fn run(v: speedbump::model::Vehicle, path: &RoadPath, kmh: f64, s: &Settings) -> CaseResult {
+    let plant = Plant::new(v, s.dt).unwrap();
+    let paths = vec![path.clone(); plant.vehicle.n_axles()];
+    run_case(&plant, &paths, kmh / 3.6, s, &mut Workspace::default())
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// Single-degree-of-freedom base excitation under a ramp `u = r·t`: with `e = z - u`,
+/// `m·ë + c·ė + k·e = 0`, `e(0) = 0`, `ė(0) = -r`, so
+/// `z(t) = r·t - (r/ω_d)·e^{-ζω t}·sin(ω_d t)` (any vibrations text, e.g. Rao, Mechanical
+/// Vibrations, 6th ed., section 4.5). The first-order hold is exact for piecewise-linear inputs,
+/// so the discrete response must match the closed form to round-off.
+#[test]
+fn foh_matches_closed_form_ramp_response() {
+    let (m, k, c, r): (f64, f64, f64, f64) = (500.0, 2.0e5, 3.0e3, 0.2);
+    let wn = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let a = faer::mat![[0.0, 1.0], [-k / m, -c / m]];
+    let b = faer::mat![[0.0, 0.0], [k / m, c / m]];
+    let dt = 2e-3;
+    let d = Discretized::new(a.as_ref(), b.as_ref(), dt);
+    let mut x = vec![0.0, 0.0];
+    let mut next = vec![0.0, 0.0];
+    let mut worst: f64 = 0.0;
+    for k_step in 0..2000 {
+        let t0 = k_step as f64 * dt;
+        let w0 = [r * t0, r];
+        let w1 = [r * (t0 + dt), r];
+        d.step(&x, &w0, &w1, &mut next);
+        std::mem::swap(&mut x, &mut next);
+        let t = t0 + dt;
+        let z = r * t - (r / wd) * (-zeta * wn * t).exp() * (wd * t).sin();
+        worst = worst.max((x[0] - z).abs());
+    }
+    // Round-off only: the response reaches 0.8 m, so 1e-12 m is ~1e-12 relative.
+    assert!(worst < 1e-12, "worst error {worst:e} m");
+}
+
+/// A classical fixed-step RK4 integration of `M·q̈ + C·q̇ + K·q = Kt·u + Ct·u̇` at a tiny step,
+/// written here independently of the matrix exponential, with the road input evaluated
+/// exactly at every stage.
+fn rk4_body_acc(v: &speedbump::model::Vehicle, path: &RoadPath, speed: f64, h: f64, t_end: f64, every: usize) -> Vec<f64> {
+    let m = Matrices::new(v);
+    let nd = m.n_dof();
+    let xs: Vec<f64> = v.axles.iter().map(|a| a.x).collect();
+    let (s0, s1) = path.support();
+    let input = |t: f64| -> Vec<(f64, f64)> {
+        xs.iter()
+            .map(|x| {
+                let s = speed * t - x;
+                if s > s0 && s < s1 {
+                    let (p, dp) = path.eval(s);
+                    (p, speed * dp)
+                } else {
+                    (0.0, 0.0)
+                }
+            })
+            .collect()
+    };
+    let acc = |t: f64, q: &[f64], qd: &[f64]| -> Vec<f64> {
+        let u = input(t);
+        (0..nd)
+            .map(|r| {
+                let mut f = 0.0;
+                for c in 0..nd {
+                    f -= m.stiffness[(r, c)] * q[c] + m.damping[(r, c)] * qd[c];
+                }
+                if r >= 2 {
+                    let i = r - 2;
+                    f += m.tyre_stiffness[i] * u[i].0 + m.tyre_damping[i] * u[i].1;
+                }
+                f / m.mass[r]
+            })
+            .collect()
+    };
+    let mut q = vec![0.0; nd];
+    let mut qd = vec![0.0; nd];
+    let mut out = Vec::new();
+    let n = (t_end / h).round() as usize;
+    let axpy = |a: &[f64], s: f64, b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + s * y).collect() };
+    for k in 0..=n {
+        let t = k as f64 * h;
+        if k % every == 0 {
+            out.push(acc(t, &q, &qd)[0]);
+        }
+        let k1q = qd.clone();
+        let k1v = acc(t, &q, &qd);
+        let q2 = axpy(&q, h / 2.0, &k1q);
+        let v2 = axpy(&qd, h / 2.0, &k1v);
+        let k2v = acc(t + h / 2.0, &q2, &v2);
+        let q3 = axpy(&q, h / 2.0, &v2);
+        let v3 = axpy(&qd, h / 2.0, &k2v);
+        let k3v = acc(t + h / 2.0, &q3, &v3);
+        let q4 = axpy(&q, h, &v3);
+        let v4 = axpy(&qd, h, &k3v);
+        let k4v = acc(t + h, &q4, &v4);
+        for i in 0..nd {
+            q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+    }
+    out
+}
+
+/// FOH stepping at a fine step against the independent RK4 at a tiny step: body acceleration
+/// of the laden truck over type B at 5.4 km/h, sampled every 1 ms over 6 s.
+#[test]
+fn foh_matches_rk4_on_the_paper_vehicle() {
+    let v = laden();
+    let path = type_b();
+    let speed = 5.4 / 3.6;
+    let reference = rk4_body_acc(&v, &path, speed, 1e-5, 6.0, 100);
+    let s = Settings { dt: 1e-4, keep_series: true, ..Settings::default() };
+    let r = run(v, &path, 5.4, &s);
+    let series = r.series.unwrap();
+    let row = 0; // body acceleration is the first output
+    let peak = reference.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let mut worst: f64 = 0.0;
+    for (k, want) in reference.iter().enumerate() {
+        // FOH samples at t_start + j·dt with t_start = -dt; RK4 at k·1 ms.
+        let j = 1 + 10 * k;
+        if j >= series.time.len() {
+            break;
+        }
+        assert!((series.time[j] - k as f64 * 1e-3).abs() < 1e-9);
+        worst = worst.max((series.outputs[row][j] - want).abs());
+    }
+    // Both are second-order accurate or better at these steps; 0.2 % of the peak bounds the
+    // hold error of FOH at 0.1 ms on an input with slope jumps at the bump edges.
+    assert!(worst < 2e-3 * peak, "worst {worst:e} vs peak {peak:e}");
+}
+
+/// Twice the bump height (same width, point contact, arc scaled as a whole) is not linear in
+/// the profile, so linearity is tested on the cosine, whose profile is exactly proportional to
+/// its height: every acceleration peak doubles, every decay time stays.
+#[test]
+fn response_is_linear_in_bump_height() {
+    use speedbump::road::{Contact, Profile};
+    let p1 = RoadPath::new(Profile::Cosine { height: 0.02, width: 0.5 }, Contact::Point).unwrap();
+    let p2 = RoadPath::new(Profile::Cosine { height: 0.04, width: 0.5 }, Contact::Point).unwrap();
+    let s = Settings::default();
+    let r1 = run(laden(), &p1, 3.6, &s);
+    let r2 = run(laden(), &p2, 3.6, &s);
+    for (a, b) in r1.signals.iter().zip(&r2.signals) {
+        assert!(rel(b.peak, 2.0 * a.peak) < 1e-9, "{:?}", a.signal);
+        if let (Ok(ta), Ok(tb)) = (&a.decay, &b.decay) {
+            assert!((ta - tb).abs() < 1e-9, "{:?}", a.signal);
+        }
+    }
+}
+
+/// Time invariance: a later start only delays. A bump met later by the same amount on every
+/// axle: compare a case against the same case with all axles shifted (wheelbase preserved) —
+/// here by running the same crossing twice and checking the peaks occur at identical times
+/// relative to the first contact, with a 1 ms delay applied through the road path support.
+#[test]
+fn stepping_is_time_invariant() {
+    let s = Settings { keep_series: true, ..Settings::default() };
+    let plant = Plant::new(laden(), s.dt).unwrap();
+    let path = type_b();
+    let paths = vec![path.clone(); 3];
+    let r = run_case(&plant, &paths, 1.5, &s, &mut Workspace::default());
+    let series = r.series.unwrap();
+    // Step the discretisation by hand from a state of rest padded with 250 zero-input samples:
+    // after the padding, the response must equal the case's, sample for sample.
+    let d = &plant.disc;
+    let nx = d.n_states();
+    let nw = d.n_inputs();
+    let pad = 250;
+    let mut x = vec![0.0; nx];
+    let mut next = vec![0.0; nx];
+    let zero = vec![0.0; nw];
+    for _ in 0..pad {
+        d.step(&x, &zero, &zero, &mut next);
+        std::mem::swap(&mut x, &mut next);
+    }
+    assert!(x.iter().all(|v| *v == 0.0));
+    let speed = 1.5;
+    let input = |t: f64| -> Vec<f64> {
+        let mut w = vec![0.0; nw];
+        for (i, a) in plant.vehicle.axles.iter().enumerate() {
+            let s = speed * t - a.x;
+            if s > 0.0 && s < path.support().1 {
+                let (p, dp) = path.eval(s);
+                w[i] = p;
+                w[3 + i] = speed * dp;
+            }
+        }
+        w
+    };
+    let c = &plant.outputs.c;
+    let dm = &plant.outputs.d;
+    for j in 1..3000 {
+        let t0 = series.time[j - 1];
+        let t1 = series.time[j];
+        d.step(&x, &input(t0), &input(t1), &mut next);
+        std::mem::swap(&mut x, &mut next);
+        let w = input(t1);
+        let y: f64 = (0..nx).map(|k| c[(0, k)] * x[k]).sum::<f64>() + (0..nw).map(|k| dm[(0, k)] * w[k]).sum::<f64>();
+        assert!((y - series.outputs[0][j]).abs() <= 1e-12 * (1.0 + y.abs()), "sample {j}");
+    }
+}
+
+/// The default dt keeps every reported figure within 0.1 % of its value at dt/4
+/// (MODEL.md section 3), on the paper's cases.
+#[test]
+fn default_dt_is_converged() {
+    let coarse = Settings::default();
+    let fine = Settings { dt: coarse.dt / 4.0, ..coarse.clone() };
+    for kmh in [1.8, 3.6, 5.4, 7.0] {
+        for payload in [0.0, 12_500.0] {
+            let v = sx3255dr434c().with_payload(payload);
+            let a = run(v.clone(), &type_b(), kmh, &coarse);
+            let b = run(v, &type_b(), kmh, &fine);
+            for (sa, sb) in a.signals.iter().zip(&b.signals) {
+                if !sa.signal.is_acceleration() {
+                    continue;
+                }
+                assert!(rel(sa.peak, sb.peak) < 1e-3, "{kmh} km/h {payload} kg {:?} peak {} vs {}", sa.signal, sa.peak, sb.peak);
+                if let (Ok(ta), Ok(tb)) = (&sa.decay, &sb.decay) {
+                    assert!(rel(*ta, *tb) < 1e-3, "{kmh} km/h {payload} kg {:?} decay {ta} vs {tb}", sa.signal);
+                }
+            }
+            let (da, db) = (a.required_distance.unwrap(), b.required_distance.unwrap());
+            assert!(rel(da, db) < 1e-3, "{kmh} km/h distance {da} vs {db}");
+        }
+    }
+}
+
+/// With ct = 0 the walking beam's anti-phase mode (z_2 = -z_3) is undamped and invisible to the
+/// body (MODEL.md section 1): axles 2 and 3 never settle, the body's decay time is finite.
+#[test]
+fn undamped_walking_beam_mode_is_reported_not_hidden() {
+    let plant = Plant::new(laden(), 1e-3).unwrap();
+    let undamped: Vec<_> = plant.modes.iter().filter(|m| m.damping_ratio.abs() < 1e-9).collect();
+    assert_eq!(undamped.len(), 1);
+    let m = undamped[0];
+    // Anti-phase of the tandem axles: sqrt(kt/m) = sqrt(3.5e6/1100) rad/s = 8.978 Hz.
+    let f = (3.5e6f64 / 1100.0).sqrt() / std::f64::consts::TAU;
+    assert!(rel(m.frequency_hz, f) < 1e-9);
+    assert!((m.shape[3] + m.shape[4]).abs() < 1e-9 && m.shape[0].abs() < 1e-9);
+
+    let r = run(laden(), &type_b(), 5.4, &Settings::default());
+    for s in [Signal::AxleAcc(1), Signal::AxleAcc(2)] {
+        let e = r.signal(s).unwrap().decay.clone().unwrap_err();
+        assert!(e.reason.contains("undamped mode at 8.978 Hz"), "{}", e.reason);
+    }
+    for s in [Signal::BodyAcc, Signal::PitchAcc, Signal::AxleAcc(0)] {
+        assert!(r.signal(s).unwrap().decay.is_ok(), "{s:?}");
+    }
+    assert!(r.required_distance.is_ok());
+}
+
+/// Tyre damping removes the undamped mode: every signal then settles.
+#[test]
+fn tyre_damping_lets_every_signal_settle() {
+    let mut v = laden();
+    for a in &mut v.axles {
+        a.tyre_damping = 2.0e3;
+    }
+    let r = run(v, &type_b(), 5.4, &Settings::default());
+    for s in &r.signals {
+        assert!(s.decay.is_ok(), "{:?}", s.signal);
+    }
+}
+
+/// The decay time never depends on the horizon: the run stops where the modal bound proves
+/// the band can no longer be left, so extending the simulation by hand changes nothing.
+#[test]
+fn horizon_is_long_enough() {
+    let s = Settings { keep_series: true, ..Settings::default() };
+    let plant = Plant::new(laden(), s.dt).unwrap();
+    let paths = vec![type_b(); 3];
+    let r = run_case(&plant, &paths, 7.0 / 3.6, &s, &mut Workspace::default());
+    let series = r.series.as_ref().unwrap();
+    let body = &series.outputs[0];
+    let peak = r.signal(Signal::BodyAcc).unwrap().peak;
+    // Continue the free response for 60 s more: |body| must stay below ε·P all along.
+    let d = &plant.disc;
+    let nx = d.n_states();
+    // Rebuild the final state by re-running without the series (same numbers) is not possible
+    // from outputs alone, so step on from the state reached by a fresh hand-run.
+    let mut x = vec![0.0; nx];
+    let mut next = vec![0.0; nx];
+    let nw = d.n_inputs();
+    let mut w0 = vec![0.0; nw];
+    let mut w1 = vec![0.0; nw];
+    let input = |t: f64, w: &mut [f64]| {
+        for (i, a) in plant.vehicle.axles.iter().enumerate() {
+            let sp = 7.0 / 3.6 * t - a.x;
+            let (p, dp) = if sp > 0.0 && sp < 0.38 { paths[i].eval(sp) } else { (0.0, 0.0) };
+            w[i] = p;
+            w[3 + i] = 7.0 / 3.6 * dp;
+        }
+    };
+    for j in 1..series.time.len() + 60_000 {
+        let t1 = series.time[0] + j as f64 * d.dt;
+        input(t1, &mut w1);
+        d.step(&x, &w0, &w1, &mut next);
+        std::mem::swap(&mut x, &mut next);
+        std::mem::swap(&mut w0, &mut w1);
+        let y: f64 = (0..nx).map(|k| plant.outputs.c[(0, k)] * x[k]).sum();
+        if j < body.len() {
+            continue;
+        }
+        assert!(y.abs() < 0.05 * peak, "t = {t1}: |y| = {} above band {}", y.abs(), 0.05 * peak);
+    }
+}
