@@ -76,7 +76,12 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
     }
 }
 
-fn run_study(file: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> anyhow::Result<Outcome> {
+fn run_study(
+    file: &Path,
+    out: Option<PathBuf>,
+    threads: usize,
+    quiet: bool,
+) -> anyhow::Result<Outcome> {
     let study = study::load_study(file)?;
     let rows = study::run_study(&study, Par::Threads(threads));
     let mut df = summary::summary_frame(&study, &rows).context("building the summary table")?;
@@ -115,7 +120,10 @@ fn run_study(file: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> 
             worst.case.speed_kmh,
         );
     } else {
-        println!("{} cases, {failed} failed; no case gave a distance", rows.len());
+        println!(
+            "{} cases, {failed} failed; no case gave a distance",
+            rows.len()
+        );
     }
     Ok(if failed == 0 {
         Outcome::Ok
@@ -126,7 +134,10 @@ fn run_study(file: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> 
 
 fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
     let src = study::Source::read(file).map_err(StudyError::from)?;
-    let is_study = src.text.lines().any(|l| l.trim_start().starts_with("vehicles"));
+    let is_study = src
+        .text
+        .lines()
+        .any(|l| l.trim_start().starts_with("vehicles"));
     let states: Vec<(Vehicle, String)> = if is_study {
         let s = study::load_study(file)?;
         s.vehicles
@@ -141,7 +152,10 @@ fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
     } else {
         let v = study::vehicle_file::vehicle_from_source(&src).map_err(StudyError::from)?;
         let rated = v.payload_bay.rated;
-        vec![(v.clone(), "curb".into()), (v.with_payload(rated), "rated payload".into())]
+        vec![
+            (v.clone(), "curb".into()),
+            (v.with_payload(rated), "rated payload".into()),
+        ]
     };
     for (v, load) in states {
         print!("{}", describe_modes(&v, &load, dt)?);
@@ -161,12 +175,20 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
         v.name,
         v.payload,
         v.total_mass(),
-        (v.body.mass * v.body.cog_x + v.axles.iter().map(|a| a.mass * a.x).sum::<f64>()) / v.total_mass(),
+        (v.body.mass * v.body.cog_x + v.axles.iter().map(|a| a.mass * a.x).sum::<f64>())
+            / v.total_mass(),
         v.cog_height()
     )?;
     writeln!(s, "  static axle loads:")?;
     for (a, f) in v.axles.iter().zip(&w.tyre_force) {
-        writeln!(s, "    {:<10} x = {:>5.2} m  {:>9.1} kg  {:>7.2} kN", a.name, a.x, f / crate::G, f / 1e3)?;
+        writeln!(
+            s,
+            "    {:<10} x = {:>5.2} m  {:>9.1} kg  {:>7.2} kN",
+            a.name,
+            a.x,
+            f / crate::G,
+            f / 1e3
+        )?;
     }
     writeln!(s, "    {:<10} {:>22.1} kg", "total", w.total() / crate::G)?;
     let mut dofs = vec!["z_b".to_string(), "theta".to_string()];
@@ -183,7 +205,11 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
     )?;
     for m in &plant.modes {
         // ζ of an undamped mode comes back as ±1e-16; print it as the 0 it is.
-        let zeta = if m.damping_ratio.abs() < 1e-9 { 0.0 } else { m.damping_ratio };
+        let zeta = if m.damping_ratio.abs() < 1e-9 {
+            0.0
+        } else {
+            m.damping_ratio
+        };
         let shape: Vec<String> = m.shape.iter().map(|x| format!("{x:+.3}")).collect();
         let note = if zeta == 0.0 {
             "  undamped"

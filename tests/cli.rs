@@ -10,7 +10,10 @@ fn bin() -> Command {
 /// A temporary copy of `studies/`, so that results land in the temporary folder.
 fn workdir() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies"), &dir.path().join("studies"));
+    copy_dir(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies"),
+        &dir.path().join("studies"),
+    );
     dir
 }
 
@@ -32,10 +35,13 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let text = text.trim_start_matches('\u{feff}');
     let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
-    let rows = lines
-        .map(|l| split_csv_line(l))
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
         .collect();
+    let rows = lines.map(split_csv_line).collect();
     (header, rows)
 }
 
@@ -55,7 +61,10 @@ fn split_csv_line(line: &str) -> Vec<String> {
 }
 
 fn col<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
-    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
     &row[i]
 }
 
@@ -65,18 +74,48 @@ fn col<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
 #[test]
 fn paper_study_end_to_end() {
     let dir = workdir();
-    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/paper.toml"])
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     // Exit 1: some cases are flagged (tandem lift-off at 5.4 and 7.0 km/h under point contact).
-    assert_eq!(out.status.code(), Some(1), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("wrote results/paper/summary.csv"), "{stdout}");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("wrote results/paper/summary.csv"),
+        "{stdout}"
+    );
     let (header, rows) = read_csv(&dir.path().join("results/paper/summary.csv"));
     for c in [
-        "case", "vehicle", "load", "payload_kg", "speed_kmh", "bump", "bump_height_m",
-        "bump_width_m", "critical_speed_kmh", "jumps", "lift_off", "peak_acc_body_ms2",
-        "peak_acc_pitch_rads2", "peak_acc_axle1_ms2", "peak_acc_axle2_ms2", "peak_acc_axle3_ms2",
-        "decay_body_s", "decay_pitch_s", "decay_axle1_s", "decay_axle2_s", "decay_axle3_s",
-        "required_distance_m", "outcome",
+        "case",
+        "vehicle",
+        "load",
+        "payload_kg",
+        "speed_kmh",
+        "bump",
+        "bump_height_m",
+        "bump_width_m",
+        "critical_speed_kmh",
+        "jumps",
+        "lift_off",
+        "peak_acc_body_ms2",
+        "peak_acc_pitch_rads2",
+        "peak_acc_axle1_ms2",
+        "peak_acc_axle2_ms2",
+        "peak_acc_axle3_ms2",
+        "decay_body_s",
+        "decay_pitch_s",
+        "decay_axle1_s",
+        "decay_axle2_s",
+        "decay_axle3_s",
+        "required_distance_m",
+        "outcome",
     ] {
         assert!(header.iter().any(|h| h == c), "missing column {c}");
     }
@@ -128,25 +167,35 @@ fn assert_rejected(b: &Broken) {
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(b.from), "{} has no `{}`", b.file, b.from);
     std::fs::write(&path, text.replacen(b.from, b.to, 1)).unwrap();
-    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/paper.toml"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{}: {err}", b.key);
     let file_name = Path::new(b.file).file_name().unwrap().to_string_lossy();
     let loc = format!("{file_name}:{}:", b.line);
     assert!(err.contains(&loc), "expected `{loc}` in: {err}");
-    assert!(err.contains(&format!("`{}`", b.key)), "expected key `{}` in: {err}", b.key);
+    assert!(
+        err.contains(&format!("`{}`", b.key)),
+        "expected key `{}` in: {err}",
+        b.key
+    );
     assert!(err.contains(b.hint), "expected `{}` in: {err}", b.hint);
-    assert!(!dir.path().join("results").exists(), "results written despite the error");
+    assert!(
+        !dir.path().join("results").exists(),
+        "results written despite the error"
+    );
 }
 
 /// Issue 2, bad input: each gives exit code 2, names file, line and key and the valid range,
 /// and writes nothing under results/.
 #[test]
 fn bad_inputs_are_rejected_with_file_line_key_and_range() {
-    let study = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml"),
-    )
-    .unwrap();
+    let study =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml"))
+            .unwrap();
     let vehicle = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/vehicles/sx3255dr434c.toml"),
     )
@@ -235,10 +284,17 @@ fn bad_inputs_are_rejected_with_file_line_key_and_range() {
 fn missing_vehicle_file_is_an_input_error() {
     let dir = workdir();
     std::fs::remove_file(dir.path().join("studies/vehicles/sx3255dr434c.toml")).unwrap();
-    let out = bin().current_dir(dir.path()).args(["study", "studies/paper.toml"]).output().unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/paper.toml"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("paper.toml:") && err.contains("`vehicles[0]`"), "{err}");
+    assert!(
+        err.contains("paper.toml:") && err.contains("`vehicles[0]`"),
+        "{err}"
+    );
     assert!(!dir.path().join("results").exists());
 }
 
@@ -255,7 +311,11 @@ fn modes_prints_frequencies_and_static_loads() {
     // The tandem's anti-phase mode: sqrt(3.5e6/1100)/2π = 8.978 Hz, undamped with ct = 0.
     assert!(s.contains("8.978") && s.contains("undamped"), "{s}");
     assert!(s.contains("7000.1 kg"), "{s}");
-    let out = bin().current_dir(dir.path()).args(["modes", "studies/paper.toml"]).output().unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["modes", "studies/paper.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(0));
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.contains("unladen") && s.contains("laden"), "{s}");
@@ -263,7 +323,11 @@ fn modes_prints_frequencies_and_static_loads() {
 
 #[test]
 fn every_command_has_help() {
-    for args in [vec!["--help"], vec!["study", "--help"], vec!["modes", "--help"]] {
+    for args in [
+        vec!["--help"],
+        vec!["study", "--help"],
+        vec!["modes", "--help"],
+    ] {
         let out = bin().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(0), "{args:?}");
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));

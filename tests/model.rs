@@ -52,12 +52,21 @@ fn assembled_matrices_equal_the_hand_written_5dof_equations() {
         for r in 0..5 {
             for col in 0..5 {
                 let scale = 1e-12 * k[r][r].abs().max(1.0);
-                assert!((m.stiffness[(r, col)] - k[r][col]).abs() < scale, "K[{r}][{col}]");
+                assert!(
+                    (m.stiffness[(r, col)] - k[r][col]).abs() < scale,
+                    "K[{r}][{col}]"
+                );
                 let scale = 1e-12 * c[r][r].abs().max(1.0);
-                assert!((m.damping[(r, col)] - c[r][col]).abs() < scale, "C[{r}][{col}]");
+                assert!(
+                    (m.damping[(r, col)] - c[r][col]).abs() < scale,
+                    "C[{r}][{col}]"
+                );
             }
         }
-        assert_eq!(m.mass, vec![v.body.mass, v.body.pitch_inertia, 650.0, 1100.0, 1100.0]);
+        assert_eq!(
+            m.mass,
+            vec![v.body.mass, v.body.pitch_inertia, 650.0, 1100.0, 1100.0]
+        );
         // A = [[0, I], [-M⁻¹K, -M⁻¹C]], B's lower block carries kt_i/m_i.
         let ss = StateSpace::new(&m);
         assert_eq!(ss.a[(0, 5)], 1.0);
@@ -89,7 +98,9 @@ fn payload_combines_mass_cog_and_inertia() {
     let v = sx3255dr434c();
     let l = v.with_payload(12_500.0);
     let a = (9650.0 * 2.487 + 12_500.0 * 4.40) / 22_150.0;
-    let j = 29_550.0 + 9650.0 * (2.487f64 - a).powi(2) + 12_500.0 * 5.6f64.powi(2) / 12.0
+    let j = 29_550.0
+        + 9650.0 * (2.487f64 - a).powi(2)
+        + 12_500.0 * 5.6f64.powi(2) / 12.0
         + 12_500.0 * (4.40f64 - a).powi(2);
     assert_eq!(l.body.mass, 22_150.0);
     assert!(rel(l.body.cog_x, a) < 1e-14);
@@ -112,7 +123,9 @@ fn load_transfer_matches_closed_form() {
 }
 
 fn vehicle_file(name: &str) -> speedbump::model::Vehicle {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/vehicles").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies/vehicles")
+        .join(name);
     load_vehicle(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -144,7 +157,10 @@ fn eight_by_four_is_four_axles_with_a_rear_walking_beam() {
     assert_eq!(v.n_axles(), 4);
     assert_eq!(v.n_dof(), 6);
     let mounts: Vec<Mount> = v.suspensions.iter().map(|s| s.mount).collect();
-    assert_eq!(mounts, vec![Mount::Axle(0), Mount::Axle(1), Mount::WalkingBeam(2, 3)]);
+    assert_eq!(
+        mounts,
+        vec![Mount::Axle(0), Mount::Axle(1), Mount::WalkingBeam(2, 3)]
+    );
     let v2 = vehicle_file("truck_4x2.toml");
     assert_eq!(v2.n_axles(), 2);
 }

@@ -57,7 +57,14 @@ fn foh_matches_closed_form_ramp_response() {
 /// A classical fixed-step RK4 integration of `M·q̈ + C·q̇ + K·q = Kt·u + Ct·u̇` at a tiny step,
 /// written here independently of the matrix exponential, with the road input evaluated
 /// exactly at every stage.
-fn rk4_body_acc(v: &speedbump::model::Vehicle, path: &RoadPath, speed: f64, h: f64, t_end: f64, every: usize) -> Vec<f64> {
+fn rk4_body_acc(
+    v: &speedbump::model::Vehicle,
+    path: &RoadPath,
+    speed: f64,
+    h: f64,
+    t_end: f64,
+    every: usize,
+) -> Vec<f64> {
     let m = Matrices::new(v);
     let nd = m.n_dof();
     let xs: Vec<f64> = v.axles.iter().map(|a| a.x).collect();
@@ -95,7 +102,9 @@ fn rk4_body_acc(v: &speedbump::model::Vehicle, path: &RoadPath, speed: f64, h: f
     let mut qd = vec![0.0; nd];
     let mut out = Vec::new();
     let n = (t_end / h).round() as usize;
-    let axpy = |a: &[f64], s: f64, b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + s * y).collect() };
+    let axpy = |a: &[f64], s: f64, b: &[f64]| -> Vec<f64> {
+        a.iter().zip(b).map(|(x, y)| x + s * y).collect()
+    };
     for k in 0..=n {
         let t = k as f64 * h;
         if k % every == 0 {
@@ -128,7 +137,11 @@ fn foh_matches_rk4_on_the_paper_vehicle() {
     let path = type_b();
     let speed = 5.4 / 3.6;
     let reference = rk4_body_acc(&v, &path, speed, 1e-5, 6.0, 100);
-    let s = Settings { dt: 1e-4, keep_series: true, ..Settings::default() };
+    let s = Settings {
+        dt: 1e-4,
+        keep_series: true,
+        ..Settings::default()
+    };
     let r = run(v, &path, 5.4, &s);
     let series = r.series.unwrap();
     let row = 0; // body acceleration is the first output
@@ -154,8 +167,22 @@ fn foh_matches_rk4_on_the_paper_vehicle() {
 #[test]
 fn response_is_linear_in_bump_height() {
     use speedbump::road::{Contact, Profile};
-    let p1 = RoadPath::new(Profile::Cosine { height: 0.02, width: 0.5 }, Contact::Point).unwrap();
-    let p2 = RoadPath::new(Profile::Cosine { height: 0.04, width: 0.5 }, Contact::Point).unwrap();
+    let p1 = RoadPath::new(
+        Profile::Cosine {
+            height: 0.02,
+            width: 0.5,
+        },
+        Contact::Point,
+    )
+    .unwrap();
+    let p2 = RoadPath::new(
+        Profile::Cosine {
+            height: 0.04,
+            width: 0.5,
+        },
+        Contact::Point,
+    )
+    .unwrap();
     let s = Settings::default();
     let r1 = run(laden(), &p1, 3.6, &s);
     let r2 = run(laden(), &p2, 3.6, &s);
@@ -173,7 +200,10 @@ fn response_is_linear_in_bump_height() {
 /// relative to the first contact, with a 1 ms delay applied through the road path support.
 #[test]
 fn stepping_is_time_invariant() {
-    let s = Settings { keep_series: true, ..Settings::default() };
+    let s = Settings {
+        keep_series: true,
+        ..Settings::default()
+    };
     let plant = Plant::new(laden(), s.dt).unwrap();
     let path = type_b();
     let paths = vec![path.clone(); 3];
@@ -214,8 +244,12 @@ fn stepping_is_time_invariant() {
         d.step(&x, &input(t0), &input(t1), &mut next);
         std::mem::swap(&mut x, &mut next);
         let w = input(t1);
-        let y: f64 = (0..nx).map(|k| c[(0, k)] * x[k]).sum::<f64>() + (0..nw).map(|k| dm[(0, k)] * w[k]).sum::<f64>();
-        assert!((y - series.outputs[0][j]).abs() <= 1e-12 * (1.0 + y.abs()), "sample {j}");
+        let y: f64 = (0..nx).map(|k| c[(0, k)] * x[k]).sum::<f64>()
+            + (0..nw).map(|k| dm[(0, k)] * w[k]).sum::<f64>();
+        assert!(
+            (y - series.outputs[0][j]).abs() <= 1e-12 * (1.0 + y.abs()),
+            "sample {j}"
+        );
     }
 }
 
@@ -224,7 +258,10 @@ fn stepping_is_time_invariant() {
 #[test]
 fn default_dt_is_converged() {
     let coarse = Settings::default();
-    let fine = Settings { dt: coarse.dt / 4.0, ..coarse.clone() };
+    let fine = Settings {
+        dt: coarse.dt / 4.0,
+        ..coarse.clone()
+    };
     for kmh in [1.8, 3.6, 5.4, 7.0] {
         for payload in [0.0, 12_500.0] {
             let v = sx3255dr434c().with_payload(payload);
@@ -234,9 +271,19 @@ fn default_dt_is_converged() {
                 if !sa.signal.is_acceleration() {
                     continue;
                 }
-                assert!(rel(sa.peak, sb.peak) < 1e-3, "{kmh} km/h {payload} kg {:?} peak {} vs {}", sa.signal, sa.peak, sb.peak);
+                assert!(
+                    rel(sa.peak, sb.peak) < 1e-3,
+                    "{kmh} km/h {payload} kg {:?} peak {} vs {}",
+                    sa.signal,
+                    sa.peak,
+                    sb.peak
+                );
                 if let (Ok(ta), Ok(tb)) = (&sa.decay, &sb.decay) {
-                    assert!(rel(*ta, *tb) < 1e-3, "{kmh} km/h {payload} kg {:?} decay {ta} vs {tb}", sa.signal);
+                    assert!(
+                        rel(*ta, *tb) < 1e-3,
+                        "{kmh} km/h {payload} kg {:?} decay {ta} vs {tb}",
+                        sa.signal
+                    );
                 }
             }
             let (da, db) = (a.required_distance.unwrap(), b.required_distance.unwrap());
@@ -250,7 +297,11 @@ fn default_dt_is_converged() {
 #[test]
 fn undamped_walking_beam_mode_is_reported_not_hidden() {
     let plant = Plant::new(laden(), 1e-3).unwrap();
-    let undamped: Vec<_> = plant.modes.iter().filter(|m| m.damping_ratio.abs() < 1e-9).collect();
+    let undamped: Vec<_> = plant
+        .modes
+        .iter()
+        .filter(|m| m.damping_ratio.abs() < 1e-9)
+        .collect();
     assert_eq!(undamped.len(), 1);
     let m = undamped[0];
     // Anti-phase of the tandem axles: sqrt(kt/m) = sqrt(3.5e6/1100) rad/s = 8.978 Hz.
@@ -261,7 +312,11 @@ fn undamped_walking_beam_mode_is_reported_not_hidden() {
     let r = run(laden(), &type_b(), 5.4, &Settings::default());
     for s in [Signal::AxleAcc(1), Signal::AxleAcc(2)] {
         let e = r.signal(s).unwrap().decay.clone().unwrap_err();
-        assert!(e.reason.contains("undamped mode at 8.978 Hz"), "{}", e.reason);
+        assert!(
+            e.reason.contains("undamped mode at 8.978 Hz"),
+            "{}",
+            e.reason
+        );
     }
     for s in [Signal::BodyAcc, Signal::PitchAcc, Signal::AxleAcc(0)] {
         assert!(r.signal(s).unwrap().decay.is_ok(), "{s:?}");
@@ -286,7 +341,10 @@ fn tyre_damping_lets_every_signal_settle() {
 /// the band can no longer be left, so extending the simulation by hand changes nothing.
 #[test]
 fn horizon_is_long_enough() {
-    let s = Settings { keep_series: true, ..Settings::default() };
+    let s = Settings {
+        keep_series: true,
+        ..Settings::default()
+    };
     let plant = Plant::new(laden(), s.dt).unwrap();
     let paths = vec![type_b(); 3];
     let r = run_case(&plant, &paths, 7.0 / 3.6, &s, &mut Workspace::default());
@@ -306,7 +364,11 @@ fn horizon_is_long_enough() {
     let input = |t: f64, w: &mut [f64]| {
         for (i, a) in plant.vehicle.axles.iter().enumerate() {
             let sp = 7.0 / 3.6 * t - a.x;
-            let (p, dp) = if sp > 0.0 && sp < 0.38 { paths[i].eval(sp) } else { (0.0, 0.0) };
+            let (p, dp) = if sp > 0.0 && sp < 0.38 {
+                paths[i].eval(sp)
+            } else {
+                (0.0, 0.0)
+            };
             w[i] = p;
             w[3 + i] = 7.0 / 3.6 * dp;
         }
@@ -321,6 +383,11 @@ fn horizon_is_long_enough() {
         if j < body.len() {
             continue;
         }
-        assert!(y.abs() < 0.05 * peak, "t = {t1}: |y| = {} above band {}", y.abs(), 0.05 * peak);
+        assert!(
+            y.abs() < 0.05 * peak,
+            "t = {t1}: |y| = {} above band {}",
+            y.abs(),
+            0.05 * peak
+        );
     }
 }

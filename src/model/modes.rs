@@ -46,10 +46,9 @@ impl Mode {
 /// If the eigen-solver does not converge, which for the small real matrices of a vehicle model
 /// means non-finite entries (a programming error: vehicles are validated first).
 pub fn eigen(ss: &StateSpace) -> (Vec<c64>, faer::Mat<c64>) {
-    let evd = ss
-        .a
-        .eigen()
-        .expect("eigendecomposition of a finite state matrix converges");
+    let evd =
+        ss.a.eigen()
+            .expect("eigendecomposition of a finite state matrix converges");
     let n = ss.n_states();
     let s = evd.S();
     let vals = (0..n).map(|i| s[i]).collect();

@@ -168,7 +168,10 @@ impl Vehicle {
         if self.axles.len() < 2 {
             return Err(ModelError::Invalid {
                 key: root.key("axle"),
-                reason: format!("a vehicle needs at least 2 axles, found {}", self.axles.len()),
+                reason: format!(
+                    "a vehicle needs at least 2 axles, found {}",
+                    self.axles.len()
+                ),
             });
         }
         self.validate_axles()?;
@@ -176,10 +179,22 @@ impl Vehicle {
         let body = root.key("body");
         positive(body.key("mass"), self.body.mass)?;
         positive(body.key("pitch_inertia"), self.body.pitch_inertia)?;
-        within(body.key("cog_x"), self.body.cog_x, 0.0, wb, "within the wheelbase")?;
+        within(
+            body.key("cog_x"),
+            self.body.cog_x,
+            0.0,
+            wb,
+            "within the wheelbase",
+        )?;
         positive(body.key("cog_height"), self.body.cog_height)?;
         let bay = root.key("payload");
-        within(bay.key("x"), self.payload_bay.x, 0.0, wb, "within the wheelbase")?;
+        within(
+            bay.key("x"),
+            self.payload_bay.x,
+            0.0,
+            wb,
+            "within the wheelbase",
+        )?;
         positive(bay.key("length"), self.payload_bay.length)?;
         non_negative(bay.key("rated"), self.payload_bay.rated)?;
         positive(bay.key("cog_height"), self.payload_bay.cog_height)?;

@@ -26,10 +26,14 @@ fn column_f64(name: &str, values: Vec<Option<f64>>) -> Column {
 
 /// Builds the summary table of a run.
 pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame> {
-    let n_axles = study.vehicles.iter().map(|v| v.n_axles()).max().unwrap_or(0);
-    let per_row_f64 = |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> {
-        rows.iter().map(f).collect()
-    };
+    let n_axles = study
+        .vehicles
+        .iter()
+        .map(|v| v.n_axles())
+        .max()
+        .unwrap_or(0);
+    let per_row_f64 =
+        |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> { rows.iter().map(f).collect() };
     let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
     let decay = |s: Signal| {
         move |r: &CaseRow| {
@@ -65,15 +69,23 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
                 .map(|r| bump(r).profile.kind())
                 .collect::<Vec<_>>(),
         ),
-        column_f64("bump_height_m", per_row_f64(&|r| Some(bump(r).profile.height()))),
-        column_f64("bump_width_m", per_row_f64(&|r| Some(bump(r).profile.width()))),
+        column_f64(
+            "bump_height_m",
+            per_row_f64(&|r| Some(bump(r).profile.height())),
+        ),
+        column_f64(
+            "bump_width_m",
+            per_row_f64(&|r| Some(bump(r).profile.width())),
+        ),
         column_f64(
             "critical_speed_kmh",
             per_row_f64(&|r| res(r).map(|c| c.critical_speed * 3.6)),
         ),
         Column::new(
             "jumps".into(),
-            rows.iter().map(|r| res(r).map(|c| c.jumps)).collect::<Vec<_>>(),
+            rows.iter()
+                .map(|r| res(r).map(|c| c.jumps))
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "lift_off".into(),
@@ -88,8 +100,14 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
         let name = format!("peak_acc_axle{}_ms2", i + 1);
         cols.push(column_f64(&name, per_row_f64(&peak(Signal::AxleAcc(i)))));
     }
-    cols.push(column_f64("decay_body_s", per_row_f64(&decay(Signal::BodyAcc))));
-    cols.push(column_f64("decay_pitch_s", per_row_f64(&decay(Signal::PitchAcc))));
+    cols.push(column_f64(
+        "decay_body_s",
+        per_row_f64(&decay(Signal::BodyAcc)),
+    ));
+    cols.push(column_f64(
+        "decay_pitch_s",
+        per_row_f64(&decay(Signal::PitchAcc)),
+    ));
     for i in 0..n_axles {
         let name = format!("decay_axle{}_s", i + 1);
         cols.push(column_f64(&name, per_row_f64(&decay(Signal::AxleAcc(i)))));
@@ -100,7 +118,9 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
     ));
     cols.push(Column::new(
         "bump_name".into(),
-        rows.iter().map(|r| bump(r).name.clone()).collect::<Vec<_>>(),
+        rows.iter()
+            .map(|r| bump(r).name.clone())
+            .collect::<Vec<_>>(),
     ));
     cols.push(Column::new(
         "contact".into(),
@@ -121,7 +141,10 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
         let f = move |r: &CaseRow| res(r).and_then(|c| c.min_tyre_force.get(i).copied());
         cols.push(column_f64(&name, per_row_f64(&f)));
     }
-    cols.push(column_f64("t_exit_s", per_row_f64(&|r| res(r).map(|c| c.t_exit))));
+    cols.push(column_f64(
+        "t_exit_s",
+        per_row_f64(&|r| res(r).map(|c| c.t_exit)),
+    ));
     DataFrame::new_infer_height(cols)
 }
 

@@ -11,7 +11,7 @@
 //! is therefore strictly increasing on `[x₁, B - x₁]`, and each centre position has at most one
 //! maximum on the bump; the only other candidate is the ground (`p = 0`). The wheel leaves the
 //! ground where the lift `q(x) = h(x) - R·(1 - 1/sqrt(1 + h'²))` of that maximum crosses 0;
-//! `q' = h'·(1 - R·κ) > 0` on `(x₁, B/2]` makes that crossing `x₀` unique. So, per evaluation,
+//! `q' = h'·(1 - R·κ) > 0` on `(x₁, B/2)` makes that crossing `x₀` unique. So, per evaluation,
 //! one monotone equation `S(x) = s` on `[x₀, B - x₀]` is solved by safeguarded Newton, and
 //! `p = q(x)`, `p' = h'(x)` (envelope theorem). With a gentle bump (`κ₀ <= 1/R`) the wheel
 //! follows it from the very foot: `x₀ = 0` and the support is exactly `[0, B]`.
@@ -21,7 +21,7 @@
 use std::f64::consts::PI;
 
 /// Newton stops once a step is below this, m: quadratic convergence then leaves the contact
-/// point within rounding of the root, and `p` moves by only `q'·δx < δx` with an error `δx`.
+/// point within rounding of the root (and an error `δx` would move `p` by `q'·δx < δx`).
 const X_TOL: f64 = 1e-13;
 
 /// Bracketing guarantees convergence; 200 halvings exhaust any f64 interval.

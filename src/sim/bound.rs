@@ -56,7 +56,9 @@ impl ModalBound {
 
     /// `|α_j|` of output `row` for modal coordinates `z`.
     fn amplitudes(&self, row: usize, z: &[c64]) -> Vec<f64> {
-        (0..z.len()).map(|j| (self.cv[(row, j)] * z[j]).norm()).collect()
+        (0..z.len())
+            .map(|j| (self.cv[(row, j)] * z[j]).norm())
+            .collect()
     }
 
     /// `β(τ)` for output `row` given modal coordinates `z`.

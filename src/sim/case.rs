@@ -265,7 +265,10 @@ pub fn run_case(
 
     let min_tyre_force: Vec<f64> = (0..na)
         .map(|i| {
-            let r = plant.outputs.row(Signal::TyreForce(i)).expect("tyre force row");
+            let r = plant
+                .outputs
+                .row(Signal::TyreForce(i))
+                .expect("tyre force row");
             let w = plant.static_loads.tyre_force[i];
             (0..n_samples)
                 .map(|j| w + ws.ys[j * ny + r])

@@ -8,6 +8,8 @@ pub mod expm;
 pub mod metrics;
 pub mod plant;
 
-pub use case::{CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Workspace, run_case};
+pub use case::{
+    CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Workspace, run_case,
+};
 pub use discretize::Discretized;
 pub use plant::Plant;

@@ -92,7 +92,11 @@ fn in_range(
     }
 }
 
-fn resolve_vehicles(src: &Source, dir: &Path, files: &[String]) -> Result<Vec<Vehicle>, InputError> {
+fn resolve_vehicles(
+    src: &Source,
+    dir: &Path,
+    files: &[String],
+) -> Result<Vec<Vehicle>, InputError> {
     let key = KeyPath::root().key("vehicles");
     non_empty(src, key.clone(), files.len())?;
     let mut out: Vec<Vehicle> = Vec::with_capacity(files.len());
@@ -155,7 +159,10 @@ fn resolve_loads(
         {
             return Err(src.error(
                 k.key("payload_fraction"),
-                format!("vehicle `{}` has no rated payload (payload.rated = 0)", v.name),
+                format!(
+                    "vehicle `{}` has no rated payload (payload.rated = 0)",
+                    v.name
+                ),
             ));
         }
         out.push(LoadState {
@@ -210,14 +217,18 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Bump,
             forbid("width", b.width.is_some())?;
             forbid("ramp", b.ramp.is_some())?;
             let file = b.file.as_deref().ok_or_else(|| {
-                src.error(key.key("file"), "missing: a `polyline` bump needs `file` (CSV)")
+                src.error(
+                    key.key("file"),
+                    "missing: a `polyline` bump needs `file` (CSV)",
+                )
             })?;
             Profile::Polyline {
                 points: read_polyline(src, &key.key("file"), &dir.join(file))?,
             }
         }
     };
-    RoadPath::new(profile.clone(), Contact::Point).map_err(|e| profile_error(src, &key, b, dir, &e))?;
+    RoadPath::new(profile.clone(), Contact::Point)
+        .map_err(|e| profile_error(src, &key, b, dir, &e))?;
     Ok(Bump {
         name: b.name.clone(),
         profile,
@@ -306,15 +317,39 @@ fn resolve_settings(
     let key = KeyPath::root().key("settings");
     let d = Settings::default();
     let dt = raw.dt.unwrap_or(d.dt);
-    in_range(src, key.key("dt"), dt, dt > 0.0 && dt <= 0.01, "0 < dt <= 0.01 s")?;
+    in_range(
+        src,
+        key.key("dt"),
+        dt,
+        dt > 0.0 && dt <= 0.01,
+        "0 < dt <= 0.01 s",
+    )?;
     let epsilon = raw.epsilon.unwrap_or(d.epsilon);
-    in_range(src, key.key("epsilon"), epsilon, epsilon > 0.0 && epsilon < 1.0, "0 < epsilon < 1")?;
+    in_range(
+        src,
+        key.key("epsilon"),
+        epsilon,
+        epsilon > 0.0 && epsilon < 1.0,
+        "0 < epsilon < 1",
+    )?;
     let max_horizon = raw.max_horizon.unwrap_or(d.max_horizon);
     let ok = max_horizon > 0.0 && max_horizon <= 3600.0;
-    in_range(src, key.key("max_horizon"), max_horizon, ok, "0 < max_horizon <= 3600 s")?;
+    in_range(
+        src,
+        key.key("max_horizon"),
+        max_horizon,
+        ok,
+        "0 < max_horizon <= 3600 s",
+    )?;
     let horizon_safety = raw.horizon_safety.unwrap_or(d.horizon_safety);
     let ok = (1.0..=10.0).contains(&horizon_safety);
-    in_range(src, key.key("horizon_safety"), horizon_safety, ok, "1 <= horizon_safety <= 10")?;
+    in_range(
+        src,
+        key.key("horizon_safety"),
+        horizon_safety,
+        ok,
+        "1 <= horizon_safety <= 10",
+    )?;
     let n_axles = vehicles.iter().map(Vehicle::n_axles).min().unwrap_or(0);
     let criterion = match raw.criterion.as_deref() {
         None => d.criterion,

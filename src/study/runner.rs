@@ -126,12 +126,7 @@ pub fn run_study(study: &Study, par: Par) -> Vec<CaseRow> {
                 .num_threads(n)
                 .build()
                 .expect("a thread pool can be built");
-            pool.install(|| {
-                cases
-                    .par_iter()
-                    .map_init(Workspace::default, run)
-                    .collect()
-            })
+            pool.install(|| cases.par_iter().map_init(Workspace::default, run).collect())
         }
     }
 }
@@ -150,7 +145,11 @@ fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
     } else if let Some(l) = r.lift_off {
         (
             CaseOutcome::LiftOff,
-            format!("tyre of axle {} lifts off at t = {:.3} s", l.axle + 1, l.time),
+            format!(
+                "tyre of axle {} lifts off at t = {:.3} s",
+                l.axle + 1,
+                l.time
+            ),
         )
     } else if let Err(e) = &r.required_distance {
         (CaseOutcome::NotSettled, e.to_string())

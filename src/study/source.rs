@@ -158,12 +158,17 @@ fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
 fn find_in_table(table: &DeTable<'_>, span: &Range<usize>, here: &KeyPath) -> Option<KeyPath> {
     table.iter().find_map(|(name, value)| {
         let p = here.key(name.get_ref().as_ref());
-        find_in_value(value, span, &p)
-            .or_else(|| (contains(&value.span(), span) || contains(&name.span(), span)).then_some(p))
+        find_in_value(value, span, &p).or_else(|| {
+            (contains(&value.span(), span) || contains(&name.span(), span)).then_some(p)
+        })
     })
 }
 
-fn find_in_value(value: &Spanned<DeValue<'_>>, span: &Range<usize>, here: &KeyPath) -> Option<KeyPath> {
+fn find_in_value(
+    value: &Spanned<DeValue<'_>>,
+    span: &Range<usize>,
+    here: &KeyPath,
+) -> Option<KeyPath> {
     match value.get_ref() {
         DeValue::Table(t) => find_in_table(t, span, here),
         DeValue::Array(items) => items.iter().enumerate().find_map(|(i, item)| {

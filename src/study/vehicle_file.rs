@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
+use super::StudyError;
 use super::raw::{RawSuspensionKind, RawVehicle};
 use super::source::{InputError, Source};
-use super::StudyError;
 use crate::keypath::KeyPath;
 use crate::model::{Axle, Body, ModelError, Mount, PayloadBay, Suspension, Vehicle};
 

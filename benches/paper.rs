@@ -1,0 +1,36 @@
+//! Benchmarks of the seed study: building the discretisation, one case, the whole study.
+//!
+//! Run: `cargo bench --bench paper`.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use speedbump::samples::{sx3255dr434c, type_b};
+use speedbump::sim::{Plant, Settings, Workspace, run_case};
+use speedbump::study::{Par, load_study, run_study};
+
+fn benches(c: &mut Criterion) {
+    let laden = sx3255dr434c().with_payload(12_500.0);
+    let settings = Settings::default();
+    c.bench_function("build plant and discretisation (laden, dt = 1 ms)", |b| {
+        b.iter(|| Plant::new(black_box(laden.clone()), settings.dt).unwrap())
+    });
+    let plant = Plant::new(laden, settings.dt).unwrap();
+    let paths = vec![type_b(); 3];
+    let mut ws = Workspace::default();
+    c.bench_function("one case (laden, type B, 7.0 km/h, dt = 1 ms)", |b| {
+        b.iter(|| run_case(&plant, black_box(&paths), 7.0 / 3.6, &settings, &mut ws))
+    });
+    let study =
+        load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml")).unwrap();
+    c.bench_function("paper study (8 cases, 1 thread)", |b| {
+        b.iter(|| run_study(black_box(&study), Par::Seq))
+    });
+    c.bench_function("paper study (8 cases, all cores)", |b| {
+        b.iter(|| run_study(black_box(&study), Par::Threads(0)))
+    });
+}
+
+criterion_group!(paper, benches);
+criterion_main!(paper);
