@@ -4,7 +4,8 @@
 //! `bump_width_m`, `critical_speed_kmh`, `jumps`, `lift_off`, `peak_acc_body_ms2`,
 //! `peak_acc_pitch_rads2`, `peak_acc_axle{i}_ms2`, `decay_body_s`, `decay_pitch_s`,
 //! `decay_axle{i}_s` (empty where a signal never settles), `required_distance_m`. Extras:
-//! `bump_name`, `contact`, `outcome`, `reason`, `min_tyre_force_axle{i}_n`, `t_exit_s`.
+//! `bump_name`, `contact`, `outcome`, `reason`, `unsettled` (signals that never settle),
+//! `min_tyre_force_axle{i}_n`, `t_exit_s`.
 //! Vehicles with fewer axles than the study's largest leave the extra axle columns empty.
 
 use std::io::Write;
@@ -22,6 +23,18 @@ fn res(r: &CaseRow) -> Option<&CaseResult> {
 
 fn column_f64(name: &str, values: Vec<Option<f64>>) -> Column {
     Column::new(name.into(), values)
+}
+
+/// Signals whose decay time is empty because they never settle, space-separated.
+fn unsettled(r: &CaseRow) -> String {
+    res(r).map_or_else(String::new, |c| {
+        c.signals
+            .iter()
+            .filter(|s| s.decay.is_err())
+            .map(|s| s.signal.name())
+            .collect::<Vec<_>>()
+            .join(" ")
+    })
 }
 
 /// Builds the summary table of a run.
@@ -135,6 +148,10 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
     cols.push(Column::new(
         "reason".into(),
         rows.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "unsettled".into(),
+        rows.iter().map(unsettled).collect::<Vec<_>>(),
     ));
     for i in 0..n_axles {
         let name = format!("min_tyre_force_axle{}_n", i + 1);
