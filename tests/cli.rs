@@ -333,3 +333,53 @@ fn every_command_has_help() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
 }
+
+/// Every profile kind runs from a study file, including a polyline read from CSV.
+#[test]
+fn bump_kinds_study_runs_every_profile() {
+    let dir = workdir();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/bumps.toml", "-q"])
+        .output()
+        .unwrap();
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) = read_csv(&dir.path().join("results/bumps/summary.csv"));
+    assert_eq!(rows.len(), 16);
+    let kinds: Vec<&str> = rows.iter().map(|r| col(&header, r, "bump")).collect();
+    for k in ["arc", "cosine", "trapezoid", "polyline"] {
+        assert_eq!(kinds.iter().filter(|x| **x == k).count(), 4, "{k}");
+    }
+    let poly = rows
+        .iter()
+        .find(|r| col(&header, r, "bump") == "polyline")
+        .unwrap();
+    // The CSV's last point is at 0.650 m and its highest at 0.050 m.
+    assert_eq!(col(&header, poly, "bump_width_m"), "0.65");
+    assert_eq!(col(&header, poly, "bump_height_m"), "0.05");
+    assert_eq!(col(&header, poly, "contact"), "rolling");
+}
+
+/// A bad point in a polyline CSV is reported against the CSV file and its line.
+#[test]
+fn bad_polyline_point_names_the_csv_line() {
+    let dir = workdir();
+    let csv = dir.path().join("studies/bumps/measured_hump.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::write(&csv, text.replacen("0.150,0.034", "0.090,0.034", 1)).unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/bumps.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    // Line 5 of the file (header on line 1) holds the point that breaks the order of s.
+    assert!(err.contains("measured_hump.csv:5:"), "{err}");
+    assert!(err.contains("`bump[3].file`"), "{err}");
+    assert!(!dir.path().join("results").exists());
+}

@@ -194,10 +194,9 @@ fn response_is_linear_in_bump_height() {
     }
 }
 
-/// Time invariance: a later start only delays. A bump met later by the same amount on every
-/// axle: compare a case against the same case with all axles shifted (wheelbase preserved) —
-/// here by running the same crossing twice and checking the peaks occur at identical times
-/// relative to the first contact, with a 1 ms delay applied through the road path support.
+/// Time invariance: a later start only delays. The discretisation, started from rest 250
+/// samples earlier with zero input in between, then fed the same road samples, must give the
+/// case's body acceleration sample for sample.
 #[test]
 fn stepping_is_time_invariant() {
     let s = Settings {
@@ -351,11 +350,10 @@ fn horizon_is_long_enough() {
     let series = r.series.as_ref().unwrap();
     let body = &series.outputs[0];
     let peak = r.signal(Signal::BodyAcc).unwrap().peak;
-    // Continue the free response for 60 s more: |body| must stay below ε·P all along.
+    // Re-step the same crossing by hand and carry the free response on 60 s past the case's
+    // horizon: |body| must stay inside the band ε·P all along.
     let d = &plant.disc;
     let nx = d.n_states();
-    // Rebuild the final state by re-running without the series (same numbers) is not possible
-    // from outputs alone, so step on from the state reached by a fresh hand-run.
     let mut x = vec![0.0; nx];
     let mut next = vec![0.0; nx];
     let nw = d.n_inputs();
