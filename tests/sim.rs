@@ -156,9 +156,10 @@ fn foh_matches_rk4_on_the_paper_vehicle() {
         assert!((series.time[j] - k as f64 * 1e-3).abs() < 1e-9);
         worst = worst.max((series.outputs[row][j] - want).abs());
     }
-    // Both are second-order accurate or better at these steps; 0.2 % of the peak bounds the
-    // hold error of FOH at 0.1 ms on an input with slope jumps at the bump edges.
-    assert!(worst < 2e-3 * peak, "worst {worst:e} vs peak {peak:e}");
+    // Measured: 8e-7 of the peak. The hold error of FOH at 0.1 ms on an input with slope jumps
+    // at the bump edges is O(dt²); 1e-5 of the peak leaves a tenfold margin. (A swapped Γ0/Γ1
+    // split is an O(dt) error too small to see here; the closed-form ramp test catches it.)
+    assert!(worst < 1e-5 * peak, "worst {worst:e} vs peak {peak:e}");
 }
 
 /// Twice the bump height (same width, point contact, arc scaled as a whole) is not linear in
