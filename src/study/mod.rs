@@ -1,19 +1,27 @@
 //! Study files: what to run, resolved from the file as written into cases.
 //!
 //! Two stages: [`raw`] deserialises the file exactly as written and rejects unknown keys and
-//! wrong types; [`resolve`] converts units, reads the vehicle and polyline files, checks every
-//! range and yields a [`Study`]. Its cases expand in a fixed, documented order — vehicle, then
-//! load, then bump, then speed (speed varies fastest) — so that `case` numbers are stable.
+//! wrong types; [`resolve`] converts units, reads the vehicle and polyline files, expands lists
+//! and ranges, checks every range and yields a [`Study`].
+//!
+//! Expansion order (so that `case` numbers are stable): vehicle file, then its override
+//! variants (override paths in sorted order, the first slowest; a zip group counts once, at its
+//! first path), then load state (each `[[load]]` in order, its swept values in order), then
+//! bump (each `[[bump]]` in order, its dimensions height, width, ramp as a grid, the first
+//! slowest, zip groups once), then speed, which varies fastest.
 
+pub mod overrides;
 pub mod raw;
 pub mod resolve;
 pub mod runner;
+pub mod series;
 pub mod source;
+pub mod values;
 pub mod vehicle_file;
 
 use std::path::PathBuf;
 
-pub use resolve::load_study;
+pub use resolve::{MAX_CASES, load_study, load_study_with};
 pub use runner::{CaseOutcome, CaseRow, Par, run_study};
 pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;
@@ -86,16 +94,28 @@ pub struct Study {
     pub description: String,
     /// The study file.
     pub file: PathBuf,
+    /// Vehicle variants: each vehicle file with each combination of its override values.
     pub vehicles: Vec<Vehicle>,
+    /// Override paths set by the study (`tandem.damping`), sorted.
+    pub params: Vec<String>,
+    /// The value of each override path for each vehicle variant, `param_values[v][p]`.
+    pub param_values: Vec<Vec<f64>>,
     pub loads: Vec<LoadState>,
     pub bumps: Vec<Bump>,
     /// Speeds, km/h.
     pub speeds_kmh: Vec<f64>,
     pub settings: Settings,
+    /// Cases whose time series are written, in case order.
+    pub series_cases: Vec<usize>,
 }
 
 impl Study {
-    /// The cases in expansion order: vehicle, load, bump, speed (speed fastest).
+    /// Number of cases.
+    pub fn n_cases(&self) -> usize {
+        self.vehicles.len() * self.loads.len() * self.bumps.len() * self.speeds_kmh.len()
+    }
+
+    /// The cases in expansion order: vehicle variant, load, bump variant, speed (fastest).
     pub fn cases(&self) -> Vec<Case> {
         let mut out = Vec::new();
         for vehicle in 0..self.vehicles.len() {

@@ -1,7 +1,11 @@
 //! Study and vehicle files exactly as written: deserialised, not yet interpreted. Units are SI
 //! unless the key says otherwise (`speeds_kmh`). `studies/README.md` documents every key.
 
+use std::collections::BTreeMap;
+
 use serde::Deserialize;
+
+pub use super::values::{RawRange, RawValues};
 
 /// A vehicle file (`studies/vehicles/*.toml`).
 #[derive(Debug, Clone, Deserialize)]
@@ -73,12 +77,35 @@ pub struct RawStudy {
     pub description: String,
     /// Vehicle files, relative to the study file.
     pub vehicles: Vec<String>,
+    /// Vehicle parameters replaced or swept: element name, then field, then values
+    /// (`tandem.damping = [20e3, 30e3]`).
+    #[serde(default)]
+    pub overrides: BTreeMap<String, BTreeMap<String, RawValues>>,
+    /// Groups of override paths that vary together instead of as a grid.
+    #[serde(default)]
+    pub zip: Vec<Vec<String>>,
     /// Crossing speeds, km/h.
-    pub speeds_kmh: Vec<f64>,
+    pub speeds_kmh: RawValues,
     pub load: Vec<RawLoad>,
     pub bump: Vec<RawBump>,
     #[serde(default)]
     pub settings: RawSettings,
+    #[serde(default)]
+    pub output: RawOutput,
+}
+
+/// What to write besides the summary.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Cases whose time series are written to `series.parquet`.
+    #[serde(default)]
+    pub series_cases: Vec<i64>,
+    /// A filter on case parameters (`vehicle`, `load`, `bump`, `speed_kmh`, `payload_kg`,
+    /// `bump_height_m`, `bump_width_m`, or an override path): cases matching every entry also
+    /// get their time series written.
+    #[serde(default)]
+    pub series_where: BTreeMap<String, toml::Value>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -86,9 +113,9 @@ pub struct RawStudy {
 pub struct RawLoad {
     pub name: String,
     /// Payload, kg.
-    pub payload: Option<f64>,
+    pub payload: Option<RawValues>,
     /// Payload as a fraction of the vehicle's rated payload.
-    pub payload_fraction: Option<f64>,
+    pub payload_fraction: Option<RawValues>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -113,10 +140,13 @@ pub enum RawContact {
 pub struct RawBump {
     pub name: String,
     pub kind: RawBumpKind,
-    pub height: Option<f64>,
-    pub width: Option<f64>,
+    pub height: Option<RawValues>,
+    pub width: Option<RawValues>,
     /// Ramp length of a trapezoid, m.
-    pub ramp: Option<f64>,
+    pub ramp: Option<RawValues>,
+    /// Dimensions of this bump that vary together instead of as a grid.
+    #[serde(default)]
+    pub zip: Vec<String>,
     /// CSV file of a polyline (columns `s_m,h_m`), relative to the study file.
     pub file: Option<String>,
     /// `point` (the seed study) or `rolling` (a rigid wheel of each axle's tyre radius).

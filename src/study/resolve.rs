@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::raw::{RawBump, RawBumpKind, RawContact, RawLoad, RawSettings, RawStudy};
+use super::raw::{RawBump, RawBumpKind, RawContact, RawLoad, RawSettings, RawStudy, RawValues};
+use super::{overrides, series};
 use super::source::{InputError, Source};
 use super::vehicle_file::vehicle_from_source;
 use super::{Bump, LoadAmount, LoadState, Study, StudyError};
@@ -20,36 +21,74 @@ pub const MAX_SPEED_KMH: f64 = 200.0;
 /// Largest payload fraction: overloaded trucks are what scales are for, so up to twice rated.
 pub const MAX_PAYLOAD_FRACTION: f64 = 2.0;
 
+/// Most cases a study may expand to without `--force`: a guard against a range written in the
+/// wrong unit, not a limit of the engine (rows are small and nothing per case is kept).
+pub const MAX_CASES: usize = 1_000_000;
+
 /// Reads a study file and everything it refers to.
 pub fn load_study(path: &Path) -> Result<Study, StudyError> {
+    load_study_with(path, false)
+}
+
+/// As [`load_study`]; `force` lifts the [`MAX_CASES`] limit.
+pub fn load_study_with(path: &Path, force: bool) -> Result<Study, StudyError> {
     let src = Source::read(path)?;
     let raw: RawStudy = src.parse()?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let root = KeyPath::root();
     check_name(&src, &raw.name)?;
 
-    let vehicles = resolve_vehicles(&src, &dir, &raw.vehicles)?;
-    let loads = resolve_loads(&src, &raw.load, &vehicles)?;
-    let bumps = raw
-        .bump
-        .iter()
-        .enumerate()
-        .map(|(i, b)| resolve_bump(&src, &dir, i, b))
-        .collect::<Result<Vec<_>, _>>()?;
-    non_empty(&src, root.key("bump"), bumps.len())?;
+    let files = resolve_vehicles(&src, &dir, &raw.vehicles)?;
+    let variants = overrides::resolve(&src, &raw.overrides, &raw.zip, &files)?;
+    let loads = resolve_loads(&src, &raw.load, &files)?;
+    non_empty(&src, root.key("bump"), raw.bump.len())?;
+    let mut bumps = Vec::new();
+    for (i, b) in raw.bump.iter().enumerate() {
+        bumps.extend(resolve_bump(&src, &dir, i, b)?);
+    }
     let speeds_kmh = resolve_speeds(&src, &raw.speeds_kmh)?;
-    let settings = resolve_settings(&src, &raw.settings, &vehicles)?;
+    let settings = resolve_settings(&src, &raw.settings, &files)?;
     check_dt(&src, &settings, &bumps, &speeds_kmh)?;
-    Ok(Study {
-        name: raw.name,
-        description: raw.description,
+    let mut study = Study {
+        name: raw.name.clone(),
+        description: raw.description.clone(),
         file: path.to_owned(),
-        vehicles,
+        vehicles: variants.vehicles,
+        params: variants.params,
+        param_values: variants.values,
         loads,
         bumps,
         speeds_kmh,
         settings,
-    })
+        series_cases: Vec::new(),
+    };
+    check_size(&src, &study, &raw, force)?;
+    study.series_cases = series::resolve(&src, &raw.output, &study)?;
+    Ok(study)
+}
+
+/// The grid must stay below [`MAX_CASES`] unless forced.
+fn check_size(src: &Source, study: &Study, raw: &RawStudy, force: bool) -> Result<(), InputError> {
+    let n = study.n_cases();
+    if force || n <= MAX_CASES {
+        return Ok(());
+    }
+    let key = if study.speeds_kmh.len() >= study.bumps.len() && raw.speeds_kmh.is_sweep() {
+        KeyPath::root().key("speeds_kmh")
+    } else {
+        KeyPath::root().key("bump")
+    };
+    Err(src.error(
+        key,
+        format!(
+            "the study expands to {} vehicle variants × {} loads × {} bumps × {} speeds = {n} \
+             cases, more than the limit of {MAX_CASES}: narrow the sweep or pass --force",
+            study.vehicles.len(),
+            study.loads.len(),
+            study.bumps.len(),
+            study.speeds_kmh.len()
+        ),
+    ))
 }
 
 fn check_name(src: &Source, name: &str) -> Result<(), InputError> {
@@ -130,23 +169,9 @@ fn resolve_loads(
     let mut out: Vec<LoadState> = Vec::with_capacity(raw.len());
     for (i, l) in raw.iter().enumerate() {
         let k = key.index(i);
-        if out.iter().any(|o| o.name == l.name) || l.name.is_empty() {
-            return Err(src.error(
-                k.key("name"),
-                format!("`{}`: load names must be non-empty and unique", l.name),
-            ));
-        }
-        let payload = match (l.payload, l.payload_fraction) {
-            (Some(m), None) => {
-                in_range(src, k.key("payload"), m, m >= 0.0, "payload >= 0 kg")?;
-                LoadAmount::Mass(m)
-            }
-            (None, Some(f)) => {
-                let range = format!("0 <= payload_fraction <= {MAX_PAYLOAD_FRACTION}");
-                let ok = (0.0..=MAX_PAYLOAD_FRACTION).contains(&f);
-                in_range(src, k.key("payload_fraction"), f, ok, &range)?;
-                LoadAmount::Fraction(f)
-            }
+        let (field, values, fraction) = match (&l.payload, &l.payload_fraction) {
+            (Some(m), None) => ("payload", m, false),
+            (None, Some(f)) => ("payload_fraction", f, true),
             _ => {
                 return Err(src.error(
                     k,
@@ -154,86 +179,203 @@ fn resolve_loads(
                 ));
             }
         };
-        if let LoadAmount::Fraction(_) = payload
-            && let Some(v) = vehicles.iter().find(|v| v.payload_bay.rated == 0.0)
-        {
-            return Err(src.error(
-                k.key("payload_fraction"),
-                format!(
-                    "vehicle `{}` has no rated payload (payload.rated = 0)",
-                    v.name
-                ),
-            ));
+        let fk = k.key(field);
+        let expanded = values.expand(src, &fk)?;
+        for (j, &v) in expanded.iter().enumerate() {
+            let vk = if values.is_sweep() { fk.index(j) } else { fk.clone() };
+            let payload = if fraction {
+                let range = format!("0 <= payload_fraction <= {MAX_PAYLOAD_FRACTION}");
+                in_range(src, vk, v, (0.0..=MAX_PAYLOAD_FRACTION).contains(&v), &range)?;
+                if let Some(veh) = vehicles.iter().find(|veh| veh.payload_bay.rated == 0.0) {
+                    return Err(src.error(
+                        fk,
+                        format!("vehicle `{}` has no rated payload (payload.rated = 0)", veh.name),
+                    ));
+                }
+                LoadAmount::Fraction(v)
+            } else {
+                in_range(src, vk, v, v >= 0.0, "payload >= 0 kg")?;
+                LoadAmount::Mass(v)
+            };
+            let name = if values.is_sweep() {
+                format!("{}={v}", l.name)
+            } else {
+                l.name.clone()
+            };
+            if name.is_empty() || out.iter().any(|o| o.name == name) {
+                return Err(src.error(
+                    k.key("name"),
+                    format!("`{name}`: load names must be non-empty and unique"),
+                ));
+            }
+            out.push(LoadState { name, payload });
         }
-        out.push(LoadState {
-            name: l.name.clone(),
-            payload,
-        });
     }
     Ok(out)
 }
 
-fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Bump, InputError> {
+/// A bump's variants: the grid (or zip) of its swept dimensions. A combination that is not a
+/// valid profile (an arc taller than half its width) stays in as an `invalid` case, unless no
+/// combination is valid: then the bump itself is an input error.
+fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<Bump>, InputError> {
     let key = KeyPath::root().key("bump").index(i);
-    let need = |name: &str, v: Option<f64>| -> Result<f64, InputError> {
-        v.ok_or_else(|| {
-            src.error(
-                key.key(name),
-                format!("missing: a `{}` bump needs `{name}` (m)", kind_name(b.kind)),
-            )
-        })
-    };
+    let kind = kind_name(b.kind);
     let forbid = |name: &str, present: bool| -> Result<(), InputError> {
         if present {
-            Err(src.error(
-                key.key(name),
-                format!("`{name}` does not apply to a `{}` bump", kind_name(b.kind)),
-            ))
+            Err(src.error(key.key(name), format!("`{name}` does not apply to a `{kind}` bump")))
         } else {
             Ok(())
         }
     };
-    let profile = match b.kind {
+    let dims: Vec<(&str, &Option<RawValues>)> = match b.kind {
         RawBumpKind::Arc | RawBumpKind::Cosine => {
             forbid("ramp", b.ramp.is_some())?;
             forbid("file", b.file.is_some())?;
-            let (height, width) = (need("height", b.height)?, need("width", b.width)?);
-            if b.kind == RawBumpKind::Arc {
-                Profile::Arc { height, width }
-            } else {
-                Profile::Cosine { height, width }
-            }
+            vec![("height", &b.height), ("width", &b.width)]
         }
         RawBumpKind::Trapezoid => {
             forbid("file", b.file.is_some())?;
-            Profile::Trapezoid {
-                height: need("height", b.height)?,
-                width: need("width", b.width)?,
-                ramp: need("ramp", b.ramp)?,
-            }
+            vec![("height", &b.height), ("width", &b.width), ("ramp", &b.ramp)]
         }
         RawBumpKind::Polyline => {
             forbid("height", b.height.is_some())?;
             forbid("width", b.width.is_some())?;
             forbid("ramp", b.ramp.is_some())?;
+            forbid("zip", !b.zip.is_empty())?;
             let file = b.file.as_deref().ok_or_else(|| {
-                src.error(
-                    key.key("file"),
-                    "missing: a `polyline` bump needs `file` (CSV)",
-                )
+                src.error(key.key("file"), "missing: a `polyline` bump needs `file` (CSV)")
             })?;
-            Profile::Polyline {
+            let profile = Profile::Polyline {
                 points: read_polyline(src, &key.key("file"), &dir.join(file))?,
-            }
+            };
+            RoadPath::new(profile.clone(), Contact::Point)
+                .map_err(|e| profile_error(src, &key, b, dir, &e))?;
+            return Ok(vec![Bump {
+                name: b.name.clone(),
+                profile,
+                rolling: b.contact == RawContact::Rolling,
+            }]);
         }
     };
-    RoadPath::new(profile.clone(), Contact::Point)
-        .map_err(|e| profile_error(src, &key, b, dir, &e))?;
-    Ok(Bump {
-        name: b.name.clone(),
-        profile,
-        rolling: b.contact == RawContact::Rolling,
-    })
+    let mut axes_values: Vec<(&str, KeyPath, Vec<f64>, bool)> = Vec::new();
+    for (name, values) in dims {
+        let k = key.key(name);
+        let values = values.as_ref().ok_or_else(|| {
+            src.error(k.clone(), format!("missing: a `{kind}` bump needs `{name}` (m)"))
+        })?;
+        let expanded = values.expand(src, &k)?;
+        for (j, &v) in expanded.iter().enumerate() {
+            let vk = if values.is_sweep() { k.index(j) } else { k.clone() };
+            in_range(src, vk, v, v > 0.0, &format!("{name} > 0 m"))?;
+        }
+        axes_values.push((name, k, expanded, values.is_sweep()));
+    }
+    let names: Vec<&str> = axes_values.iter().map(|a| a.0).collect();
+    let lengths: Vec<usize> = axes_values.iter().map(|a| a.2.len()).collect();
+    let groups = zip_groups(src, &key.key("zip"), &[b.zip.clone()], &names, &lengths)?;
+    let mut out = Vec::new();
+    let mut first_error = None;
+    for combo in grid(&groups, &lengths) {
+        let v = |n: usize| axes_values[n].2[combo[n]];
+        let profile = match b.kind {
+            RawBumpKind::Arc => Profile::Arc { height: v(0), width: v(1) },
+            RawBumpKind::Cosine => Profile::Cosine { height: v(0), width: v(1) },
+            _ => Profile::Trapezoid { height: v(0), width: v(1), ramp: v(2) },
+        };
+        if let Err(e) = RoadPath::new(profile.clone(), Contact::Point) {
+            first_error.get_or_insert(e);
+        }
+        out.push(Bump {
+            name: b.name.clone(),
+            profile,
+            rolling: b.contact == RawContact::Rolling,
+        });
+    }
+    if let Some(e) = first_error
+        && out.iter().all(|x| RoadPath::new(x.profile.clone(), Contact::Point).is_err())
+    {
+        return Err(profile_error(src, &key, b, dir, &e));
+    }
+    Ok(out)
+}
+
+/// Groups of axis indices for a grid: every axis alone, except those named together in a zip
+/// group, which must have equal lengths. Groups come in the order of their first axis.
+pub(super) fn zip_groups(
+    src: &Source,
+    key: &KeyPath,
+    zips: &[Vec<String>],
+    names: &[&str],
+    lengths: &[usize],
+) -> Result<Vec<Vec<usize>>, InputError> {
+    let mut group_of: Vec<Option<usize>> = vec![None; names.len()];
+    let multi = zips.len() > 1;
+    for (g, members) in zips.iter().enumerate() {
+        let gk = if multi { key.index(g) } else { key.clone() };
+        let mut first_len = None;
+        for (j, m) in members.iter().enumerate() {
+            let Some(a) = names.iter().position(|n| n == m) else {
+                return Err(src.error(
+                    gk.index(j),
+                    format!("`{m}` is not a swept key here; choose from: {}", names.join(", ")),
+                ));
+            };
+            if group_of[a].is_some() {
+                return Err(src.error(gk.index(j), format!("`{m}` is in more than one zip group")));
+            }
+            group_of[a] = Some(g);
+            match first_len {
+                None => first_len = Some((m, lengths[a])),
+                Some((f, n)) if n != lengths[a] => {
+                    return Err(src.error(
+                        gk.clone(),
+                        format!(
+                            "zip groups vary together, so their lists must have equal lengths: \
+                             `{f}` has {n} values, `{m}` has {}",
+                            lengths[a]
+                        ),
+                    ));
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut seen_group: Vec<Option<usize>> = vec![None; zips.len()];
+    for a in 0..names.len() {
+        match group_of[a] {
+            None => groups.push(vec![a]),
+            Some(g) => match seen_group[g] {
+                Some(at) => groups[at].push(a),
+                None => {
+                    seen_group[g] = Some(groups.len());
+                    groups.push(vec![a]);
+                }
+            },
+        }
+    }
+    Ok(groups)
+}
+
+/// Every combination of axis indices over `groups` (the first group slowest); the axes of a
+/// group move together.
+pub(super) fn grid(groups: &[Vec<usize>], lengths: &[usize]) -> Vec<Vec<usize>> {
+    let mut out = vec![vec![0; lengths.len()]];
+    for g in groups {
+        let n = lengths[g[0]];
+        let mut next = Vec::with_capacity(out.len() * n);
+        for combo in &out {
+            for i in 0..n {
+                let mut c = combo.clone();
+                for &a in g {
+                    c[a] = i;
+                }
+                next.push(c);
+            }
+        }
+        out = next;
+    }
+    out
 }
 
 fn kind_name(kind: RawBumpKind) -> &'static str {
@@ -299,14 +441,15 @@ fn read_polyline(src: &Source, key: &KeyPath, path: &Path) -> Result<Vec<(f64, f
     Ok(points)
 }
 
-fn resolve_speeds(src: &Source, speeds: &[f64]) -> Result<Vec<f64>, InputError> {
+fn resolve_speeds(src: &Source, speeds: &RawValues) -> Result<Vec<f64>, InputError> {
     let key = KeyPath::root().key("speeds_kmh");
-    non_empty(src, key.clone(), speeds.len())?;
+    let values = speeds.expand(src, &key)?;
     let range = format!("0 < speed <= {MAX_SPEED_KMH} km/h");
-    for (i, &v) in speeds.iter().enumerate() {
-        in_range(src, key.index(i), v, v > 0.0 && v <= MAX_SPEED_KMH, &range)?;
+    for (i, &v) in values.iter().enumerate() {
+        let k = if speeds.is_sweep() { key.index(i) } else { key.clone() };
+        in_range(src, k, v, v > 0.0 && v <= MAX_SPEED_KMH, &range)?;
     }
-    Ok(speeds.to_vec())
+    Ok(values)
 }
 
 fn resolve_settings(

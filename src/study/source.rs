@@ -68,7 +68,12 @@ impl Source {
     }
 
     fn deserialize_error(&self, e: &toml::de::Error) -> InputError {
-        let message = e.message().trim().to_owned();
+        let mut message = e.message().trim().to_owned();
+        if message.contains("untagged enum RawValues") {
+            message = "expected a number, a list of numbers, or a range \
+                       `{ from = .., to = .., step = .. }` / `{ from = .., to = .., n = .. }`"
+                .into();
+        }
         let (mut key, line) = match e.span() {
             Some(span) => {
                 let key = DeTable::parse(&self.text)

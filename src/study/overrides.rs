@@ -1,0 +1,86 @@
+//! Vehicle overrides: `[overrides]` sets or sweeps any vehicle parameter by its path
+//! `element.field` (`tandem.damping = [20e3, 30e3, 40e3]`), for every vehicle of the study.
+//! Paths expand as a grid in sorted order (the first slowest), except those named together in a
+//! `zip` group, which vary together.
+
+use std::collections::BTreeMap;
+
+use super::raw::RawValues;
+use super::resolve::{grid, zip_groups};
+use super::source::{InputError, Source};
+use crate::keypath::KeyPath;
+use crate::model::Vehicle;
+
+/// Vehicle variants with the override values that made them.
+#[derive(Debug, Clone)]
+pub struct Variants {
+    pub vehicles: Vec<Vehicle>,
+    pub params: Vec<String>,
+    pub values: Vec<Vec<f64>>,
+}
+
+/// Expands the overrides over every vehicle file. A variant that is not a valid vehicle (a
+/// negative damping, say) stays in as an `invalid` case, unless every variant of a vehicle is
+/// invalid: then the override is an input error.
+pub fn resolve(
+    src: &Source,
+    raw: &BTreeMap<String, BTreeMap<String, RawValues>>,
+    zip: &[Vec<String>],
+    files: &[Vehicle],
+) -> Result<Variants, InputError> {
+    let root = KeyPath::root().key("overrides");
+    let mut params = Vec::new();
+    let mut keys = Vec::new();
+    let mut lists = Vec::new();
+    for (element, fields) in raw {
+        for (field, values) in fields {
+            let path = format!("{element}.{field}");
+            let key = root.key(element).key(field);
+            let expanded = values.expand(src, &key)?;
+            for v in files {
+                v.clone()
+                    .set(&path, expanded[0])
+                    .map_err(|e| src.error(key.clone(), e))?;
+            }
+            params.push(path);
+            keys.push(key);
+            lists.push(expanded);
+        }
+    }
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    let lengths: Vec<usize> = lists.iter().map(Vec::len).collect();
+    let groups = zip_groups(src, &KeyPath::root().key("zip"), zip, &names, &lengths)?;
+    let combos = grid(&groups, &lengths);
+    let mut out = Variants {
+        vehicles: Vec::new(),
+        params,
+        values: Vec::new(),
+    };
+    for base in files {
+        let mut any_valid = false;
+        let mut first_error = None;
+        for combo in &combos {
+            let values: Vec<f64> = combo.iter().enumerate().map(|(p, &i)| lists[p][i]).collect();
+            let mut v = base.clone();
+            for (p, value) in values.iter().enumerate() {
+                v.set(&out.params[p], *value).expect("paths were checked above");
+            }
+            match v.validate() {
+                Ok(()) => any_valid = true,
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+            out.vehicles.push(v);
+            out.values.push(values);
+        }
+        if let (false, Some(e)) = (any_valid, first_error) {
+            let key = keys.first().cloned().unwrap_or_else(|| root.clone());
+            return Err(src.error(
+                key,
+                format!("no override combination gives a valid `{}`: {e}", base.name),
+            ));
+        }
+    }
+    Ok(out)
+}
