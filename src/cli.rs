@@ -6,7 +6,11 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 use crate::model::{Vehicle, static_loads};
-use crate::report::{summary, table};
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::report::{output, summary, table};
 use crate::sim::Plant;
 use crate::study::{self, CaseOutcome, Par, StudyError};
 
@@ -22,7 +26,11 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run a study file: print the tables and write results/<study name>/summary.csv.
+    /// Run a study file: print the tables and write results/<study name>/.
+    ///
+    /// Writes summary.parquet, summary.csv and study.toml (the resolved study), and
+    /// series.parquet when the study asks for time series. The folder is replaced whole, so an
+    /// interrupted run leaves the previous complete results or none.
     Study {
         /// The study file (TOML), e.g. studies/paper.toml.
         file: PathBuf,
@@ -32,9 +40,30 @@ pub enum Command {
         /// Worker threads; 0 uses every core.
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Print only where the results went and the short summary.
+        /// Print only where the results went and the short summary; no progress bar.
         #[arg(long, short)]
         quiet: bool,
+        /// Run a study larger than the case limit (1 000 000).
+        #[arg(long)]
+        force: bool,
+        /// Run only cases K, K+N, K+2N, ... and write <out>/parts/part-K-of-N.parquet; join
+        /// the parts with `speedbump merge`.
+        #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+    },
+    /// Validate a study file and print how many cases it expands to, without running it.
+    Check {
+        /// The study file (TOML).
+        file: PathBuf,
+        /// Accept a study larger than the case limit.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Join the shard parts in DIR/parts/ into DIR/summary.parquet and DIR/summary.csv, in case
+    /// order.
+    Merge {
+        /// The results folder the shards wrote into (e.g. results/sweep).
+        dir: PathBuf,
     },
     /// Print natural frequencies, damping ratios and static axle loads of each load state.
     ///
@@ -49,6 +78,30 @@ pub enum Command {
     },
 }
 
+/// `K/N` with 0 <= K < N.
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: expected K/N, such as 0/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{k}` is not a whole number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{n}` is not a whole number"))?;
+    if n == 0 || k >= n {
+        return Err(format!("{k}/{n} is out of range: 0 <= K < N"));
+    }
+    Ok((k, n))
+}
+
+/// A problem with the command's own arguments or folders (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
 /// How a run ended, mapped to the exit code by the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -60,7 +113,9 @@ pub enum Outcome {
 
 /// Whether an error is the user's input (exit code 2) rather than the machine's.
 pub fn is_input_error(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| c.downcast_ref::<StudyError>().is_some())
+    e.chain().any(|c| {
+        c.downcast_ref::<StudyError>().is_some() || c.downcast_ref::<UsageError>().is_some()
+    })
 }
 
 /// Runs a parsed command line.
@@ -71,9 +126,28 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
             out,
             threads,
             quiet,
-        } => run_study(&file, out, threads, quiet),
+            force,
+            shard,
+        } => run_study(&file, out, threads, quiet, force, shard),
+        Command::Check { file, force } => run_check(&file, force),
+        Command::Merge { dir } => run_merge(&dir),
         Command::Modes { file, dt } => run_modes(&file, dt),
     }
+}
+
+fn progress_bar(n: usize, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::new(n as u64);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {per_sec}  {eta} to go")
+        {
+            bar.set_style(style);
+        }
+    }
+    bar
 }
 
 fn run_study(
@@ -81,55 +155,201 @@ fn run_study(
     out: Option<PathBuf>,
     threads: usize,
     quiet: bool,
+    force: bool,
+    shard: Option<(usize, usize)>,
 ) -> anyhow::Result<Outcome> {
-    let study = study::load_study(file)?;
-    let rows = study::run_study(&study, Par::Threads(threads));
-    let mut df = summary::summary_frame(&study, &rows).context("building the summary table")?;
+    let study = study::load_study_with(file, force)?;
     let out_dir = out.unwrap_or_else(|| Path::new("results").join(&study.name));
-    let csv_path = out_dir.join("summary.csv");
-    let csv = summary::to_csv(&mut df).context("formatting summary.csv")?;
-    summary::write_atomic(&csv_path, &csv)
-        .with_context(|| format!("writing {}", csv_path.display()))?;
+    let cases: Vec<_> = match shard {
+        Some((k, n)) => study
+            .cases()
+            .into_iter()
+            .filter(|c| c.index % n == k)
+            .collect(),
+        None => study.cases(),
+    };
+    let bar = progress_bar(cases.len(), quiet);
+    let rows = study::run_cases(&study, &cases, Par::Threads(threads), &|| bar.inc(1));
+    bar.finish_and_clear();
+    let mut df = summary::summary_frame(&study, &rows).context("building the summary table")?;
+    let written = if let Some((k, n)) = shard {
+        let path = out_dir
+            .join("parts")
+            .join(format!("part-{k}-of-{n}.parquet"));
+        let bytes = summary::to_parquet(&mut df).context("formatting the part file")?;
+        output::write_atomic(&path, &bytes)
+            .with_context(|| format!("writing {}", path.display()))?;
+        path
+    } else {
+        let mut files = vec![
+            ("summary.parquet".to_string(), summary::to_parquet(&mut df)?),
+            ("summary.csv".to_string(), summary::to_csv(&mut df)?),
+            (
+                "study.toml".to_string(),
+                study::copy::resolved_toml(&study).into_bytes(),
+            ),
+        ];
+        if !study.series_cases.is_empty() {
+            let signal_names = |r: &study::CaseRow| -> Vec<String> {
+                Plant::signal_names(&study.vehicles[r.case.vehicle])
+            };
+            let mut series = summary::series_frame(&rows, signal_names)?;
+            files.push((
+                "series.parquet".to_string(),
+                summary::to_parquet(&mut series)?,
+            ));
+        }
+        output::write_folder(&out_dir, &files)
+            .with_context(|| format!("writing {}", out_dir.display()))?;
+        out_dir.clone()
+    };
     if !quiet {
         print!("{}", table::render(&study, &rows));
         println!();
     }
-    println!("wrote {}", csv_path.display());
+    println!("wrote {}", written.display());
+    print_short_summary(&study, &rows);
+    let failed = rows.iter().any(|r| r.outcome != CaseOutcome::Ok);
+    Ok(if failed {
+        Outcome::SomeCasesFailed
+    } else {
+        Outcome::Ok
+    })
+}
+
+fn print_short_summary(study: &study::Study, rows: &[study::CaseRow]) {
     let failed = rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count();
     let distances: Vec<(f64, usize)> = rows
         .iter()
-        .filter_map(|r| {
-            let d = r.result.as_ref()?.required_distance.clone().ok()?;
-            Some((d, r.case.index))
-        })
+        .enumerate()
+        .filter_map(|(i, r)| Some((r.result.as_ref()?.required_distance.clone().ok()?, i)))
         .collect();
-    if let (Some(min), Some(max)) = (
-        distances.iter().min_by(|a, b| a.0.total_cmp(&b.0)),
-        distances.iter().max_by(|a, b| a.0.total_cmp(&b.0)),
-    ) {
-        let worst = &rows[max.1];
-        println!(
-            "{} cases, {failed} failed; required distance {:.2} to {:.2} m; worst: case {} ({}, {}, bump `{}`, {} km/h)",
-            rows.len(),
-            min.0,
-            max.0,
-            max.1,
-            study.vehicles[worst.case.vehicle].name,
-            study.loads[worst.case.load].name,
-            study.bumps[worst.case.bump].name,
-            worst.case.speed_kmh,
-        );
-    } else {
+    let min = distances.iter().min_by(|a, b| a.0.total_cmp(&b.0));
+    let max = distances.iter().max_by(|a, b| a.0.total_cmp(&b.0));
+    let (Some(min), Some(max)) = (min, max) else {
         println!(
             "{} cases, {failed} failed; no case gave a distance",
             rows.len()
         );
+        return;
+    };
+    let worst = &rows[max.1];
+    println!(
+        "{} cases, {failed} failed; required distance {:.2} to {:.2} m; worst: case {} ({}, {}, \
+         bump `{}`, {} km/h)",
+        rows.len(),
+        min.0,
+        max.0,
+        worst.case.index,
+        study.vehicles[worst.case.vehicle].name,
+        study.loads[worst.case.load].name,
+        study.bumps[worst.case.bump].name,
+        worst.case.speed_kmh,
+    );
+}
+
+fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
+    let s = study::load_study_with(file, force)?;
+    println!(
+        "{}: ok, {} cases = {} vehicle variants × {} loads × {} bumps × {} speeds",
+        file.display(),
+        s.n_cases(),
+        s.vehicles.len(),
+        s.loads.len(),
+        s.bumps.len(),
+        s.speeds_kmh.len()
+    );
+    if !s.params.is_empty() {
+        println!("overrides: {}", s.params.join(", "));
     }
-    Ok(if failed == 0 {
-        Outcome::Ok
-    } else {
-        Outcome::SomeCasesFailed
-    })
+    if !s.series_cases.is_empty() {
+        println!("time series kept for {} cases", s.series_cases.len());
+    }
+    Ok(Outcome::Ok)
+}
+
+fn run_merge(dir: &Path) -> anyhow::Result<Outcome> {
+    let parts_dir = dir.join("parts");
+    let entries = std::fs::read_dir(&parts_dir).map_err(|e| {
+        UsageError(format!(
+            "cannot read {}: {e} (run the shards first)",
+            parts_dir.display()
+        ))
+    })?;
+    let mut parts: Vec<(usize, usize, PathBuf)> = Vec::new();
+    for e in entries {
+        let path = e?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let Some(kn) = name
+            .strip_prefix("part-")
+            .and_then(|n| n.strip_suffix(".parquet"))
+        else {
+            continue;
+        };
+        if let Some((k, n)) = kn.split_once("-of-")
+            && let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>())
+        {
+            parts.push((k, n, path));
+        }
+    }
+    parts.sort();
+    let n = parts.first().map(|p| p.1).ok_or_else(|| {
+        UsageError(format!(
+            "no part-K-of-N.parquet files in {}",
+            parts_dir.display()
+        ))
+    })?;
+    let have: Vec<usize> = parts.iter().filter(|p| p.1 == n).map(|p| p.0).collect();
+    if parts.iter().any(|p| p.1 != n) || have != (0..n).collect::<Vec<_>>() {
+        let missing: Vec<String> = (0..n)
+            .filter(|k| !have.contains(k))
+            .map(|k| k.to_string())
+            .collect();
+        return Err(UsageError(format!(
+            "{}: the parts do not make one set of {n} (missing shards: {}; or parts of different N)",
+            parts_dir.display(),
+            if missing.is_empty() { "none".into() } else { missing.join(", ") }
+        ))
+        .into());
+    }
+    let mut merged: Option<polars::prelude::DataFrame> = None;
+    for (_, _, path) in &parts {
+        let df =
+            summary::read_parquet(path).with_context(|| format!("reading {}", path.display()))?;
+        match merged.as_mut() {
+            None => merged = Some(df),
+            Some(m) => {
+                m.vstack_mut(&df).with_context(|| {
+                    format!("{} has other columns than the first part", path.display())
+                })?;
+            }
+        }
+    }
+    let mut df = merged
+        .expect("at least one part")
+        .sort(["case"], Default::default())
+        .context("sorting by case")?;
+    let rows = df.height();
+    let cases = df.column("case")?.u64()?.clone();
+    if cases.iter().enumerate().any(|(i, c)| c != Some(i as u64)) {
+        return Err(UsageError(format!(
+            "{}: the parts' case numbers are not 0..{rows} exactly once",
+            parts_dir.display()
+        ))
+        .into());
+    }
+    let csv = summary::to_csv(&mut df)?;
+    let parquet = summary::to_parquet(&mut df)?;
+    output::write_atomic(&dir.join("summary.parquet"), &parquet)?;
+    output::write_atomic(&dir.join("summary.csv"), &csv)?;
+    println!(
+        "merged {n} parts, {rows} cases, into {}",
+        dir.join("summary.parquet").display()
+    );
+    Ok(Outcome::Ok)
 }
 
 fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {

@@ -7,8 +7,10 @@
 //! `bump_name`, `contact`, `outcome`, `reason`, `unsettled` (signals that never settle),
 //! `min_tyre_force_axle{i}_n`, `t_exit_s`.
 //! Vehicles with fewer axles than the study's largest leave the extra axle columns empty.
+//! Every override path the study sets gets a column of its own, named by the path
+//! (`tandem.damping`), placed after `required_distance_m`; `bump_ramp_m` is empty except for
+//! trapezoids.
 
-use std::io::Write;
 use std::path::Path;
 
 use polars::prelude::*;
@@ -129,6 +131,19 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
         "required_distance_m",
         per_row_f64(&|r| res(r).and_then(|c| c.required_distance.clone().ok())),
     ));
+    for (p, name) in study.params.iter().enumerate() {
+        cols.push(column_f64(
+            name,
+            per_row_f64(&|r| Some(study.param_values[r.case.vehicle][p])),
+        ));
+    }
+    cols.push(column_f64(
+        "bump_ramp_m",
+        per_row_f64(&|r| match bump(r).profile {
+            crate::road::Profile::Trapezoid { ramp, .. } => Some(ramp),
+            _ => None,
+        }),
+    ));
     cols.push(Column::new(
         "bump_name".into(),
         rows.iter()
@@ -165,31 +180,61 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
     DataFrame::new_infer_height(cols)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
-/// reader (or an interrupted run) sees the old file or the new one, never a part.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{file_name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// The summary as CSV text.
+/// A table as CSV bytes.
 pub fn to_csv(df: &mut DataFrame) -> PolarsResult<Vec<u8>> {
     let mut buf = Vec::new();
     CsvWriter::new(&mut buf).finish(df)?;
     Ok(buf)
+}
+
+/// A table as Parquet bytes.
+pub fn to_parquet(df: &mut DataFrame) -> PolarsResult<Vec<u8>> {
+    let mut buf = Vec::new();
+    ParquetWriter::new(&mut buf).finish(df)?;
+    Ok(buf)
+}
+
+/// Reads a Parquet file.
+pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
+    let f = std::fs::File::open(path)?;
+    ParquetReader::new(f).finish()
+}
+
+/// Time series of the cases that kept them, in long format: `case`, `t_s`, `signal`, `value`.
+/// Signals are `road_axle{i}` (the road input, m) and every output signal by its name
+/// (`body`, `pitch`, `axle{i}`, `tyre_force_axle{i}`, `deflection{s}`), in SI units.
+pub fn series_frame(
+    rows: &[CaseRow],
+    signal_names: impl Fn(&CaseRow) -> Vec<String>,
+) -> PolarsResult<DataFrame> {
+    let mut case = Vec::new();
+    let mut t = Vec::new();
+    let mut signal = Vec::new();
+    let mut value = Vec::new();
+    for r in rows {
+        let Some(series) = r.result.as_ref().and_then(|c| c.series.as_ref()) else {
+            continue;
+        };
+        let names = signal_names(r);
+        let road = series
+            .road
+            .iter()
+            .enumerate()
+            .map(|(i, y)| (format!("road_axle{}", i + 1), y));
+        let outputs = names.into_iter().zip(series.outputs.iter());
+        for (name, y) in road.chain(outputs) {
+            for (k, v) in y.iter().enumerate() {
+                case.push(r.case.index as u64);
+                t.push(series.time[k]);
+                signal.push(name.clone());
+                value.push(*v);
+            }
+        }
+    }
+    DataFrame::new_infer_height(vec![
+        Column::new("case".into(), case),
+        Column::new("t_s".into(), t),
+        Column::new("signal".into(), signal),
+        Column::new("value".into(), value),
+    ])
 }

@@ -40,6 +40,15 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
         b.profile.height() * 1e3,
         b.profile.width() * 1e3,
     );
+    if !study.params.is_empty() {
+        let set: Vec<String> = study
+            .params
+            .iter()
+            .zip(&study.param_values[c.vehicle])
+            .map(|(p, v)| format!("{p} = {v}"))
+            .collect();
+        let _ = writeln!(out, "  overrides: {}", set.join(", "));
+    }
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
     signals.extend((0..n).map(Signal::AxleAcc));
     let names: Vec<String> = signals.iter().map(Signal::name).collect();

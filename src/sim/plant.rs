@@ -7,7 +7,8 @@ use faer::Mat;
 use super::bound::ModalBound;
 use super::discretize::Discretized;
 use crate::model::{
-    Matrices, Mode, ModelError, OutputMap, StateSpace, StaticLoads, Vehicle, modes, static_loads,
+    Matrices, Mode, ModelError, OutputMap, Signal, StateSpace, StaticLoads, Vehicle, modes,
+    static_loads,
 };
 
 /// A vehicle in a load state, ready to simulate at a fixed `dt`.
@@ -58,6 +59,17 @@ impl Plant {
             c_rm,
             d_rm,
         })
+    }
+
+    /// Names of the output signals a vehicle's plant gives, in output order, without building
+    /// the plant.
+    pub fn signal_names(v: &Vehicle) -> Vec<String> {
+        let n = v.n_axles();
+        let mut out = vec!["body".to_string(), "pitch".to_string()];
+        out.extend((0..n).map(|i| Signal::AxleAcc(i).name()));
+        out.extend((0..n).map(|i| Signal::TyreForce(i).name()));
+        out.extend((0..v.suspensions.len()).map(|s| Signal::Deflection(s).name()));
+        out
     }
 
     /// Number of output signals.

@@ -10,6 +10,7 @@
 //! bump (each `[[bump]]` in order, its dimensions height, width, ramp as a grid, the first
 //! slowest, zip groups once), then speed, which varies fastest.
 
+pub mod copy;
 pub mod overrides;
 pub mod raw;
 pub mod resolve;
@@ -22,7 +23,7 @@ pub mod vehicle_file;
 use std::path::PathBuf;
 
 pub use resolve::{MAX_CASES, load_study, load_study_with};
-pub use runner::{CaseOutcome, CaseRow, Par, run_study};
+pub use runner::{CaseOutcome, CaseRow, Par, run_cases, run_study};
 pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;
 

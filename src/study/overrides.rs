@@ -60,10 +60,15 @@ pub fn resolve(
         let mut any_valid = false;
         let mut first_error = None;
         for combo in &combos {
-            let values: Vec<f64> = combo.iter().enumerate().map(|(p, &i)| lists[p][i]).collect();
+            let values: Vec<f64> = combo
+                .iter()
+                .enumerate()
+                .map(|(p, &i)| lists[p][i])
+                .collect();
             let mut v = base.clone();
             for (p, value) in values.iter().enumerate() {
-                v.set(&out.params[p], *value).expect("paths were checked above");
+                v.set(&out.params[p], *value)
+                    .expect("paths were checked above");
             }
             match v.validate() {
                 Ok(()) => any_valid = true,

@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use super::raw::{RawBump, RawBumpKind, RawContact, RawLoad, RawSettings, RawStudy, RawValues};
-use super::{overrides, series};
 use super::source::{InputError, Source};
 use super::vehicle_file::vehicle_from_source;
 use super::{Bump, LoadAmount, LoadState, Study, StudyError};
+use super::{overrides, series};
 use crate::keypath::KeyPath;
 use crate::model::{Signal, Vehicle};
 use crate::road::{Contact, Profile, ProfileError, RoadPath};
@@ -182,14 +182,27 @@ fn resolve_loads(
         let fk = k.key(field);
         let expanded = values.expand(src, &fk)?;
         for (j, &v) in expanded.iter().enumerate() {
-            let vk = if values.is_sweep() { fk.index(j) } else { fk.clone() };
+            let vk = if values.is_sweep() {
+                fk.index(j)
+            } else {
+                fk.clone()
+            };
             let payload = if fraction {
                 let range = format!("0 <= payload_fraction <= {MAX_PAYLOAD_FRACTION}");
-                in_range(src, vk, v, (0.0..=MAX_PAYLOAD_FRACTION).contains(&v), &range)?;
+                in_range(
+                    src,
+                    vk,
+                    v,
+                    (0.0..=MAX_PAYLOAD_FRACTION).contains(&v),
+                    &range,
+                )?;
                 if let Some(veh) = vehicles.iter().find(|veh| veh.payload_bay.rated == 0.0) {
                     return Err(src.error(
                         fk,
-                        format!("vehicle `{}` has no rated payload (payload.rated = 0)", veh.name),
+                        format!(
+                            "vehicle `{}` has no rated payload (payload.rated = 0)",
+                            veh.name
+                        ),
                     ));
                 }
                 LoadAmount::Fraction(v)
@@ -222,7 +235,10 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
     let kind = kind_name(b.kind);
     let forbid = |name: &str, present: bool| -> Result<(), InputError> {
         if present {
-            Err(src.error(key.key(name), format!("`{name}` does not apply to a `{kind}` bump")))
+            Err(src.error(
+                key.key(name),
+                format!("`{name}` does not apply to a `{kind}` bump"),
+            ))
         } else {
             Ok(())
         }
@@ -235,7 +251,11 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
         }
         RawBumpKind::Trapezoid => {
             forbid("file", b.file.is_some())?;
-            vec![("height", &b.height), ("width", &b.width), ("ramp", &b.ramp)]
+            vec![
+                ("height", &b.height),
+                ("width", &b.width),
+                ("ramp", &b.ramp),
+            ]
         }
         RawBumpKind::Polyline => {
             forbid("height", b.height.is_some())?;
@@ -243,7 +263,10 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
             forbid("ramp", b.ramp.is_some())?;
             forbid("zip", !b.zip.is_empty())?;
             let file = b.file.as_deref().ok_or_else(|| {
-                src.error(key.key("file"), "missing: a `polyline` bump needs `file` (CSV)")
+                src.error(
+                    key.key("file"),
+                    "missing: a `polyline` bump needs `file` (CSV)",
+                )
             })?;
             let profile = Profile::Polyline {
                 points: read_polyline(src, &key.key("file"), &dir.join(file))?,
@@ -261,26 +284,49 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
     for (name, values) in dims {
         let k = key.key(name);
         let values = values.as_ref().ok_or_else(|| {
-            src.error(k.clone(), format!("missing: a `{kind}` bump needs `{name}` (m)"))
+            src.error(
+                k.clone(),
+                format!("missing: a `{kind}` bump needs `{name}` (m)"),
+            )
         })?;
         let expanded = values.expand(src, &k)?;
         for (j, &v) in expanded.iter().enumerate() {
-            let vk = if values.is_sweep() { k.index(j) } else { k.clone() };
+            let vk = if values.is_sweep() {
+                k.index(j)
+            } else {
+                k.clone()
+            };
             in_range(src, vk, v, v > 0.0, &format!("{name} > 0 m"))?;
         }
         axes_values.push((name, k, expanded, values.is_sweep()));
     }
     let names: Vec<&str> = axes_values.iter().map(|a| a.0).collect();
     let lengths: Vec<usize> = axes_values.iter().map(|a| a.2.len()).collect();
-    let groups = zip_groups(src, &key.key("zip"), &[b.zip.clone()], &names, &lengths)?;
+    let groups = zip_groups(
+        src,
+        &key.key("zip"),
+        std::slice::from_ref(&b.zip),
+        &names,
+        &lengths,
+    )?;
     let mut out = Vec::new();
     let mut first_error = None;
     for combo in grid(&groups, &lengths) {
         let v = |n: usize| axes_values[n].2[combo[n]];
         let profile = match b.kind {
-            RawBumpKind::Arc => Profile::Arc { height: v(0), width: v(1) },
-            RawBumpKind::Cosine => Profile::Cosine { height: v(0), width: v(1) },
-            _ => Profile::Trapezoid { height: v(0), width: v(1), ramp: v(2) },
+            RawBumpKind::Arc => Profile::Arc {
+                height: v(0),
+                width: v(1),
+            },
+            RawBumpKind::Cosine => Profile::Cosine {
+                height: v(0),
+                width: v(1),
+            },
+            _ => Profile::Trapezoid {
+                height: v(0),
+                width: v(1),
+                ramp: v(2),
+            },
         };
         if let Err(e) = RoadPath::new(profile.clone(), Contact::Point) {
             first_error.get_or_insert(e);
@@ -292,7 +338,9 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
         });
     }
     if let Some(e) = first_error
-        && out.iter().all(|x| RoadPath::new(x.profile.clone(), Contact::Point).is_err())
+        && out
+            .iter()
+            .all(|x| RoadPath::new(x.profile.clone(), Contact::Point).is_err())
     {
         return Err(profile_error(src, &key, b, dir, &e));
     }
@@ -317,7 +365,10 @@ pub(super) fn zip_groups(
             let Some(a) = names.iter().position(|n| n == m) else {
                 return Err(src.error(
                     gk.index(j),
-                    format!("`{m}` is not a swept key here; choose from: {}", names.join(", ")),
+                    format!(
+                        "`{m}` is not a swept key here; choose from: {}",
+                        names.join(", ")
+                    ),
                 ));
             };
             if group_of[a].is_some() {
@@ -342,8 +393,8 @@ pub(super) fn zip_groups(
     }
     let mut groups: Vec<Vec<usize>> = Vec::new();
     let mut seen_group: Vec<Option<usize>> = vec![None; zips.len()];
-    for a in 0..names.len() {
-        match group_of[a] {
+    for (a, group) in group_of.iter().enumerate() {
+        match *group {
             None => groups.push(vec![a]),
             Some(g) => match seen_group[g] {
                 Some(at) => groups[at].push(a),
@@ -446,7 +497,11 @@ fn resolve_speeds(src: &Source, speeds: &RawValues) -> Result<Vec<f64>, InputErr
     let values = speeds.expand(src, &key)?;
     let range = format!("0 < speed <= {MAX_SPEED_KMH} km/h");
     for (i, &v) in values.iter().enumerate() {
-        let k = if speeds.is_sweep() { key.index(i) } else { key.clone() };
+        let k = if speeds.is_sweep() {
+            key.index(i)
+        } else {
+            key.clone()
+        };
         in_range(src, k, v, v > 0.0 && v <= MAX_SPEED_KMH, &range)?;
     }
     Ok(values)

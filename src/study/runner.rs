@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::{Case, Study};
 use crate::road::{Contact, RoadPath};
-use crate::sim::{CaseResult, Plant, Workspace, run_case};
+use crate::sim::{CaseResult, Plant, Settings, Workspace, run_case};
 
 /// How to run: on this thread, or on a pool of `n` threads (0: one per core).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,31 +80,70 @@ fn axle_paths(study: &Study, vehicle: usize, bump: usize) -> Result<Vec<RoadPath
 /// Runs every case of `study`. Rows come back in case order whatever `par` is, and are
 /// identical for every thread count.
 pub fn run_study(study: &Study, par: Par) -> Vec<CaseRow> {
+    run_cases(study, &study.cases(), par, &|| {})
+}
+
+/// Runs the given cases of `study` (a shard, say), calling `done` after each. Cases listed in
+/// `study.series_cases` keep their time series; no other case keeps anything per sample.
+pub fn run_cases(
+    study: &Study,
+    cases: &[Case],
+    par: Par,
+    done: &(dyn Fn() + Sync),
+) -> Vec<CaseRow> {
+    match par {
+        Par::Seq => run_all(study, cases, done, false),
+        Par::Threads(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("a thread pool can be built")
+            .install(|| run_all(study, cases, done, true)),
+    }
+}
+
+fn run_all(
+    study: &Study,
+    cases: &[Case],
+    done: &(dyn Fn() + Sync),
+    parallel: bool,
+) -> Vec<CaseRow> {
     let nl = study.loads.len();
     let nb = study.bumps.len();
-    let plants: Vec<Result<Plant, String>> = study
-        .vehicles
-        .iter()
-        .flat_map(|v| study.loads.iter().map(move |l| (v, l)))
-        .map(|(v, l)| {
-            Plant::new(v.with_payload(l.payload.kg(v)), study.settings.dt)
-                .map_err(|e| e.to_string())
-        })
+    let pairs: Vec<(usize, usize)> = (0..study.vehicles.len())
+        .flat_map(|v| (0..nl).map(move |l| (v, l)))
         .collect();
+    let build = |&(v, l): &(usize, usize)| -> Result<Plant, String> {
+        let v = &study.vehicles[v];
+        let kg = study.loads[l].payload.kg(v);
+        Plant::new(v.with_payload(kg), study.settings.dt).map_err(|e| e.to_string())
+    };
+    let plants: Vec<Result<Plant, String>> = if parallel {
+        pairs.par_iter().map(build).collect()
+    } else {
+        pairs.iter().map(build).collect()
+    };
     let paths: Vec<Result<Vec<RoadPath>, String>> = (0..study.vehicles.len())
         .flat_map(|v| (0..nb).map(move |b| (v, b)))
         .map(|(v, b)| axle_paths(study, v, b))
         .collect();
-    let cases = study.cases();
+    let with_series = Settings {
+        keep_series: true,
+        ..study.settings.clone()
+    };
     let run = |ws: &mut Workspace, case: &Case| -> CaseRow {
+        let settings = if study.series_cases.binary_search(&case.index).is_ok() {
+            &with_series
+        } else {
+            &study.settings
+        };
         let plant = &plants[case.vehicle * nl + case.load];
         let path = &paths[case.vehicle * nb + case.bump];
         let payload_kg = study.loads[case.load]
             .payload
             .kg(&study.vehicles[case.vehicle]);
-        match (plant, path) {
+        let out = match (plant, path) {
             (Ok(plant), Ok(path)) => {
-                let r = run_case(plant, path, case.speed_kmh / 3.6, &study.settings, ws);
+                let r = run_case(plant, path, case.speed_kmh / 3.6, settings, ws);
                 row(*case, payload_kg, r)
             }
             (Err(e), _) | (_, Err(e)) => CaseRow {
@@ -114,20 +153,15 @@ pub fn run_study(study: &Study, par: Par) -> Vec<CaseRow> {
                 reason: e.clone(),
                 result: None,
             },
-        }
+        };
+        done();
+        out
     };
-    match par {
-        Par::Seq => {
-            let mut ws = Workspace::default();
-            cases.iter().map(|c| run(&mut ws, c)).collect()
-        }
-        Par::Threads(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .expect("a thread pool can be built");
-            pool.install(|| cases.par_iter().map_init(Workspace::default, run).collect())
-        }
+    if parallel {
+        cases.par_iter().map_init(Workspace::default, run).collect()
+    } else {
+        let mut ws = Workspace::default();
+        cases.iter().map(|c| run(&mut ws, c)).collect()
     }
 }
 

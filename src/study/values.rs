@@ -43,7 +43,9 @@ impl RawValues {
             RawValues::One(v) => vec![*v],
             RawValues::List(v) => {
                 if v.is_empty() {
-                    return Err(src.error(key.clone(), "the list is empty: give at least one value"));
+                    return Err(
+                        src.error(key.clone(), "the list is empty: give at least one value")
+                    );
                 }
                 v.clone()
             }
@@ -65,7 +67,9 @@ impl RawRange {
         match (self.step, self.n) {
             (Some(step), None) => {
                 let span = to - from;
-                if !(step.is_finite() && step != 0.0) || (span != 0.0 && span.signum() != step.signum()) {
+                if !(step.is_finite() && step != 0.0)
+                    || (span != 0.0 && span.signum() != step.signum())
+                {
                     return Err(src.error(
                         key.key("step"),
                         format!(
@@ -78,10 +82,14 @@ impl RawRange {
                 if count > MAX_RANGE_VALUES as f64 {
                     return Err(src.error(
                         key.key("step"),
-                        format!("{step} gives {count} values: at most {MAX_RANGE_VALUES} per range"),
+                        format!(
+                            "{step} gives {count} values: at most {MAX_RANGE_VALUES} per range"
+                        ),
                     ));
                 }
-                Ok((0..count as usize).map(|i| from + i as f64 * step).collect())
+                Ok((0..count as usize)
+                    .map(|i| from + i as f64 * step)
+                    .collect())
             }
             (None, Some(n)) => {
                 let ok = if from == to { n >= 1 } else { n >= 2 };

@@ -1,0 +1,182 @@
+//! The resolved study as TOML (`results/<study>/study.toml`): what was run, with every list and
+//! range expanded and every vehicle variant written out, so that a results folder says how it
+//! was made. It is a record, not an input: it is not read back.
+
+use toml::{Table, Value};
+
+use super::Study;
+use crate::model::{Mount, Vehicle};
+use crate::road::Profile;
+
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|x| Value::Float(*x)).collect())
+}
+
+fn table(entries: &[(&str, Value)]) -> Value {
+    Value::Table(
+        entries
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+    )
+}
+
+fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
+    let axles = v
+        .axles
+        .iter()
+        .map(|a| {
+            table(&[
+                ("name", Value::String(a.name.clone())),
+                ("x", Value::Float(a.x)),
+                ("mass", Value::Float(a.mass)),
+                ("tyre_stiffness", Value::Float(a.tyre_stiffness)),
+                ("tyre_damping", Value::Float(a.tyre_damping)),
+                ("tyre_radius", Value::Float(a.tyre_radius)),
+            ])
+        })
+        .collect();
+    let suspensions = v
+        .suspensions
+        .iter()
+        .map(|s| {
+            let (kind, axles) = match s.mount {
+                Mount::Axle(i) => ("plain", vec![v.axles[i].name.clone()]),
+                Mount::WalkingBeam(j, k) => (
+                    "walking_beam",
+                    vec![v.axles[j].name.clone(), v.axles[k].name.clone()],
+                ),
+            };
+            table(&[
+                ("name", Value::String(s.name.clone())),
+                ("kind", Value::String(kind.into())),
+                (
+                    "axles",
+                    Value::Array(axles.into_iter().map(Value::String).collect()),
+                ),
+                ("stiffness", Value::Float(s.stiffness)),
+                ("damping", Value::Float(s.damping)),
+            ])
+        })
+        .collect();
+    table(&[
+        ("name", Value::String(v.name.clone())),
+        ("overrides", Value::Table(overrides)),
+        (
+            "body",
+            table(&[
+                ("mass", Value::Float(v.body.mass)),
+                ("pitch_inertia", Value::Float(v.body.pitch_inertia)),
+                ("cog_x", Value::Float(v.body.cog_x)),
+                ("cog_height", Value::Float(v.body.cog_height)),
+            ]),
+        ),
+        ("axle", Value::Array(axles)),
+        ("suspension", Value::Array(suspensions)),
+        (
+            "payload",
+            table(&[
+                ("x", Value::Float(v.payload_bay.x)),
+                ("length", Value::Float(v.payload_bay.length)),
+                ("rated", Value::Float(v.payload_bay.rated)),
+                ("cog_height", Value::Float(v.payload_bay.cog_height)),
+            ]),
+        ),
+    ])
+}
+
+fn bump_table(b: &super::Bump) -> Value {
+    let mut t = Table::new();
+    t.insert("name".into(), Value::String(b.name.clone()));
+    t.insert("kind".into(), Value::String(b.profile.kind().into()));
+    t.insert("height".into(), Value::Float(b.profile.height()));
+    t.insert("width".into(), Value::Float(b.profile.width()));
+    match &b.profile {
+        Profile::Trapezoid { ramp, .. } => {
+            t.insert("ramp".into(), Value::Float(*ramp));
+        }
+        Profile::Polyline { points } => {
+            let pts = points.iter().map(|(s, h)| floats(&[*s, *h])).collect();
+            t.insert("points".into(), Value::Array(pts));
+        }
+        _ => {}
+    }
+    let contact = if b.rolling { "rolling" } else { "point" };
+    t.insert("contact".into(), Value::String(contact.into()));
+    Value::Table(t)
+}
+
+/// The resolved study as TOML text, headed by a comment saying how to reproduce it.
+pub fn resolved_toml(study: &Study) -> String {
+    let mut doc = Table::new();
+    doc.insert("name".into(), Value::String(study.name.clone()));
+    doc.insert(
+        "description".into(),
+        Value::String(study.description.clone()),
+    );
+    doc.insert(
+        "source".into(),
+        Value::String(study.file.display().to_string()),
+    );
+    doc.insert("cases".into(), Value::Integer(study.n_cases() as i64));
+    doc.insert(
+        "expansion".into(),
+        Value::String("vehicle variant, load, bump variant, speed (fastest)".into()),
+    );
+    doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
+    let s = &study.settings;
+    doc.insert(
+        "settings".into(),
+        table(&[
+            ("dt", Value::Float(s.dt)),
+            ("epsilon", Value::Float(s.epsilon)),
+            ("criterion", Value::String(s.criterion.name())),
+            ("max_horizon", Value::Float(s.max_horizon)),
+            ("horizon_safety", Value::Float(s.horizon_safety)),
+        ]),
+    );
+    let loads = study
+        .loads
+        .iter()
+        .map(|l| {
+            let kg: Vec<f64> = study.vehicles.iter().map(|v| l.payload.kg(v)).collect();
+            table(&[
+                ("name", Value::String(l.name.clone())),
+                ("payload_kg_per_vehicle_variant", floats(&kg)),
+            ])
+        })
+        .collect();
+    doc.insert("load".into(), Value::Array(loads));
+    doc.insert(
+        "bump".into(),
+        Value::Array(study.bumps.iter().map(bump_table).collect()),
+    );
+    let vehicles = study
+        .vehicles
+        .iter()
+        .zip(&study.param_values)
+        .map(|(v, values)| {
+            let o: Table = study
+                .params
+                .iter()
+                .zip(values)
+                .map(|(p, x)| (p.clone(), Value::Float(*x)))
+                .collect();
+            vehicle_table(v, o)
+        })
+        .collect();
+    doc.insert("vehicle".into(), Value::Array(vehicles));
+    let series = study
+        .series_cases
+        .iter()
+        .map(|c| Value::Integer(*c as i64))
+        .collect();
+    doc.insert("series_cases".into(), Value::Array(series));
+    let body = toml::to_string(&doc).unwrap_or_else(|e| format!("# not serialisable: {e}\n"));
+    format!(
+        "# The study as resolved and run: lists and ranges expanded, vehicle variants written out.\n\
+         # A record of the run, not an input file. Reproduce with:\n\
+         #   speedbump study {}\n\n{body}",
+        study.file.display()
+    )
+}
