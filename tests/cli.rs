@@ -87,10 +87,10 @@ fn paper_study_end_to_end() {
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(
-        stdout.contains("wrote results/paper/summary.csv"),
-        "{stdout}"
-    );
+    assert!(stdout.contains("wrote results/paper\n"), "{stdout}");
+    for f in ["summary.csv", "summary.parquet", "study.toml"] {
+        assert!(dir.path().join("results/paper").join(f).is_file(), "{f}");
+    }
     let (header, rows) = read_csv(&dir.path().join("results/paper/summary.csv"));
     for c in [
         "case",
