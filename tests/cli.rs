@@ -383,3 +383,121 @@ fn bad_polyline_point_names_the_csv_line() {
     assert!(err.contains("`bump[3].file`"), "{err}");
     assert!(!dir.path().join("results").exists());
 }
+
+/// Issue 3, bad input in sweeps: exit code 2, file, line and key, no results folder.
+#[test]
+fn bad_sweeps_are_rejected_with_file_line_and_key() {
+    let study =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml"))
+            .unwrap();
+    let speeds = "[1.8, 3.6, 5.4, 7.0]";
+    let speeds_line = line_of(&study, "speeds_kmh");
+    let cases = [
+        Broken {
+            file: "studies/paper.toml",
+            from: speeds,
+            to: "[]",
+            key: "speeds_kmh",
+            line: speeds_line,
+            hint: "empty",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: speeds,
+            to: "{ from = 1.8, to = 7.0, step = 0.0 }",
+            key: "speeds_kmh.step",
+            line: speeds_line,
+            hint: "non-zero",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: speeds,
+            to: "{ from = 7.0, to = 1.8, step = 0.4 }",
+            key: "speeds_kmh.step",
+            line: speeds_line,
+            hint: "point from",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: speeds,
+            to: "{ from = 1.0, to = 7.0, n = 100000 }\n[overrides]\nbody.mass = [9e3, 9.2e3, 9.4e3, 9.6e3, 9.8e3, 1e4]\n",
+            key: "speeds_kmh",
+            line: speeds_line,
+            hint: "--force",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "height = 0.05 ",
+            to: "height = [0.04, 0.05]\nzip = [\"height\", \"width\"]\n",
+            key: "bump[0].zip",
+            line: line_of(&study, "height = 0.05") + 1,
+            hint: "equal lengths",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "[[load]]",
+            to: "[overrides]\ntandme.damping = [1.0, 2.0]\n\n[[load]]",
+            key: "overrides.tandme.damping",
+            line: line_of(&study, "[[load]]") + 1,
+            hint: "no element `tandme`",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: speeds,
+            to: "\"fast\"",
+            key: "speeds_kmh",
+            line: speeds_line,
+            hint: "a range",
+        },
+    ];
+    for b in &cases {
+        assert_rejected(b);
+    }
+}
+
+/// The case limit gives way to --force; `check` counts without running.
+#[test]
+fn check_counts_cases_and_force_lifts_the_limit() {
+    let dir = workdir();
+    let path = dir.path().join("studies/paper.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, text.replace("[1.8, 3.6, 5.4, 7.0]", "{ from = 1.0, to = 7.0, n = 100000 }\n[overrides]\nbody.mass = [9e3, 9.2e3, 9.4e3, 9.6e3, 9.8e3, 1e4]\n")).unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["check", "studies/paper.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["check", "--force", "studies/paper.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("1200000 cases"));
+    assert!(!dir.path().join("results").exists());
+}
+
+/// A polyline file that is not there names the study's key.
+#[test]
+fn missing_polyline_file_is_an_input_error() {
+    let dir = workdir();
+    std::fs::remove_file(dir.path().join("studies/bumps/measured_hump.csv")).unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["study", "studies/bumps.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bumps.toml:") && err.contains("`bump[3].file`"),
+        "{err}"
+    );
+    assert!(!dir.path().join("results").exists());
+}

@@ -26,22 +26,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
-/// `.{name}.{tag}-{pid}` next to `path`.
+/// `.{name}.{tag}` next to `path`.
 fn hidden_sibling(path: &Path, tag: &str) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let dir = path.parent().unwrap_or(Path::new("."));
-    dir.join(format!(".{name}.{tag}-{}", std::process::id()))
+    dir.join(format!(".{name}.{tag}"))
 }
 
 /// Replaces the folder `dir` with one holding exactly `files` (relative name, bytes).
 pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
     let parent = dir.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent)?;
+    // Fixed names, so that what an interrupted run left behind is cleared by the next one.
     let staging = hidden_sibling(dir, "partial");
+    let old = hidden_sibling(dir, "old");
     let _ = std::fs::remove_dir_all(&staging);
+    let _ = std::fs::remove_dir_all(&old);
     let result = (|| {
         std::fs::create_dir_all(&staging)?;
         for (name, bytes) in files {
@@ -53,7 +56,6 @@ pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<
             f.write_all(bytes)?;
             f.sync_all()?;
         }
-        let old = hidden_sibling(dir, "old");
         if dir.exists() {
             std::fs::rename(dir, &old)?;
         }

@@ -22,7 +22,7 @@ pub mod vehicle_file;
 
 use std::path::PathBuf;
 
-pub use resolve::{MAX_CASES, load_study, load_study_with};
+pub use resolve::{MAX_CASES, load_study, load_study_with, resolve_study};
 pub use runner::{CaseOutcome, CaseRow, Par, run_cases, run_study};
 pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;

@@ -33,8 +33,15 @@ pub fn load_study(path: &Path) -> Result<Study, StudyError> {
 /// As [`load_study`]; `force` lifts the [`MAX_CASES`] limit.
 pub fn load_study_with(path: &Path, force: bool) -> Result<Study, StudyError> {
     let src = Source::read(path)?;
-    let raw: RawStudy = src.parse()?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(resolve_study(&src, &dir, force)?)
+}
+
+/// Resolves a study from its text; `dir` is where its relative paths start.
+pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, InputError> {
+    let src = src.clone();
+    let dir = dir.to_path_buf();
+    let raw: RawStudy = src.parse()?;
     let root = KeyPath::root();
     check_name(&src, &raw.name)?;
 
@@ -52,7 +59,7 @@ pub fn load_study_with(path: &Path, force: bool) -> Result<Study, StudyError> {
     let mut study = Study {
         name: raw.name.clone(),
         description: raw.description.clone(),
-        file: path.to_owned(),
+        file: src.path.clone(),
         vehicles: variants.vehicles,
         params: variants.params,
         param_values: variants.values,

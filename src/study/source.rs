@@ -83,6 +83,11 @@ impl Source {
             }
             None => (KeyPath::root(), None),
         };
+        if key.0.is_empty()
+            && let Some(line) = line
+        {
+            key = self.nearest_key(line);
+        }
         // serde names a missing or unknown field only in its message; the span is the table's.
         for prefix in ["missing field `", "unknown field `"] {
             if let Some(rest) = message.strip_prefix(prefix)
@@ -98,6 +103,34 @@ impl Source {
             key,
             message,
         }
+    }
+
+    /// For a document that does not parse: the key written on `line`, else the nearest one
+    /// above it (a table header counts), else the first one below.
+    fn nearest_key(&self, line: usize) -> KeyPath {
+        let key_on = |text: &str| -> Option<String> {
+            let t = text.trim();
+            if t.starts_with('#') || t.is_empty() {
+                return None;
+            }
+            if let Some(h) = t.strip_prefix('[') {
+                let h = h.trim_start_matches('[');
+                let end = h.find(']')?;
+                return Some(h[..end].trim().to_owned()).filter(|k| !k.is_empty());
+            }
+            let end = t.find('=')?;
+            Some(t[..end].trim().to_owned()).filter(|k| !k.is_empty())
+        };
+        let lines: Vec<&str> = self.text.lines().collect();
+        let at = line.saturating_sub(1).min(lines.len().saturating_sub(1));
+        let found = lines
+            .get(..=at)
+            .into_iter()
+            .flatten()
+            .rev()
+            .find_map(|l| key_on(l))
+            .or_else(|| lines.iter().skip(at).find_map(|l| key_on(l)));
+        found.map_or_else(KeyPath::root, |k| KeyPath::root().key(&k))
     }
 
     /// 1-based line of a byte offset.

@@ -1,0 +1,379 @@
+//! Issue 3: study expansion, overrides, parallel runs, table formats, shards, interruption.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use polars::prelude::*;
+use speedbump::model::Signal;
+use speedbump::study::{Par, Source, Study, resolve_study, run_study};
+
+fn studies_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies")
+}
+
+fn study(text: &str) -> Study {
+    let src = Source::from_text("test.toml", text);
+    resolve_study(&src, &studies_dir(), false).unwrap_or_else(|e| panic!("{e}"))
+}
+
+const HEAD: &str = r#"
+name = "t"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+"#;
+
+#[test]
+fn expansion_sizes_and_order() {
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = {{ from = 2.0, to = 6.0, step = 2.0 }}
+[[load]]
+name = "empty"
+payload = 0.0
+[[load]]
+name = "frac"
+payload_fraction = [0.5, 1.0]
+[[bump]]
+name = "a"
+kind = "arc"
+height = [0.03, 0.05]
+width = [0.30, 0.35, 0.40]
+[[bump]]
+name = "z"
+kind = "cosine"
+height = [0.02, 0.04]
+width = [0.5, 0.6]
+zip = ["height", "width"]
+"#
+    ));
+    // 1 vehicle × 3 loads × (2·3 grid + 2 zipped) bumps × 3 speeds.
+    assert_eq!(s.speeds_kmh, vec![2.0, 4.0, 6.0]);
+    let loads: Vec<&str> = s.loads.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(loads, ["empty", "frac=0.5", "frac=1"]);
+    assert_eq!(s.bumps.len(), 8);
+    let dims: Vec<(f64, f64)> = s
+        .bumps
+        .iter()
+        .map(|b| (b.profile.height(), b.profile.width()))
+        .collect();
+    assert_eq!(
+        dims,
+        [
+            (0.03, 0.30),
+            (0.03, 0.35),
+            (0.03, 0.40),
+            (0.05, 0.30),
+            (0.05, 0.35),
+            (0.05, 0.40),
+            (0.02, 0.5),
+            (0.04, 0.6),
+        ]
+    );
+    let cases = s.cases();
+    assert_eq!(cases.len(), 3 * 8 * 3);
+    assert_eq!(s.n_cases(), cases.len());
+    // Documented order: vehicle, load, bump, speed (fastest).
+    for (i, c) in cases.iter().enumerate() {
+        assert_eq!(c.index, i);
+        assert_eq!(c.speed_kmh, s.speeds_kmh[i % 3]);
+        assert_eq!(c.bump, (i / 3) % 8);
+        assert_eq!(c.load, (i / 24) % 3);
+    }
+}
+
+#[test]
+fn overrides_expand_as_a_grid_and_zip_groups_move_together() {
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = 5.4
+zip = [["front_suspension.damping", "tandem.damping"]]
+[overrides]
+tandem.damping = [20e3, 30e3, 40e3]
+front_suspension.damping = [16e3, 24e3, 32e3]
+body.mass = [9000.0, 10000.0]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+"#
+    ));
+    assert_eq!(
+        s.params,
+        ["body.mass", "front_suspension.damping", "tandem.damping"]
+    );
+    // body.mass (2) × the zip group (3): 6 variants, body.mass slowest.
+    assert_eq!(
+        s.param_values,
+        [
+            [9000.0, 16e3, 20e3],
+            [9000.0, 24e3, 30e3],
+            [9000.0, 32e3, 40e3],
+            [10000.0, 16e3, 20e3],
+            [10000.0, 24e3, 30e3],
+            [10000.0, 32e3, 40e3],
+        ]
+    );
+    for (v, vals) in s.vehicles.iter().zip(&s.param_values) {
+        assert_eq!(v.body.mass, vals[0]);
+        assert_eq!(v.suspensions[0].damping, vals[1]);
+        assert_eq!(v.suspensions[1].damping, vals[2]);
+    }
+}
+
+/// An override reaches the model: more tandem damping, a shorter body decay.
+#[test]
+fn override_changes_the_decay_time() {
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = 5.4
+[overrides]
+tandem.damping = [15e3, 30e3, 60e3]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+"#
+    ));
+    let rows = run_study(&s, Par::Seq);
+    let decay: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            r.result
+                .as_ref()
+                .unwrap()
+                .signal(Signal::BodyAcc)
+                .unwrap()
+                .decay
+                .clone()
+                .unwrap()
+        })
+        .collect();
+    assert!(decay[0] > decay[1] && decay[1] > decay[2], "{decay:?}");
+}
+
+/// The same table whatever the thread count.
+#[test]
+fn parallel_run_equals_sequential_run() {
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = {{ from = 1.8, to = 7.0, n = 5 }}
+[[load]]
+name = "p"
+payload_fraction = {{ from = 0.0, to = 1.0, n = 3 }}
+[[bump]]
+name = "a"
+kind = "arc"
+height = [0.03, 0.05]
+width = 0.38
+"#
+    ));
+    let seq = run_study(&s, Par::Seq);
+    for threads in [1, 2, 3] {
+        let par = run_study(&s, Par::Threads(threads));
+        assert_eq!(seq.len(), par.len());
+        for (a, b) in seq.iter().zip(&par) {
+            assert_eq!(a.case, b.case);
+            assert_eq!(a.outcome, b.outcome);
+            assert_eq!(a.result, b.result, "case {}", a.case.index);
+        }
+    }
+}
+
+/// An arc taller than half its width inside a sweep is an `invalid` case, not an abort.
+#[test]
+fn invalid_combination_is_an_outcome() {
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = 3.6
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "a"
+kind = "arc"
+height = [0.05, 0.2]
+width = 0.38
+"#
+    ));
+    let rows = run_study(&s, Par::Threads(2));
+    assert_eq!(rows[0].outcome.as_str(), "ok");
+    assert_eq!(rows[1].outcome.as_str(), "invalid");
+    assert!(rows[1].reason.contains("width/2"), "{}", rows[1].reason);
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_speedbump"))
+}
+
+fn write_study(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    let vehicles = studies_dir().join("vehicles/sx3255dr434c.toml");
+    let text = format!(
+        "name = \"{name}\"\nvehicles = [\"{}\"]\n{body}",
+        vehicles.display()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const SMALL: &str = r#"
+speeds_kmh = [1.8, 3.6, 5.4, 7.0]
+[[load]]
+name = "p"
+payload_fraction = [0.0, 1.0]
+[[bump]]
+name = "a"
+kind = "arc"
+height = [0.03, 0.05]
+width = 0.38
+"#;
+
+fn run_ok(dir: &Path, args: &[&str]) {
+    let out = bin().current_dir(dir).args(args).output().unwrap();
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Cells as text, null and "" alike, for comparing a Parquet table with its CSV.
+fn cells(df: &DataFrame, name: &str) -> Vec<String> {
+    let c = df.column(name).unwrap().cast(&DataType::String).unwrap();
+    c.str()
+        .unwrap()
+        .iter()
+        .map(|v| v.unwrap_or("").to_owned())
+        .collect()
+}
+
+#[test]
+fn parquet_summary_reads_back_equal_to_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = write_study(dir.path(), "small", SMALL);
+    run_ok(dir.path(), &["study", study.to_str().unwrap(), "-q"]);
+    let out = dir.path().join("results/small");
+    let pq = ParquetReader::new(std::fs::File::open(out.join("summary.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let csv = CsvReadOptions::default()
+        .with_has_header(true)
+        .try_into_reader_with_file_path(Some(out.join("summary.csv")))
+        .unwrap()
+        .finish()
+        .unwrap();
+    assert_eq!(pq.height(), 16);
+    assert_eq!(pq.get_column_names(), csv.get_column_names());
+    for name in pq.get_column_names() {
+        assert_eq!(cells(&pq, name), cells(&csv, name), "column {name}");
+    }
+}
+
+#[test]
+fn merged_shards_equal_a_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = write_study(dir.path(), "small", SMALL);
+    let s = study.to_str().unwrap();
+    run_ok(dir.path(), &["study", s, "-q", "--out", "whole"]);
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        run_ok(
+            dir.path(),
+            &["study", s, "-q", "--out", "sharded", "--shard", &shard],
+        );
+    }
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["merge", "sharded"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |p: &str| {
+        ParquetReader::new(std::fs::File::open(dir.path().join(p)).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let whole = read("whole/summary.parquet");
+    let merged = read("sharded/summary.parquet");
+    assert!(whole.equals_missing(&merged));
+    let csv = |p: &str| std::fs::read(dir.path().join(p)).unwrap();
+    assert_eq!(csv("whole/summary.csv"), csv("sharded/summary.csv"));
+    // A missing shard is refused, naming what is missing.
+    std::fs::remove_file(dir.path().join("sharded/parts/part-1-of-3.parquet")).unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["merge", "sharded"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
+}
+
+/// Killed at any moment, a run leaves the previous complete results or none: every summary
+/// file present parses and holds every case.
+#[test]
+fn interrupted_run_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = r#"
+speeds_kmh = { from = 1.8, to = 7.0, n = 40 }
+[[load]]
+name = "p"
+payload_fraction = { from = 0.0, to = 1.0, n = 5 }
+[[bump]]
+name = "a"
+kind = "arc"
+height = [0.03, 0.04, 0.05]
+width = 0.38
+"#;
+    let study = write_study(dir.path(), "big", body);
+    let s = study.to_str().unwrap();
+    let results = dir.path().join("results/big");
+    let check = |results: &Path| {
+        if !results.exists() {
+            return;
+        }
+        let csv = std::fs::read_to_string(results.join("summary.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 601, "summary.csv truncated");
+        let pq = ParquetReader::new(std::fs::File::open(results.join("summary.parquet")).unwrap())
+            .finish()
+            .unwrap();
+        assert_eq!(pq.height(), 600);
+    };
+    run_ok(dir.path(), &["study", s, "-q"]);
+    check(&results);
+    for (i, ms) in [5u64, 60, 250, 600, 1200].iter().enumerate() {
+        let mut child = bin()
+            .current_dir(dir.path())
+            .args(["study", s, "-q"])
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(*ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        check(&results);
+        // Nothing visible but complete results: staging folders are hidden.
+        for e in std::fs::read_dir(dir.path().join("results"))
+            .into_iter()
+            .flatten()
+        {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(name == "big" || name.starts_with('.'), "round {i}: {name}");
+        }
+    }
+    run_ok(dir.path(), &["study", s, "-q"]);
+    check(&results);
+    assert!(results.exists());
+}
