@@ -203,9 +203,14 @@ fn run_study(
             .with_context(|| format!("writing {}", out_dir.display()))?;
         out_dir.clone()
     };
-    if !quiet {
+    if !quiet && rows.len() <= MAX_PRINTED_CASES {
         print!("{}", table::render(&study, &rows));
         println!();
+    } else if !quiet {
+        println!(
+            "({} cases: tables are printed up to {MAX_PRINTED_CASES}; the summary has them all)",
+            rows.len()
+        );
     }
     println!("wrote {}", written.display());
     print_short_summary(&study, &rows);
@@ -217,11 +222,33 @@ fn run_study(
     })
 }
 
+/// Largest run whose tables are printed; beyond it they would bury the summary.
+const MAX_PRINTED_CASES: usize = 200;
+
 fn print_short_summary(study: &study::Study, rows: &[study::CaseRow]) {
     let failed = rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count();
+    let mut by_outcome: Vec<(CaseOutcome, usize)> = Vec::new();
+    for r in rows.iter().filter(|r| r.outcome != CaseOutcome::Ok) {
+        match by_outcome.iter_mut().find(|(o, _)| *o == r.outcome) {
+            Some((_, n)) => *n += 1,
+            None => by_outcome.push((r.outcome, 1)),
+        }
+    }
+    let failed_detail: Vec<String> = by_outcome
+        .iter()
+        .map(|(o, n)| format!("{n} {}", o.as_str()))
+        .collect();
+    let failed = if failed == 0 {
+        "0 failed".to_string()
+    } else {
+        format!("{failed} failed ({})", failed_detail.join(", "))
+    };
+    // Flagged cases' distances are not valid figures: the range and the worst case are of the
+    // valid ones.
     let distances: Vec<(f64, usize)> = rows
         .iter()
         .enumerate()
+        .filter(|(_, r)| r.outcome == CaseOutcome::Ok)
         .filter_map(|(i, r)| Some((r.result.as_ref()?.required_distance.clone().ok()?, i)))
         .collect();
     let min = distances.iter().min_by(|a, b| a.0.total_cmp(&b.0));
@@ -235,7 +262,7 @@ fn print_short_summary(study: &study::Study, rows: &[study::CaseRow]) {
     };
     let worst = &rows[max.1];
     println!(
-        "{} cases, {failed} failed; required distance {:.2} to {:.2} m; worst: case {} ({}, {}, \
+        "{} cases, {failed}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \
          bump `{}`, {} km/h)",
         rows.len(),
         min.0,

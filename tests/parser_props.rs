@@ -17,7 +17,10 @@ fn judge(text: &str) -> Result<(), TestCaseError> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
     if let Err(e) = resolve_study(&src, &dir, false) {
         prop_assert!(!e.key.0.is_empty(), "no key in: {e}\n--- text ---\n{text}");
-        prop_assert!(e.line.is_some() || e.file != Path::new("mutated.toml"), "no line in: {e}");
+        prop_assert!(
+            e.line.is_some() || e.file != Path::new("mutated.toml"),
+            "no line in: {e}"
+        );
     }
     Ok(())
 }
@@ -65,6 +68,9 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 fn apply(text: &str, m: &Mutation) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
     let n = lines.len();
+    if n == 0 {
+        return format!("x = {m:?}");
+    }
     match m {
         Mutation::DeleteLine(l) => {
             lines.remove(l % n);

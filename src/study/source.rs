@@ -118,8 +118,13 @@ impl Source {
                 let end = h.find(']')?;
                 return Some(h[..end].trim().to_owned()).filter(|k| !k.is_empty());
             }
-            let end = t.find('=')?;
-            Some(t[..end].trim().to_owned()).filter(|k| !k.is_empty())
+            // `key = value`, or a key left without its value.
+            let end = t.find('=').unwrap_or(t.len());
+            let k = t[..end].trim();
+            let bare = k
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_-.\"' ".contains(c));
+            Some(k.to_owned()).filter(|k| !k.is_empty() && bare)
         };
         let lines: Vec<&str> = self.text.lines().collect();
         let at = line.saturating_sub(1).min(lines.len().saturating_sub(1));

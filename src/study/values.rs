@@ -106,7 +106,7 @@ impl RawRange {
                     return Ok(vec![from]);
                 }
                 Ok((0..n)
-                    .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
+                    .map(|i| tidy(from + (to - from) * i as f64 / (n - 1) as f64))
                     .collect())
             }
             _ => Err(src.error(
@@ -115,4 +115,10 @@ impl RawRange {
             )),
         }
     }
+}
+
+/// A range value rounded to 12 significant digits, so that `1.8 + 13·0.4` is the 7.0 a reader
+/// wrote, not 7.000000000000001 (which would print as such, and miss `series_where` filters).
+fn tidy(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
 }

@@ -1,0 +1,41 @@
+//! The 2 420-case design grid (`studies/grid.toml`) end to end, with and without writing the
+//! tables.
+//!
+//! Run: `cargo bench --bench sweep`. Cases per second = 2 420 / the time per iteration.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use speedbump::report::summary;
+use speedbump::study::{Par, load_study, run_study};
+
+fn benches(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/grid.toml");
+    let study = load_study(&path).unwrap();
+    assert_eq!(study.n_cases(), 2420);
+    let mut g = c.benchmark_group("grid (2 420 cases)");
+    g.sample_size(10);
+    g.bench_function("run, all cores", |b| {
+        b.iter(|| run_study(black_box(&study), Par::Threads(0)))
+    });
+    g.bench_function("run, 1 thread", |b| {
+        b.iter(|| run_study(black_box(&study), Par::Threads(1)))
+    });
+    g.bench_function(
+        "run and write summary.csv + summary.parquet (in memory)",
+        |b| {
+            b.iter(|| {
+                let rows = run_study(black_box(&study), Par::Threads(0));
+                let mut df = summary::summary_frame(&study, &rows).unwrap();
+                let csv = summary::to_csv(&mut df).unwrap();
+                let pq = summary::to_parquet(&mut df).unwrap();
+                (csv.len(), pq.len())
+            })
+        },
+    );
+    g.finish();
+}
+
+criterion_group!(sweep, benches);
+criterion_main!(sweep);
