@@ -1,5 +1,5 @@
 //! The 2 420-case design grid (`studies/grid.toml`) end to end, with and without writing the
-//! tables.
+//! tables, and drawing its charts.
 //!
 //! Run: `cargo bench --bench sweep`. Cases per second = 2 420 / the time per iteration.
 
@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use speedbump::report::summary;
+use speedbump::report::{figures, summary};
 use speedbump::study::{Par, load_study, run_study};
 
 fn benches(c: &mut Criterion) {
@@ -34,6 +34,11 @@ fn benches(c: &mut Criterion) {
             })
         },
     );
+    let rows = run_study(&study, Par::Threads(0));
+    let dir = tempfile::tempdir().unwrap();
+    g.bench_function("charts (distance, peaks, 4 design maps)", |b| {
+        b.iter(|| figures::draw_all(dir.path(), black_box(&study), &rows).unwrap())
+    });
     g.finish();
 }
 

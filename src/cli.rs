@@ -10,7 +10,7 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::report::{output, summary, table};
+use crate::report::{figures, markdown, output, summary, table};
 use crate::sim::Plant;
 use crate::study::{self, CaseOutcome, Par, StudyError};
 
@@ -199,8 +199,14 @@ fn run_study(
                 summary::to_parquet(&mut series)?,
             ));
         }
-        output::write_folder(&out_dir, &files)
-            .with_context(|| format!("writing {}", out_dir.display()))?;
+        let command = format!("cargo run --release -- study {}", file.display());
+        output::write_folder(&out_dir, &files, |staging| {
+            let figures =
+                figures::draw_all(staging, &study, &rows).map_err(std::io::Error::other)?;
+            let md = markdown::report(&study, &rows, &figures, &command);
+            std::fs::write(staging.join("report.md"), md)
+        })
+        .with_context(|| format!("writing {}", out_dir.display()))?;
         out_dir.clone()
     };
     if !quiet && rows.len() <= MAX_PRINTED_CASES {

@@ -48,7 +48,7 @@ zip = ["height", "width"]
     // 1 vehicle × 3 loads × (2·3 grid + 2 zipped) bumps × 3 speeds.
     assert_eq!(s.speeds_kmh, vec![2.0, 4.0, 6.0]);
     let loads: Vec<&str> = s.loads.iter().map(|l| l.name.as_str()).collect();
-    assert_eq!(loads, ["empty", "frac=0.5", "frac=1"]);
+    assert_eq!(loads, ["empty", "frac 50%", "frac 100%"]);
     assert_eq!(s.bumps.len(), 8);
     let dims: Vec<(f64, f64)> = s
         .bumps

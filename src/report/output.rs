@@ -36,8 +36,13 @@ fn hidden_sibling(path: &Path, tag: &str) -> PathBuf {
     dir.join(format!(".{name}.{tag}"))
 }
 
-/// Replaces the folder `dir` with one holding exactly `files` (relative name, bytes).
-pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
+/// Replaces the folder `dir` with one holding exactly `files` (relative name, bytes) and what
+/// `extra` writes into the staging folder it is given (charts, say).
+pub fn write_folder(
+    dir: &Path,
+    files: &[(String, Vec<u8>)],
+    extra: impl FnOnce(&Path) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let parent = dir.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent)?;
     // Fixed names, so that what an interrupted run left behind is cleared by the next one.
@@ -56,6 +61,7 @@ pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<
             f.write_all(bytes)?;
             f.sync_all()?;
         }
+        extra(&staging)?;
         if dir.exists() {
             std::fs::rename(dir, &old)?;
         }

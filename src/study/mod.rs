@@ -108,6 +108,16 @@ pub struct Study {
     pub settings: Settings,
     /// Cases whose time series are written, in case order.
     pub series_cases: Vec<usize>,
+    /// Reference distances drawn beside the computed ones.
+    pub reference_points: Vec<ReferencePoint>,
+}
+
+/// A published or measured distance at a speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferencePoint {
+    pub label: String,
+    pub speed_kmh: f64,
+    pub distance_m: f64,
 }
 
 impl Study {

@@ -106,6 +106,18 @@ pub struct RawOutput {
     /// get their time series written.
     #[serde(default)]
     pub series_where: BTreeMap<String, toml::Value>,
+    /// Published or measured distances drawn beside the computed ones.
+    #[serde(default)]
+    pub reference: Vec<RawReference>,
+}
+
+/// A reference distance at a speed, such as a published figure.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawReference {
+    pub label: String,
+    pub speed_kmh: f64,
+    pub distance_m: f64,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -68,7 +68,30 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         speeds_kmh,
         settings,
         series_cases: Vec::new(),
+        reference_points: Vec::new(),
     };
+    for (i, r) in raw.output.reference.iter().enumerate() {
+        let key = KeyPath::root().key("output").key("reference").index(i);
+        in_range(
+            &src,
+            key.key("speed_kmh"),
+            r.speed_kmh,
+            r.speed_kmh > 0.0,
+            "speed_kmh > 0",
+        )?;
+        in_range(
+            &src,
+            key.key("distance_m"),
+            r.distance_m,
+            r.distance_m >= 0.0,
+            "distance_m >= 0",
+        )?;
+        study.reference_points.push(super::ReferencePoint {
+            label: r.label.clone(),
+            speed_kmh: r.speed_kmh,
+            distance_m: r.distance_m,
+        });
+    }
     check_size(&src, &study, &raw, force)?;
     study.series_cases = series::resolve(&src, &raw.output, &study)?;
     Ok(study)
@@ -217,10 +240,10 @@ fn resolve_loads(
                 in_range(src, vk, v, v >= 0.0, "payload >= 0 kg")?;
                 LoadAmount::Mass(v)
             };
-            let name = if values.is_sweep() {
-                format!("{}={v}", l.name)
-            } else {
-                l.name.clone()
+            let name = match (values.is_sweep(), fraction) {
+                (false, _) => l.name.clone(),
+                (true, true) => format!("{} {}%", l.name, tidy_percent(v)),
+                (true, false) => format!("{} {v} kg", l.name),
             };
             if name.is_empty() || out.iter().any(|o| o.name == name) {
                 return Err(src.error(
@@ -575,6 +598,12 @@ fn resolve_settings(
         horizon_safety,
         keep_series: false,
     })
+}
+
+/// A fraction as a percentage without float noise: 0.25 -> "25".
+fn tidy_percent(f: f64) -> String {
+    let p: f64 = format!("{:.9}", f * 100.0).parse().unwrap_or(f * 100.0);
+    p.to_string()
 }
 
 /// A criterion signal by name: `body`, `pitch`, or `axle{i}` with 1 <= i <= n_axles.

@@ -1,0 +1,550 @@
+//! Charts drawn with plotters: line charts, stacked time-history panels and heat maps.
+//!
+//! These functions know charts, not studies: they take plain series and write PNG (and SVG where
+//! a vector file helps). Text uses DejaVu Sans embedded in the binary (the `dejavu` crate), so a
+//! chart looks the same on every machine whatever fonts it has. Empty or one-point series draw
+//! an empty or degenerate frame, never panic.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+/// The font family every chart uses (DejaVu Sans, registered on first use).
+const FONT: &str = "sans-serif";
+
+/// A chart that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("chart {file}: {message}")]
+pub struct ChartError {
+    pub file: String,
+    pub message: String,
+}
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded font is valid TrueType; a failure here would be a broken dependency.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// Distinct, colour-blind-friendly line colours (Okabe & Ito, 2008), then repeats.
+pub fn palette(i: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(86, 180, 233),
+        RGBColor(230, 159, 0),
+        RGBColor(0, 0, 0),
+        RGBColor(240, 228, 66),
+    ];
+    C[i % C.len()]
+}
+
+fn err(file: &Path, e: impl std::fmt::Display) -> ChartError {
+    ChartError {
+        file: file.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// `[lo, hi]` of the finite values, padded by 5 %; a degenerate or empty range gets a width.
+fn range(values: impl Iterator<Item = f64>, include_zero: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if include_zero {
+        lo = lo.min(0.0);
+        hi = hi.max(0.0);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+        let w = 0.5 * lo.abs().max(1.0);
+        return (lo - w, hi + w);
+    }
+    let pad = 0.05 * (hi - lo);
+    (
+        if include_zero && lo == 0.0 {
+            0.0
+        } else {
+            lo - pad
+        },
+        hi + pad,
+    )
+}
+
+/// One line of a line chart. Points marked `flagged` are drawn as crosses: their figures come
+/// from cases whose outcome is not `ok`.
+#[derive(Debug, Clone, Default)]
+pub struct Line {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub flagged: Vec<bool>,
+}
+
+/// A reference point drawn as a labelled diamond (a published figure, say).
+#[derive(Debug, Clone)]
+pub struct Marker {
+    pub label: String,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// Axis titles and the chart title.
+#[derive(Debug, Clone)]
+pub struct Axes<'a> {
+    pub title: &'a str,
+    pub x: &'a str,
+    pub y: &'a str,
+}
+
+/// A line chart (PNG, and SVG beside it when `svg`), 1200 × 800 px.
+pub fn line_chart(
+    path: &Path,
+    axes: &Axes<'_>,
+    lines: &[Line],
+    markers: &[Marker],
+    svg: bool,
+) -> Result<(), ChartError> {
+    register_fonts();
+    let size = (1200, 800);
+    {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw_lines(&root, axes, lines, markers).map_err(|e| err(path, e))?;
+        root.present().map_err(|e| err(path, e))?;
+    }
+    if svg {
+        let svg_path = path.with_extension("svg");
+        let root = SVGBackend::new(&svg_path, size).into_drawing_area();
+        draw_lines(&root, axes, lines, markers).map_err(|e| err(&svg_path, e))?;
+        root.present().map_err(|e| err(&svg_path, e))?;
+    }
+    Ok(())
+}
+
+type DrawResult<B> = Result<(), DrawingAreaErrorKind<<B as DrawingBackend>::ErrorType>>;
+
+fn draw_lines<B: DrawingBackend>(
+    root: &DrawingArea<B, Shift>,
+    axes: &Axes<'_>,
+    lines: &[Line],
+    markers: &[Marker],
+) -> DrawResult<B> {
+    root.fill(&WHITE)?;
+    let xs = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.0))
+        .chain(markers.iter().map(|m| m.x));
+    let ys = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.1))
+        .chain(markers.iter().map(|m| m.y));
+    let (x0, x1) = range(xs, false);
+    let (y0, y1) = range(ys, true);
+    let mut chart = ChartBuilder::on(root)
+        .caption(axes.title, (FONT, 30).into_font().style(FontStyle::Bold))
+        .margin(24)
+        .x_label_area_size(70)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(axes.x)
+        .y_desc(axes.y)
+        .axis_desc_style((FONT, 24))
+        .label_style((FONT, 20))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    let mut any_flagged = false;
+    for (i, line) in lines.iter().enumerate() {
+        let color = palette(i);
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.1.is_finite())
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(3)))?
+            .label(line.label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
+        let flagged = |k: usize| line.flagged.get(k).copied().unwrap_or(false);
+        chart.draw_series(
+            line.points
+                .iter()
+                .enumerate()
+                .filter(|(k, p)| !flagged(*k) && p.1.is_finite())
+                .map(|(_, p)| Circle::new(*p, 5, color.filled())),
+        )?;
+        chart.draw_series(
+            line.points
+                .iter()
+                .enumerate()
+                .filter(|(k, p)| flagged(*k) && p.1.is_finite())
+                .map(|(_, p)| Cross::new(*p, 9, color.stroke_width(3))),
+        )?;
+        any_flagged |= line.points.iter().enumerate().any(|(k, _)| flagged(k));
+    }
+    for (k, m) in markers.iter().enumerate() {
+        // Alternate filled triangles and hollow squares, so that two references at one speed
+        // stay apart.
+        if k % 2 == 0 {
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    (m.x, m.y),
+                    10,
+                    BLACK.filled(),
+                )))?
+                .label(m.label.clone())
+                .legend(|(x, y)| TriangleMarker::new((x + 12, y), 8, BLACK.filled()));
+        } else {
+            let square = |at: (f64, f64), r: i32| {
+                EmptyElement::at(at) + Rectangle::new([(-r, -r), (r, r)], BLACK.stroke_width(3))
+            };
+            chart
+                .draw_series(std::iter::once(square((m.x, m.y), 8)))?
+                .label(m.label.clone())
+                .legend(|(x, y)| {
+                    EmptyElement::at((x + 12, y))
+                        + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2))
+                });
+        }
+    }
+    if any_flagged {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("flagged case (lift-off, jump or not settled)")
+            .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
+    }
+    if !lines.is_empty() || !markers.is_empty() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FONT, 20))
+            .draw()?;
+    } else {
+        root.draw(&Text::new("no data", (560, 400), (FONT, 28)))?;
+    }
+    Ok(())
+}
+
+/// One panel of a stacked time-history chart.
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    pub title: String,
+    pub y: String,
+    /// Named traces `(label, points)`.
+    pub traces: Vec<(String, Vec<(f64, f64)>)>,
+    /// Half-width of the settling band `±ε·P`, drawn shaded.
+    pub band: Option<f64>,
+    /// Decay time, drawn as a vertical line, or the reason it has none.
+    pub decay: Option<Result<f64, String>>,
+    /// Put the legend top left rather than where the traces are quieter.
+    pub legend_left: bool,
+}
+
+/// Top left when the traces are quieter in the first third of the time axis than in the last,
+/// else top right.
+fn quiet_corner(p: &Panel, t0: f64, t1: f64) -> SeriesLabelPosition {
+    if p.legend_left {
+        return SeriesLabelPosition::UpperLeft;
+    }
+    let third = (t1 - t0) / 3.0;
+    let loudest = |from: f64, to: f64| {
+        p.traces
+            .iter()
+            .flat_map(|t| t.1.iter())
+            .filter(|q| q.0 >= from && q.0 <= to)
+            .fold(0.0f64, |a, q| a.max(q.1.abs()))
+    };
+    if loudest(t0, t0 + third) < loudest(t1 - third, t1) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
+    }
+}
+
+/// Panels stacked vertically on a shared time axis, `width` × `panel_height` px each.
+pub fn panels_chart(
+    path: &Path,
+    title: &str,
+    x: &str,
+    panels: &[Panel],
+    width: u32,
+    panel_height: u32,
+) -> Result<(), ChartError> {
+    register_fonts();
+    let n = panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (width, 60 + n * panel_height)).into_drawing_area();
+    draw_panels(&root, title, x, panels).map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
+
+fn draw_panels<B: DrawingBackend>(
+    root: &DrawingArea<B, Shift>,
+    title: &str,
+    x: &str,
+    panels: &[Panel],
+) -> DrawResult<B> {
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT, 30).into_font().style(FontStyle::Bold))?;
+    if panels.is_empty() {
+        return root.draw(&Text::new("no data", (40, 40), (FONT, 28)));
+    }
+    let (t0, t1) = range(
+        panels
+            .iter()
+            .flat_map(|p| p.traces.iter().flat_map(|t| t.1.iter().map(|q| q.0))),
+        false,
+    );
+    let areas = root.split_evenly((panels.len(), 1));
+    for (i, (area, p)) in areas.iter().zip(panels).enumerate() {
+        let band = p.band.unwrap_or(0.0);
+        let (y0, y1) = range(
+            p.traces
+                .iter()
+                .flat_map(|t| t.1.iter().map(|q| q.1))
+                .chain([band, -band]),
+            false,
+        );
+        let last = i + 1 == panels.len();
+        let mut chart = ChartBuilder::on(area)
+            .caption(&p.title, (FONT, 22))
+            .margin_left(16)
+            .margin_right(24)
+            .margin_top(4)
+            .x_label_area_size(if last { 60 } else { 28 })
+            .y_label_area_size(100)
+            .build_cartesian_2d(t0..t1, y0..y1)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(p.y.as_str())
+            .axis_desc_style((FONT, 20))
+            .label_style((FONT, 17))
+            .light_line_style(RGBColor(238, 238, 238));
+        if last {
+            mesh.x_desc(x);
+        }
+        mesh.draw()?;
+        if p.band.is_some() {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(t0, -band), (t1, band)],
+                    RGBColor(0, 158, 115).mix(0.18).filled(),
+                )))?
+                .label("±ε·peak")
+                .legend(|(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 6), (x + 24, y + 6)],
+                        RGBColor(0, 158, 115).mix(0.3).filled(),
+                    )
+                });
+        }
+        for (k, (label, pts)) in p.traces.iter().enumerate() {
+            let color = palette(k);
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
+                .label(label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+                });
+        }
+        match &p.decay {
+            Some(Ok(td)) if td.is_finite() => {
+                let red = RGBColor(200, 30, 30);
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(*td, y0), (*td, y1)],
+                        red.stroke_width(2),
+                    )))?
+                    .label(format!("decay time {td:.2} s"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(
+                            vec![(x + 12, y - 8), (x + 12, y + 8)],
+                            red.stroke_width(2),
+                        )
+                    });
+            }
+            Some(Err(why)) => {
+                chart
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                    .label(format!("never settles: {why}"))
+                    .legend(|(x, y)| {
+                        Cross::new((x + 12, y), 6, RGBColor(200, 30, 30).stroke_width(2))
+                    });
+            }
+            _ => {}
+        }
+        chart
+            .configure_series_labels()
+            .position(quiet_corner(p, t0, t1))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(170, 170, 170))
+            .label_font((FONT, 17))
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Values over a grid, `values[iy][ix]` at `(xs[ix], ys[iy])`; `None` cells are drawn grey
+/// (no figure there), `flagged` cells carry a cross (a figure from a flagged case).
+#[derive(Debug, Clone, Default)]
+pub struct HeatMap {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub values: Vec<Vec<Option<f64>>>,
+    pub flagged: Vec<Vec<bool>>,
+    /// Legend text for the crosses.
+    pub flagged_label: String,
+    /// A curve drawn over the map (a critical-speed contour), with its label.
+    pub contour: Vec<(f64, f64)>,
+    pub contour_label: String,
+}
+
+/// Cell edges around sorted centres: midpoints, and half a spacing beyond the ends.
+fn edges(c: &[f64]) -> Vec<f64> {
+    match c.len() {
+        0 => vec![0.0, 1.0],
+        1 => vec![
+            c[0] - 0.5 * c[0].abs().max(1e-3) * 0.1,
+            c[0] + 0.5 * c[0].abs().max(1e-3) * 0.1,
+        ],
+        n => {
+            let mut e = vec![c[0] - 0.5 * (c[1] - c[0])];
+            e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+            e.push(c[n - 1] + 0.5 * (c[n - 1] - c[n - 2]));
+            e
+        }
+    }
+}
+
+/// A heat map with a colour bar (PNG, 1200 × 900 px).
+pub fn heatmap_chart(
+    path: &Path,
+    axes: &Axes<'_>,
+    z: &str,
+    map: &HeatMap,
+) -> Result<(), ChartError> {
+    register_fonts();
+    let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
+    draw_heatmap(&root, axes, z, map).map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
+
+fn draw_heatmap<B: DrawingBackend>(
+    root: &DrawingArea<B, Shift>,
+    axes: &Axes<'_>,
+    z: &str,
+    map: &HeatMap,
+) -> DrawResult<B> {
+    root.fill(&WHITE)?;
+    let (main, bar) = root.split_horizontally(990);
+    let xe = edges(&map.xs);
+    let ye = edges(&map.ys);
+    let (x0, x1) = (xe[0], xe[xe.len() - 1]);
+    let (y0, y1) = (ye[0], ye[ye.len() - 1]);
+    let (z0, z1) = range(map.values.iter().flatten().flatten().copied(), false);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(axes.title, (FONT, 28).into_font().style(FontStyle::Bold))
+        .margin(24)
+        .x_label_area_size(70)
+        .y_label_area_size(100)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(axes.x)
+        .y_desc(axes.y)
+        .axis_desc_style((FONT, 24))
+        .label_style((FONT, 20))
+        .draw()?;
+    let color = |v: f64| ViridisRGB::get_color_normalized(v, z0, z1);
+    for (iy, row) in map.values.iter().enumerate() {
+        for (ix, v) in row.iter().enumerate() {
+            let (Some(&xa), Some(&xb), Some(&ya), Some(&yb)) =
+                (xe.get(ix), xe.get(ix + 1), ye.get(iy), ye.get(iy + 1))
+            else {
+                continue;
+            };
+            let fill = match v {
+                Some(v) if v.is_finite() => color(*v).filled(),
+                _ => RGBColor(200, 200, 200).filled(),
+            };
+            chart.draw_series(std::iter::once(Rectangle::new([(xa, ya), (xb, yb)], fill)))?;
+        }
+    }
+    let mut crossed = false;
+    for (iy, row) in map.flagged.iter().enumerate() {
+        for (ix, f) in row.iter().enumerate() {
+            if let (true, Some(&x), Some(&y)) = (*f, map.xs.get(ix), map.ys.get(iy)) {
+                chart.draw_series(std::iter::once(Cross::new(
+                    (x, y),
+                    6,
+                    WHITE.stroke_width(2),
+                )))?;
+                crossed = true;
+            }
+        }
+    }
+    if crossed {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(map.flagged_label.clone())
+            .legend(|(x, y)| Cross::new((x + 12, y), 6, BLACK.stroke_width(2)));
+    }
+    if map.contour.len() > 1 {
+        chart
+            .draw_series(LineSeries::new(
+                map.contour.iter().copied(),
+                WHITE.stroke_width(5),
+            ))?
+            .label(map.contour_label.clone())
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+        chart.draw_series(LineSeries::new(
+            map.contour.iter().copied(),
+            BLACK.stroke_width(3),
+        ))?;
+    }
+    if map.contour.len() > 1 || crossed {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FONT, 20))
+            .draw()?;
+    }
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(80)
+        .margin_bottom(94)
+        .margin_right(30)
+        .y_label_area_size(120)
+        .build_cartesian_2d(0.0..1.0, z0..z1)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(z)
+        .axis_desc_style((FONT, 20))
+        .label_style((FONT, 18))
+        .draw()?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|i| {
+        let a = z0 + (z1 - z0) * i as f64 / steps as f64;
+        let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
+    }))?;
+    Ok(())
+}

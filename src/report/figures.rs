@@ -1,0 +1,477 @@
+//! The figures of a run, from its study and rows: time histories of the cases that kept their
+//! series (the seed study's Figs. 6-11), required distance against speed (its main result),
+//! design maps over bump height × width with the critical-speed contour, and peak
+//! accelerations against speed. Each function returns the files it wrote, relative to `dir`.
+
+use std::path::{Path, PathBuf};
+
+use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
+use crate::model::Signal;
+use crate::road::{Contact, Profile, RoadPath};
+use crate::study::{CaseOutcome, CaseRow, Study};
+
+/// Most lines a chart draws one by one; beyond it lines are reduced to one envelope per load.
+pub const MAX_LINES: usize = 12;
+
+/// A written figure: its file (relative to the results folder) and a caption.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub file: PathBuf,
+    pub caption: String,
+}
+
+/// Draws every figure the run supports into `dir/plots/`.
+pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure>, ChartError> {
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots).map_err(|e| ChartError {
+        file: plots.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut out = Vec::new();
+    out.push(distance_vs_speed(dir, study, rows)?);
+    out.push(peaks_vs_speed(dir, study, rows)?);
+    out.extend(design_maps(dir, study, rows)?);
+    for r in rows
+        .iter()
+        .filter(|r| r.result.as_ref().is_some_and(|c| c.series.is_some()))
+    {
+        out.push(time_histories(dir, study, r)?);
+    }
+    Ok(out)
+}
+
+/// The label of a case's line: what distinguishes it from the other lines of the study.
+fn line_label(study: &Study, r: &CaseRow) -> String {
+    let mut parts = Vec::new();
+    if study.vehicles.len() > 1 {
+        parts.push(study.vehicles[r.case.vehicle].name.clone());
+        for (p, v) in study.params.iter().zip(&study.param_values[r.case.vehicle]) {
+            parts.push(format!("{p} = {v}"));
+        }
+    }
+    if study.loads.len() > 1 {
+        parts.push(study.loads[r.case.load].name.clone());
+    }
+    if study.bumps.len() > 1 {
+        let b = &study.bumps[r.case.bump];
+        parts.push(format!(
+            "{} {:.0}×{:.0} mm",
+            b.name,
+            b.profile.height() * 1e3,
+            b.profile.width() * 1e3
+        ));
+    }
+    if parts.is_empty() {
+        parts.push(study.loads[r.case.load].name.clone());
+    }
+    parts.join(", ")
+}
+
+/// Lines of `value(row)` against speed, one per (vehicle, load, bump), or, past
+/// [`MAX_LINES`], the largest value over everything but the load.
+fn speed_lines(
+    study: &Study,
+    rows: &[CaseRow],
+    value: &dyn Fn(&CaseRow) -> Option<f64>,
+) -> Vec<Line> {
+    let groups = study.vehicles.len() * study.loads.len() * study.bumps.len();
+    let mut lines: Vec<(usize, Line)> = Vec::new();
+    let key = |r: &CaseRow| {
+        if groups <= MAX_LINES {
+            (r.case.vehicle * study.loads.len() + r.case.load) * study.bumps.len() + r.case.bump
+        } else {
+            r.case.load
+        }
+    };
+    for r in rows {
+        let k = key(r);
+        let at = match lines.iter().position(|(g, _)| *g == k) {
+            Some(i) => i,
+            None => {
+                let label = if groups <= MAX_LINES {
+                    line_label(study, r)
+                } else {
+                    format!(
+                        "{}: largest over {} variants",
+                        study.loads[r.case.load].name,
+                        groups / study.loads.len()
+                    )
+                };
+                lines.push((
+                    k,
+                    Line {
+                        label,
+                        ..Line::default()
+                    },
+                ));
+                lines.len() - 1
+            }
+        };
+        let line = &mut lines[at].1;
+        let y = value(r).unwrap_or(f64::NAN);
+        let flagged = r.outcome != CaseOutcome::Ok;
+        match line.points.iter().position(|p| p.0 == r.case.speed_kmh) {
+            Some(i) => {
+                if y > line.points[i].1 || line.points[i].1.is_nan() {
+                    line.points[i].1 = y;
+                    line.flagged[i] = flagged;
+                }
+            }
+            None => {
+                line.points.push((r.case.speed_kmh, y));
+                line.flagged.push(flagged);
+            }
+        }
+    }
+    lines.into_iter().map(|(_, l)| l).collect()
+}
+
+fn distance_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+    let file = PathBuf::from("plots/distance_vs_speed.png");
+    let lines = speed_lines(study, rows, &|r| {
+        r.result
+            .as_ref()
+            .and_then(|c| c.required_distance.clone().ok())
+    });
+    let markers: Vec<Marker> = study
+        .reference_points
+        .iter()
+        .map(|p| Marker {
+            label: format!(
+                "{} ({:.2} m at {} km/h)",
+                p.label, p.distance_m, p.speed_kmh
+            ),
+            x: p.speed_kmh,
+            y: p.distance_m,
+        })
+        .collect();
+    let title = format!(
+        "{}: required bump-to-scale distance (decay of {} to {:.0} %)",
+        study.name,
+        criterion_words(study),
+        study.settings.epsilon * 100.0
+    );
+    let axes = Axes {
+        title: &title,
+        x: "speed (km/h)",
+        y: "required distance d = v·t_s (m)",
+    };
+    charts::line_chart(&dir.join(&file), &axes, &lines, &markers, true)?;
+    Ok(Figure {
+        file,
+        caption: "Required bump-to-scale distance against crossing speed".into(),
+    })
+}
+
+fn criterion_words(study: &Study) -> String {
+    match study.settings.criterion {
+        Signal::BodyAcc => "body acceleration".into(),
+        Signal::PitchAcc => "pitch acceleration".into(),
+        s => format!("{} acceleration", s.name()),
+    }
+}
+
+fn peaks_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+    let file = PathBuf::from("plots/peak_acceleration_vs_speed.png");
+    let n_axles = study
+        .vehicles
+        .iter()
+        .map(|v| v.n_axles())
+        .max()
+        .unwrap_or(0);
+    let mut signals = vec![
+        (Signal::BodyAcc, "body (m/s²)".to_string()),
+        (Signal::PitchAcc, "pitch (rad/s²)".to_string()),
+    ];
+    signals.extend((0..n_axles).map(|i| (Signal::AxleAcc(i), format!("axle {} (m/s²)", i + 1))));
+    let panels: Vec<Panel> = signals
+        .iter()
+        .map(|(s, y)| {
+            let lines = speed_lines(study, rows, &|r| {
+                r.result.as_ref().and_then(|c| c.signal(*s)).map(|x| x.peak)
+            });
+            Panel {
+                title: format!(
+                    "peak {} acceleration",
+                    y.split(" (").next().unwrap_or_default()
+                ),
+                y: y.clone(),
+                traces: lines.into_iter().map(|l| (l.label, l.points)).collect(),
+                legend_left: true,
+                ..Panel::default()
+            }
+        })
+        .collect();
+    let title = format!("{}: peak accelerations against speed", study.name);
+    charts::panels_chart(&dir.join(&file), &title, "speed (km/h)", &panels, 1200, 340)?;
+    Ok(Figure {
+        file,
+        caption: "Peak absolute accelerations of every degree of freedom against speed".into(),
+    })
+}
+
+fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, ChartError> {
+    let c = r
+        .result
+        .as_ref()
+        .expect("only cases with results are drawn");
+    let s = c.series.as_ref().expect("only cases with series are drawn");
+    let file = PathBuf::from(format!("plots/case{}_time_histories.png", r.case.index));
+    let t = &s.time;
+    let trace = |y: &[f64], scale: f64| -> Vec<(f64, f64)> {
+        t.iter().zip(y).map(|(a, b)| (*a, b * scale)).collect()
+    };
+    let mut panels = vec![Panel {
+        title: "road input under each axle".into(),
+        y: "height (mm)".into(),
+        traces: s
+            .road
+            .iter()
+            .enumerate()
+            .map(|(i, y)| (format!("axle {}", i + 1), trace(y, 1e3)))
+            .collect(),
+        ..Panel::default()
+    }];
+    let eps = study.settings.epsilon;
+    let signals: Vec<Signal> = {
+        let n = study.vehicles[r.case.vehicle].n_axles();
+        let mut v: Vec<Signal> = (0..n).map(Signal::AxleAcc).collect();
+        v.extend([Signal::BodyAcc, Signal::PitchAcc]);
+        v
+    };
+    for sig in signals {
+        let Some(res) = c.signal(sig) else { continue };
+        let row = c
+            .signals
+            .iter()
+            .position(|x| x.signal == sig)
+            .expect("signal row");
+        let what = match sig {
+            Signal::BodyAcc => "body vertical acceleration".to_string(),
+            Signal::PitchAcc => "pitch angular acceleration".to_string(),
+            Signal::AxleAcc(i) => format!("axle {} vertical acceleration", i + 1),
+            _ => sig.name(),
+        };
+        panels.push(Panel {
+            title: format!("{what} (peak {:.3} {})", res.peak, sig.unit()),
+            y: sig.unit().to_string(),
+            traces: vec![(sig.name(), trace(&s.outputs[row], 1.0))],
+            band: Some(eps * res.peak),
+            decay: Some(res.decay.clone().map_err(|e| short_reason(&e.reason))),
+            legend_left: false,
+        });
+    }
+    let b = &study.bumps[r.case.bump];
+    let title = format!(
+        "case {}: {}, {}, {} {:.0}×{:.0} mm at {} km/h",
+        r.case.index,
+        study.vehicles[r.case.vehicle].name,
+        study.loads[r.case.load].name,
+        b.name,
+        b.profile.height() * 1e3,
+        b.profile.width() * 1e3,
+        r.case.speed_kmh
+    );
+    charts::panels_chart(
+        &dir.join(&file),
+        &title,
+        "time from the front tyre meeting the bump (s)",
+        &panels,
+        1400,
+        300,
+    )?;
+    Ok(Figure {
+        file,
+        caption: format!(
+            "Time histories of case {} with the ±ε·peak band and decay times",
+            r.case.index
+        ),
+    })
+}
+
+/// A not-settled reason short enough for a legend: the undamped mode, or the horizon.
+fn short_reason(reason: &str) -> String {
+    if let Some(at) = reason.find("undamped mode at ")
+        && let Some(hz) = reason[at..].find(" Hz")
+    {
+        return reason[at..at + hz + 3].to_string();
+    }
+    "still outside the band at the horizon".into()
+}
+
+/// Distinct sorted values.
+fn distinct(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1.0));
+    v
+}
+
+/// One design map per bump name that sweeps both height and width, and per speed: the largest
+/// valid distance over the other parameters in each cell, grey where any case is flagged.
+fn design_maps(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure>, ChartError> {
+    let mut out = Vec::new();
+    let mut names: Vec<&str> = study.bumps.iter().map(|b| b.name.as_str()).collect();
+    names.dedup();
+    for name in names {
+        let idx: Vec<usize> = (0..study.bumps.len())
+            .filter(|&i| study.bumps[i].name == name)
+            .collect();
+        let hs = distinct(
+            idx.iter()
+                .map(|&i| study.bumps[i].profile.height())
+                .collect(),
+        );
+        let ws = distinct(
+            idx.iter()
+                .map(|&i| study.bumps[i].profile.width())
+                .collect(),
+        );
+        if hs.len() < 2 || ws.len() < 2 {
+            continue;
+        }
+        for &v in &study.speeds_kmh {
+            let find = |x: f64, grid: &[f64]| {
+                grid.iter()
+                    .position(|g| (g - x).abs() <= 1e-12 * g.abs().max(1.0))
+            };
+            let mut values: Vec<Vec<Option<f64>>> = vec![vec![None; ws.len()]; hs.len()];
+            let mut flagged = vec![vec![false; ws.len()]; hs.len()];
+            for r in rows
+                .iter()
+                .filter(|r| idx.contains(&r.case.bump) && r.case.speed_kmh == v)
+            {
+                let p = &study.bumps[r.case.bump].profile;
+                let (Some(iy), Some(ix)) = (find(p.height(), &hs), find(p.width(), &ws)) else {
+                    continue;
+                };
+                let d = r
+                    .result
+                    .as_ref()
+                    .and_then(|c| c.required_distance.clone().ok());
+                let cell = &mut values[iy][ix];
+                *cell = match (*cell, d) {
+                    (Some(old), Some(d)) => Some(old.max(d)),
+                    (old, d) => old.or(d),
+                };
+                flagged[iy][ix] |= r.outcome != CaseOutcome::Ok;
+            }
+            let bump = &study.bumps[idx[0]];
+            let contour =
+                critical_contour(study, bump.profile.clone(), bump.rolling, v / 3.6, &hs, &ws);
+            let map = HeatMap {
+                xs: ws.iter().map(|w| w * 1e3).collect(),
+                ys: hs.iter().map(|h| h * 1e3).collect(),
+                values,
+                flagged,
+                flagged_label: "a case of this cell is flagged (lift-off, jump, not settled)"
+                    .into(),
+                contour: contour.iter().map(|(w, h)| (w * 1e3, h * 1e3)).collect(),
+                contour_label: format!("critical speed = {v} km/h: taller bumps make trucks jump"),
+            };
+            let file = PathBuf::from(format!(
+                "plots/design_map_{}_{}kmh.png",
+                slug(name),
+                slug(&v.to_string())
+            ));
+            let title = format!("{}: distance over bump size at {v} km/h", study.name);
+            let axes = Axes {
+                title: &title,
+                x: "bump width B (mm)",
+                y: "bump height A (mm)",
+            };
+            charts::heatmap_chart(
+                &dir.join(&file),
+                &axes,
+                "required distance (m), largest over loads",
+                &map,
+            )?;
+            out.push(Figure {
+                file,
+                caption: format!(
+                    "Design map of bump `{name}` at {v} km/h: largest required distance over the other parameters; a cross marks a cell with a flagged case, grey a cell with no distance"
+                ),
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The curve over the map where the bump's critical speed equals `v` (m/s): for each width, the
+/// height found by bisection (a taller bump of the same width has a tighter crest, so its
+/// critical speed falls with height). Rolling contact uses the smallest tyre radius of the
+/// study's vehicles, whose path has the tightest crest.
+fn critical_contour(
+    study: &Study,
+    profile: Profile,
+    rolling: bool,
+    v: f64,
+    hs: &[f64],
+    ws: &[f64],
+) -> Vec<(f64, f64)> {
+    let radius = study
+        .vehicles
+        .iter()
+        .flat_map(|veh| veh.axles.iter().map(|a| a.tyre_radius))
+        .fold(f64::INFINITY, f64::min);
+    let contact = if rolling {
+        Contact::Rolling { radius }
+    } else {
+        Contact::Point
+    };
+    let vc = |h: f64, w: f64| -> Option<f64> {
+        let p = match &profile {
+            Profile::Arc { .. } => Profile::Arc {
+                height: h,
+                width: w,
+            },
+            Profile::Cosine { .. } => Profile::Cosine {
+                height: h,
+                width: w,
+            },
+            Profile::Trapezoid { ramp, .. } => Profile::Trapezoid {
+                height: h,
+                width: w,
+                ramp: *ramp,
+            },
+            Profile::Polyline { .. } => return None,
+        };
+        RoadPath::new(p, contact)
+            .ok()
+            .map(|path| path.critical_speed())
+    };
+    let (h_lo, h_hi) = (hs[0], hs[hs.len() - 1]);
+    let (w_lo, w_hi) = (ws[0], ws[ws.len() - 1]);
+    let mut out = Vec::new();
+    for k in 0..=100 {
+        let w = w_lo + (w_hi - w_lo) * k as f64 / 100.0;
+        let (Some(a), Some(b)) = (vc(h_lo, w), vc(h_hi, w)) else {
+            continue;
+        };
+        if (a - v).signum() == (b - v).signum() {
+            continue;
+        }
+        let (mut lo, mut hi) = (h_lo, h_hi);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            match vc(mid, w) {
+                Some(c) if c > v => lo = mid,
+                Some(_) => hi = mid,
+                None => break,
+            }
+        }
+        out.push((w, 0.5 * (lo + hi)));
+    }
+    out
+}

@@ -1,0 +1,306 @@
+//! `report.md`: a Markdown report of a run, readable on any repository page: what was run and
+//! how to reproduce it, the vehicles (static axle loads, modes), the summary table, the charts,
+//! and the warnings (jumps, lift-offs, signals that never settle, invalid cases).
+
+use std::fmt::Write;
+
+use super::figures::Figure;
+use crate::model::{Signal, static_loads};
+use crate::sim::Plant;
+use crate::study::{CaseOutcome, CaseRow, Study};
+
+/// Most rows the summary table lists; a larger run lists its largest distances.
+pub const MAX_TABLE_ROWS: usize = 60;
+/// Most vehicle and load combinations described.
+pub const MAX_VEHICLE_TABLES: usize = 12;
+/// Most cases listed under each warning.
+pub const MAX_LISTED: usize = 20;
+
+/// The report's text. `command` is how the run was started.
+pub fn report(study: &Study, rows: &[CaseRow], figures: &[Figure], command: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}: speedbump report\n", study.name);
+    if !study.description.is_empty() {
+        let _ = writeln!(s, "{}\n", study.description);
+    }
+    what_was_run(&mut s, study, rows, command);
+    vehicles(&mut s, study);
+    summary_table(&mut s, study, rows);
+    let _ = writeln!(s, "## Charts\n");
+    for f in figures {
+        let _ = writeln!(
+            s,
+            "**{}**\n\n![{}]({})\n",
+            f.caption,
+            f.caption,
+            f.file.display()
+        );
+    }
+    warnings(&mut s, rows);
+    s
+}
+
+fn what_was_run(s: &mut String, study: &Study, rows: &[CaseRow], command: &str) {
+    let st = &study.settings;
+    let _ = writeln!(s, "## What was run\n");
+    let _ = writeln!(s, "- Study file: `{}`", study.file.display());
+    let _ = writeln!(s, "- Reproduce: `{command}`");
+    let _ = writeln!(
+        s,
+        "- {} cases = {} vehicle variants × {} load states × {} bumps × {} speeds, in that order \
+         (speed fastest); `case` numbers rows from 0",
+        rows.len(),
+        study.vehicles.len(),
+        study.loads.len(),
+        study.bumps.len(),
+        study.speeds_kmh.len()
+    );
+    let _ = writeln!(
+        s,
+        "- Speeds: {} km/h",
+        study
+            .speeds_kmh
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "- Criterion: decay of the {} acceleration to ε = {} of its peak; dt = {} s; the run \
+         stops {}× past where the free-response bound proves the band can no longer be left, at \
+         most {} s after the last tyre leaves the bump",
+        st.criterion.name(),
+        st.epsilon,
+        st.dt,
+        st.horizon_safety,
+        st.max_horizon
+    );
+    if !study.params.is_empty() {
+        let _ = writeln!(s, "- Vehicle overrides: {}", study.params.join(", "));
+    }
+    let _ = writeln!(
+        s,
+        "- Files: `summary.csv` and `summary.parquet` (one row per case), `study.toml` (the \
+         resolved study){}\n",
+        if study.series_cases.is_empty() {
+            ""
+        } else {
+            ", `series.parquet` (time series of the selected cases)"
+        }
+    );
+}
+
+fn vehicles(s: &mut String, study: &Study) {
+    let _ = writeln!(s, "## Vehicles\n");
+    let mut shown = 0;
+    'outer: for (vi, v) in study.vehicles.iter().enumerate() {
+        for l in &study.loads {
+            if shown == MAX_VEHICLE_TABLES {
+                let _ = writeln!(
+                    s,
+                    "({} more vehicle and load combinations; `speedbump modes` prints any of them.)\n",
+                    study.vehicles.len() * study.loads.len() - shown
+                );
+                break 'outer;
+            }
+            shown += 1;
+            let loaded = v.with_payload(l.payload.kg(v));
+            let _ = write!(
+                s,
+                "### {} · {} ({:.0} kg payload)",
+                v.name, l.name, loaded.payload
+            );
+            if !study.params.is_empty() {
+                let set: Vec<String> = study
+                    .params
+                    .iter()
+                    .zip(&study.param_values[vi])
+                    .map(|(p, x)| format!("{p} = {x}"))
+                    .collect();
+                let _ = write!(s, " · {}", set.join(", "));
+            }
+            let _ = writeln!(s, "\n");
+            let w = static_loads(&loaded);
+            let _ = writeln!(s, "| axle | x (m) | static load (kg) | static load (kN) |");
+            let _ = writeln!(s, "|---|---:|---:|---:|");
+            for (a, f) in loaded.axles.iter().zip(&w.tyre_force) {
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.2} | {:.1} | {:.2} |",
+                    a.name,
+                    a.x,
+                    f / crate::G,
+                    f / 1e3
+                );
+            }
+            let _ = writeln!(
+                s,
+                "| total | | {:.1} | {:.2} |\n",
+                w.total() / crate::G,
+                w.total() / 1e3
+            );
+            if let Ok(plant) = Plant::new(loaded.clone(), study.settings.dt) {
+                let _ = writeln!(s, "| mode | f_n (Hz) | ζ | dominant |");
+                let _ = writeln!(s, "|---:|---:|---:|---|");
+                let mut dofs = vec!["bounce z_b".to_string(), "pitch θ".to_string()];
+                dofs.extend(loaded.axles.iter().map(|a| format!("axle `{}`", a.name)));
+                for (k, m) in plant.modes.iter().enumerate() {
+                    let zeta = if m.damping_ratio.abs() < 1e-9 {
+                        0.0
+                    } else {
+                        m.damping_ratio
+                    };
+                    let note = if zeta == 0.0 { " (undamped)" } else { "" };
+                    let _ = writeln!(
+                        s,
+                        "| {} | {:.3} | {:.4}{note} | {} |",
+                        k + 1,
+                        m.frequency_hz,
+                        zeta,
+                        dofs[m.dominant_dof()]
+                    );
+                }
+                let _ = writeln!(s);
+            }
+        }
+    }
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "—".into(), |x| format!("{x:.digits$}"))
+}
+
+fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
+    let _ = writeln!(s, "## Summary\n");
+    let mut listed: Vec<&CaseRow> = rows.iter().collect();
+    if rows.len() > MAX_TABLE_ROWS {
+        listed.retain(|r| r.outcome == CaseOutcome::Ok);
+        listed.sort_by(|a, b| {
+            let d = |r: &CaseRow| {
+                r.result
+                    .as_ref()
+                    .and_then(|c| c.required_distance.clone().ok())
+            };
+            d(b).unwrap_or(f64::NEG_INFINITY)
+                .total_cmp(&d(a).unwrap_or(f64::NEG_INFINITY))
+        });
+        listed.truncate(20);
+        let _ = writeln!(
+            s,
+            "{} cases; the 20 valid cases needing the longest distance are listed. Every case is \
+             in `summary.csv`.\n",
+            rows.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| case | vehicle | load | bump | speed (km/h) | v_c (km/h) | peak body (m/s²) | peak pitch (rad/s²) | decay body (s) | distance (m) | outcome |"
+    );
+    let _ = writeln!(s, "|---:|---|---|---|---:|---:|---:|---:|---:|---:|---|");
+    for r in listed {
+        let b = &study.bumps[r.case.bump];
+        let res = r.result.as_ref();
+        let peak = |sig| res.and_then(|c| c.signal(sig)).map(|x| x.peak);
+        let decay = res
+            .and_then(|c| c.signal(Signal::BodyAcc))
+            .and_then(|x| x.decay.clone().ok());
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} {:.0}×{:.0} mm | {} | {} | {} | {} | {} | {} | {} |",
+            r.case.index,
+            study.vehicles[r.case.vehicle].name,
+            study.loads[r.case.load].name,
+            b.name,
+            b.profile.height() * 1e3,
+            b.profile.width() * 1e3,
+            r.case.speed_kmh,
+            fmt_opt(res.map(|c| c.critical_speed * 3.6), 2),
+            fmt_opt(peak(Signal::BodyAcc), 3),
+            fmt_opt(peak(Signal::PitchAcc), 3),
+            fmt_opt(decay, 3),
+            fmt_opt(res.and_then(|c| c.required_distance.clone().ok()), 2),
+            r.outcome.as_str()
+        );
+    }
+    let _ = writeln!(s);
+}
+
+fn list_cases(s: &mut String, title: &str, cases: &[(usize, String)]) {
+    if cases.is_empty() {
+        return;
+    }
+    let _ = writeln!(s, "**{title}: {} cases.**\n", cases.len());
+    for (c, why) in cases.iter().take(MAX_LISTED) {
+        let _ = writeln!(s, "- case {c}: {why}");
+    }
+    if cases.len() > MAX_LISTED {
+        let _ = writeln!(
+            s,
+            "- … and {} more (see the `outcome` and `reason` columns)",
+            cases.len() - MAX_LISTED
+        );
+    }
+    let _ = writeln!(s);
+}
+
+fn warnings(s: &mut String, rows: &[CaseRow]) {
+    let _ = writeln!(s, "## Warnings\n");
+    let by = |o: CaseOutcome| -> Vec<(usize, String)> {
+        rows.iter()
+            .filter(|r| r.outcome == o)
+            .map(|r| (r.case.index, r.reason.clone()))
+            .collect()
+    };
+    let jumps = by(CaseOutcome::Jumps);
+    let lifts = by(CaseOutcome::LiftOff);
+    let unsettled_criterion = by(CaseOutcome::NotSettled);
+    let invalid = by(CaseOutcome::Invalid);
+    list_cases(
+        s,
+        "Jumps: the speed is above the bump's critical speed, the linear model does not hold",
+        &jumps,
+    );
+    list_cases(
+        s,
+        "Lift-off: a tyre's total force went below zero, the linear model does not hold",
+        &lifts,
+    );
+    list_cases(
+        s,
+        "Criterion signal never settles: no distance",
+        &unsettled_criterion,
+    );
+    list_cases(s, "Invalid cases: could not be simulated", &invalid);
+    let mut signals: Vec<(String, usize, String)> = Vec::new();
+    for r in rows {
+        let Some(c) = &r.result else { continue };
+        for x in &c.signals {
+            if let Err(e) = &x.decay {
+                let name = x.signal.name();
+                match signals.iter_mut().find(|(n, _, _)| *n == name) {
+                    Some(entry) => entry.1 += 1,
+                    None => signals.push((name, 1, e.reason.clone())),
+                }
+            }
+        }
+    }
+    if !signals.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Signals that never settle** (their decay cells are empty):\n"
+        );
+        for (name, n, why) in &signals {
+            let _ = writeln!(s, "- `{name}` in {n} cases: {why}");
+        }
+        let _ = writeln!(s);
+    }
+    if jumps.is_empty()
+        && lifts.is_empty()
+        && unsettled_criterion.is_empty()
+        && invalid.is_empty()
+        && signals.is_empty()
+    {
+        let _ = writeln!(s, "None: every case is valid and every signal settles.\n");
+    }
+}

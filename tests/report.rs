@@ -1,0 +1,244 @@
+//! Issue 4: charts and the report.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use speedbump::report::charts::{self, Axes, HeatMap, Line, Marker, Panel};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_speedbump"))
+}
+
+fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs a shipped study into a temporary folder; returns the folder and the results path.
+fn run_shipped(study: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let status = bin()
+        .args(["study", "-q", "--out"])
+        .arg(&out)
+        .arg(manifest().join("studies").join(study))
+        .output()
+        .unwrap();
+    assert!(
+        matches!(status.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    (dir, out)
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (img.width(), img.height())
+}
+
+/// Every chart of the paper study exists, decodes as PNG and has its documented size.
+#[test]
+fn paper_charts_decode_with_expected_sizes() {
+    let (_dir, out) = run_shipped("paper.toml");
+    let plots = out.join("plots");
+    assert_eq!(png_size(&plots.join("distance_vs_speed.png")), (1200, 800));
+    assert!(plots.join("distance_vs_speed.svg").is_file());
+    // Five panels (body, pitch, three axles) of 340 px under a 60 px title.
+    assert_eq!(
+        png_size(&plots.join("peak_acceleration_vs_speed.png")),
+        (1200, 60 + 5 * 340)
+    );
+    // The paper's Figs. 6-11 are at 5.4 km/h: cases 2 (unladen) and 6 (laden); road input,
+    // three axles, body and pitch: six panels of 300 px.
+    for case in [2, 6] {
+        let f = plots.join(format!("case{case}_time_histories.png"));
+        assert_eq!(png_size(&f), (1400, 60 + 6 * 300));
+    }
+}
+
+/// A study sweeping both bump dimensions gets one design map per speed.
+#[test]
+fn design_maps_for_a_height_width_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("map.toml");
+    let vehicle = manifest().join("studies/vehicles/sx3255dr434c.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "name = \"map\"\nvehicles = [\"{}\"]\nspeeds_kmh = [3.6, 7.0]\n\
+             [[load]]\nname = \"laden\"\npayload_fraction = 1.0\n\
+             [[bump]]\nname = \"arc\"\nkind = \"arc\"\nheight = [0.03, 0.05, 0.07]\nwidth = [0.30, 0.40]\n",
+            vehicle.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .args(["study", "-q", "--out"])
+        .arg(&out)
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for v in ["3_6", "7"] {
+        let f = out.join(format!("plots/design_map_arc_{v}kmh.png"));
+        assert_eq!(png_size(&f), (1200, 900), "{}", f.display());
+    }
+}
+
+/// Every file the report links to exists; every chart in plots/ is in the report.
+#[test]
+fn report_names_only_files_that_exist() {
+    for study in ["paper.toml", "bumps.toml"] {
+        let (_dir, out) = run_shipped(study);
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        let links: Vec<&str> = report
+            .split("](")
+            .skip(1)
+            .map(|rest| rest.split(')').next().unwrap())
+            .collect();
+        assert!(!links.is_empty());
+        for l in &links {
+            assert!(
+                out.join(l).is_file(),
+                "{study}: report links to missing {l}"
+            );
+        }
+        for e in std::fs::read_dir(out.join("plots")).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".png") {
+                assert!(
+                    links.iter().any(|l| l.ends_with(&name)),
+                    "{study}: {name} not in the report"
+                );
+            }
+        }
+        for section in [
+            "## What was run",
+            "## Vehicles",
+            "## Summary",
+            "## Charts",
+            "## Warnings",
+        ] {
+            assert!(report.contains(section), "{study}: no {section}");
+        }
+    }
+}
+
+/// Empty and one-point series draw a frame and never panic.
+#[test]
+fn empty_and_one_point_series_do_not_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let axes = Axes {
+        title: "t",
+        x: "x",
+        y: "y",
+    };
+    let one = Line {
+        label: "one".into(),
+        points: vec![(7.0, 11.3)],
+        flagged: vec![true],
+    };
+    let nan = Line {
+        label: "nan".into(),
+        points: vec![(1.0, f64::NAN)],
+        flagged: vec![false],
+    };
+    let marker = Marker {
+        label: "m".into(),
+        x: 7.0,
+        y: 10.68,
+    };
+    charts::line_chart(&dir.path().join("empty.png"), &axes, &[], &[], true).unwrap();
+    charts::line_chart(&dir.path().join("one.png"), &axes, &[one], &[marker], false).unwrap();
+    charts::line_chart(&dir.path().join("nan.png"), &axes, &[nan], &[], false).unwrap();
+    charts::panels_chart(&dir.path().join("p0.png"), "t", "x", &[], 800, 200).unwrap();
+    let panel = Panel {
+        title: "one".into(),
+        y: "y".into(),
+        traces: vec![("a".into(), vec![(0.0, 1.0)])],
+        band: Some(0.05),
+        decay: Some(Ok(0.0)),
+        legend_left: false,
+    };
+    charts::panels_chart(
+        &dir.path().join("p1.png"),
+        "t",
+        "x",
+        &[panel, Panel::default()],
+        800,
+        200,
+    )
+    .unwrap();
+    charts::heatmap_chart(&dir.path().join("h0.png"), &axes, "z", &HeatMap::default()).unwrap();
+    let single = HeatMap {
+        xs: vec![0.38],
+        ys: vec![0.05],
+        values: vec![vec![Some(11.3)]],
+        flagged: vec![vec![true]],
+        ..HeatMap::default()
+    };
+    charts::heatmap_chart(&dir.path().join("h1.png"), &axes, "z", &single).unwrap();
+    for f in [
+        "empty.png",
+        "one.png",
+        "nan.png",
+        "p0.png",
+        "p1.png",
+        "h0.png",
+        "h1.png",
+    ] {
+        let (w, h) = png_size(&dir.path().join(f));
+        assert!(w > 0 && h > 0, "{f}");
+    }
+}
+
+/// The committed results of the paper study are what a fresh run gives (so they never go
+/// stale): same rows, same text cells, numbers within 1e-9 relative (last-bit differences
+/// between processors' SIMD paths are allowed, nothing more).
+#[test]
+fn committed_paper_results_are_fresh() {
+    let committed = manifest().join("results/paper/summary.csv");
+    let (_dir, out) = run_shipped("paper.toml");
+    let a = std::fs::read_to_string(&committed).expect("results/paper/summary.csv is committed");
+    let b = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let (la, lb): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    assert_eq!(
+        la.len(),
+        lb.len(),
+        "row count differs: rerun `cargo run --release -- study studies/paper.toml`"
+    );
+    for (ra, rb) in la.iter().zip(&lb) {
+        let (ca, cb) = (split_csv_line(ra), split_csv_line(rb));
+        assert_eq!(ca.len(), cb.len());
+        for (x, y) in ca.iter().zip(&cb) {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(p), Ok(q)) => assert!(
+                    (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1e-300),
+                    "{p} vs {q}: rerun the paper study and commit results/paper"
+                ),
+                _ => assert_eq!(x, y, "rerun the paper study and commit results/paper"),
+            }
+        }
+    }
+}
+
+/// Splits a CSV line on commas outside double quotes.
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(ch),
+        }
+    }
+    out.push(cur);
+    out
+}
