@@ -12,6 +12,7 @@
 pub mod cli;
 pub mod keypath;
 pub mod model;
+pub mod optimize;
 pub mod report;
 pub mod road;
 pub mod samples;
