@@ -10,6 +10,7 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::optimize;
 use crate::report::{figures, markdown, output, summary, table};
 use crate::sim::Plant;
 use crate::study::{self, CaseOutcome, Par, StudyError};
@@ -172,6 +173,21 @@ fn run_study(
     let rows = study::run_cases(&study, &cases, Par::Threads(threads), &|| bar.inc(1));
     bar.finish_and_clear();
     let mut df = summary::summary_frame(&study, &rows).context("building the summary table")?;
+    // Optimisation and screening belong to a whole run, not to a shard.
+    let design = match (&study.optimize, shard) {
+        (Some(spec), None) => Some(
+            optimize::design::optimize(&study, spec)
+                .map_err(|e| anyhow::anyhow!("optimisation: {e}"))?,
+        ),
+        _ => None,
+    };
+    let screening = match (&study.sensitivity, shard) {
+        (Some(spec), None) => Some(
+            optimize::sensitivity::screen(&study, spec)
+                .map_err(|e| anyhow::anyhow!("sensitivity: {e}"))?,
+        ),
+        _ => None,
+    };
     let written = if let Some((k, n)) = shard {
         let path = out_dir
             .join("parts")
@@ -203,12 +219,51 @@ fn run_study(
         output::write_folder(&out_dir, &files, |staging| {
             let figures =
                 figures::draw_all(staging, &study, &rows).map_err(std::io::Error::other)?;
-            let md = markdown::report(&study, &rows, &figures, &command);
+            let mut sections = Vec::new();
+            if let (Some(spec), Some(r)) = (&study.optimize, &design) {
+                sections.push(optimize::outputs::design_outputs(staging, &study, spec, r)?);
+            }
+            if let (Some(spec), Some(r)) = (&study.sensitivity, &screening) {
+                sections.push(optimize::outputs::sensitivity_outputs(
+                    staging, &study, spec.step, spec.case, r,
+                )?);
+            }
+            let md = markdown::report(&study, &rows, &figures, &command, &sections);
             std::fs::write(staging.join("report.md"), md)
         })
         .with_context(|| format!("writing {}", out_dir.display()))?;
         out_dir.clone()
     };
+    if let Some(r) = &design {
+        println!(
+            "optimum: {} (worst distance {}, critical speed {:.2} km/h{}; {} evaluations)",
+            r.best
+                .params
+                .iter()
+                .map(|x| format!("{:.1} mm", x * 1e3))
+                .collect::<Vec<_>>()
+                .join(" × "),
+            r.best
+                .objective
+                .map_or("none".into(), |d| format!("{d:.2} m")),
+            r.best.critical_speed_kmh,
+            if r.best.violations.is_empty() {
+                ""
+            } else {
+                ", infeasible"
+            },
+            r.evaluations
+        );
+    }
+    if let Some(r) = &screening {
+        if let Some(top) = r.elasticities.first() {
+            println!(
+                "sensitivity: largest elasticity of the distance: {} ({})",
+                top.factor.name,
+                top.distance.map_or("—".into(), |e| format!("{e:+.3}"))
+            );
+        }
+    }
     if !quiet && rows.len() <= MAX_PRINTED_CASES {
         print!("{}", table::render(&study, &rows));
         println!();

@@ -2,3 +2,6 @@
 //! parameter, and calibration of vehicle parameters to measurements.
 
 pub mod calibrate;
+pub mod design;
+pub mod outputs;
+pub mod sensitivity;

@@ -83,6 +83,35 @@ fn range(values: impl Iterator<Item = f64>, include_zero: bool) -> (f64, f64) {
     )
 }
 
+/// The corner of the plot whose quadrant (45 % of each axis) holds the fewest points: where the
+/// legend hides the least.
+fn emptiest_corner(
+    points: impl Iterator<Item = (f64, f64)>,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let mut count = [0usize; 4]; // upper left, upper right, lower left, lower right
+    for (x, y) in points.filter(|p| p.1.is_finite()) {
+        let u = (x - x0) / (x1 - x0);
+        let v = (y - y0) / (y1 - y0);
+        let (left, right, top, bottom) = (u < 0.45, u > 0.55, v > 0.55, v < 0.45);
+        for (i, hit) in [left && top, right && top, left && bottom, right && bottom]
+            .into_iter()
+            .enumerate()
+        {
+            count[i] += usize::from(hit);
+        }
+    }
+    let best = (0..4).min_by_key(|i| count[*i]).unwrap_or(0);
+    [
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::LowerRight,
+    ][best]
+        .clone()
+}
+
 /// One line of a line chart. Points marked `flagged` are drawn as crosses: their figures come
 /// from cases whose outcome is not `ok`.
 #[derive(Debug, Clone, Default)]
@@ -229,9 +258,10 @@ fn draw_lines<B: DrawingBackend>(
             .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
     }
     if !lines.is_empty() || !markers.is_empty() {
+        let pts = lines.iter().flat_map(|l| l.points.iter().copied());
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(emptiest_corner(pts, (x0, x1), (y0, y1)))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
             .label_font((FONT, 20))
@@ -546,5 +576,86 @@ fn draw_heatmap<B: DrawingBackend>(
         let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
         Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
     }))?;
+    Ok(())
+}
+
+/// One bar pair of a tornado chart: the output's relative change (%) with the parameter at
+/// `-δ` and at `+δ`.
+#[derive(Debug, Clone)]
+pub struct TornadoBar {
+    pub label: String,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// A tornado chart, largest effect on top (PNG, 1200 px wide, 40 px a bar).
+pub fn tornado_chart(path: &Path, axes: &Axes<'_>, bars: &[TornadoBar]) -> Result<(), ChartError> {
+    register_fonts();
+    let h = 160 + 40 * bars.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (1200, h)).into_drawing_area();
+    draw_tornado(&root, axes, bars).map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
+
+fn draw_tornado<B: DrawingBackend>(
+    root: &DrawingArea<B, Shift>,
+    axes: &Axes<'_>,
+    bars: &[TornadoBar],
+) -> DrawResult<B> {
+    root.fill(&WHITE)?;
+    let n = bars.len().max(1);
+    let (x0, x1) = range(bars.iter().flat_map(|b| [b.low, b.high]), true);
+    let m = x0.abs().max(x1.abs());
+    let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
+    let mut chart = ChartBuilder::on(root)
+        .caption(axes.title, (FONT, 28).into_font().style(FontStyle::Bold))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(300)
+        .build_cartesian_2d(-m..m, -0.5..(n as f64 - 0.5))?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(n)
+        .y_label_formatter(&|y| {
+            let i = y.round();
+            // Largest effect on top: bar k sits at y = n - 1 - k.
+            let k = n as f64 - 1.0 - i;
+            if (y - i).abs() < 1e-6 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .x_desc(axes.x)
+        .axis_desc_style((FONT, 22))
+        .label_style((FONT, 18))
+        .draw()?;
+    let minus = RGBColor(0, 114, 178);
+    let plus = RGBColor(213, 94, 0);
+    for (k, b) in bars.iter().enumerate() {
+        let y = (n - 1 - k) as f64;
+        // -δ in the upper half of the row, +δ in the lower: both stay visible when they point
+        // the same way.
+        chart.draw_series([
+            Rectangle::new([(0.0, y), (b.low, y + 0.38)], minus.filled()),
+            Rectangle::new([(0.0, y - 0.38), (b.high, y)], plus.filled()),
+        ])?;
+    }
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+        .label("parameter at -δ")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], minus.filled()));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+        .label("parameter at +δ")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], plus.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, 18))
+        .draw()?;
     Ok(())
 }

@@ -16,8 +16,15 @@ pub const MAX_VEHICLE_TABLES: usize = 12;
 /// Most cases listed under each warning.
 pub const MAX_LISTED: usize = 20;
 
-/// The report's text. `command` is how the run was started.
-pub fn report(study: &Study, rows: &[CaseRow], figures: &[Figure], command: &str) -> String {
+/// The report's text. `command` is how the run was started; `sections` (optimisation,
+/// sensitivity) go after the charts.
+pub fn report(
+    study: &Study,
+    rows: &[CaseRow],
+    figures: &[Figure],
+    command: &str,
+    sections: &[String],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: speedbump report\n", study.name);
     if !study.description.is_empty() {
@@ -35,6 +42,9 @@ pub fn report(study: &Study, rows: &[CaseRow], figures: &[Figure], command: &str
             f.caption,
             f.file.display()
         );
+    }
+    for section in sections {
+        s.push_str(section);
     }
     warnings(&mut s, rows);
     s

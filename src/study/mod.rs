@@ -11,6 +11,7 @@
 //! slowest, zip groups once), then speed, which varies fastest.
 
 pub mod copy;
+pub mod optimize_spec;
 pub mod overrides;
 pub mod raw;
 pub mod resolve;
@@ -110,6 +111,10 @@ pub struct Study {
     pub series_cases: Vec<usize>,
     /// Reference distances drawn beside the computed ones.
     pub reference_points: Vec<ReferencePoint>,
+    /// Bump design optimisation, when the study asks for it.
+    pub optimize: Option<crate::optimize::design::DesignSpec>,
+    /// Sensitivity screening, when the study asks for it.
+    pub sensitivity: Option<crate::optimize::sensitivity::SensitivitySpec>,
 }
 
 /// A published or measured distance at a speed.

@@ -92,6 +92,79 @@ pub struct RawStudy {
     pub settings: RawSettings,
     #[serde(default)]
     pub output: RawOutput,
+    /// Bump design optimisation.
+    pub optimize: Option<RawOptimize>,
+    /// Sensitivity screening around one case.
+    pub sensitivity: Option<RawSensitivity>,
+}
+
+/// `[optimize]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOptimize {
+    /// `arc`, `cosine` or `trapezoid`.
+    pub kind: RawBumpKind,
+    #[serde(default)]
+    pub contact: RawContact,
+    /// Bounds `{ min, max }` of each variable, m.
+    pub height: Option<RawBounds>,
+    pub width: Option<RawBounds>,
+    pub ramp: Option<RawBounds>,
+    /// `"critical"` or a list of speeds, km/h.
+    pub speeds_kmh: Option<toml::Value>,
+    /// Crossing speed as a multiple of the bump's critical speed when `speeds_kmh = "critical"`.
+    pub critical_margin: Option<f64>,
+    #[serde(default)]
+    pub constraints: RawConstraints,
+    #[serde(default)]
+    pub solver: RawSolver,
+}
+
+/// `{ min, max }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBounds {
+    pub min: f64,
+    pub max: f64,
+}
+
+/// `[optimize.constraints]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConstraints {
+    pub no_jump: Option<bool>,
+    pub enforcement: Option<bool>,
+    pub scale_speed_kmh: Option<f64>,
+    pub comfort: Option<bool>,
+    pub max_body_acc_ms2: Option<f64>,
+    pub no_lift_off: Option<bool>,
+}
+
+/// `[optimize.solver]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSolver {
+    /// `particle_swarm` or `grid_nelder_mead`.
+    pub method: Option<String>,
+    pub particles: Option<i64>,
+    pub iterations: Option<i64>,
+    pub grid: Option<i64>,
+    pub seed: Option<i64>,
+}
+
+/// `[sensitivity]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSensitivity {
+    /// The base case number.
+    pub case: Option<i64>,
+    /// Relative perturbation, e.g. 0.05.
+    pub step: Option<f64>,
+    /// `one_at_a_time` or `morris`.
+    pub method: Option<String>,
+    pub trajectories: Option<i64>,
+    pub levels: Option<i64>,
+    pub seed: Option<i64>,
 }
 
 /// What to write besides the summary.

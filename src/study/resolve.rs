@@ -7,7 +7,7 @@ use super::raw::{RawBump, RawBumpKind, RawContact, RawLoad, RawSettings, RawStud
 use super::source::{InputError, Source};
 use super::vehicle_file::vehicle_from_source;
 use super::{Bump, LoadAmount, LoadState, Study, StudyError};
-use super::{overrides, series};
+use super::{optimize_spec, overrides, series};
 use crate::keypath::KeyPath;
 use crate::model::{Signal, Vehicle};
 use crate::road::{Contact, Profile, ProfileError, RoadPath};
@@ -69,6 +69,8 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         settings,
         series_cases: Vec::new(),
         reference_points: Vec::new(),
+        optimize: None,
+        sensitivity: None,
     };
     for (i, r) in raw.output.reference.iter().enumerate() {
         let key = KeyPath::root().key("output").key("reference").index(i);
@@ -94,6 +96,12 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     }
     check_size(&src, &study, &raw, force)?;
     study.series_cases = series::resolve(&src, &raw.output, &study)?;
+    if let Some(o) = &raw.optimize {
+        study.optimize = Some(optimize_spec::design(&src, o)?);
+    }
+    if let Some(s) = &raw.sensitivity {
+        study.sensitivity = Some(optimize_spec::sensitivity(&src, s, study.n_cases())?);
+    }
     Ok(study)
 }
 
@@ -147,7 +155,7 @@ fn non_empty(src: &Source, key: KeyPath, len: usize) -> Result<(), InputError> {
     }
 }
 
-fn in_range(
+pub(super) fn in_range(
     src: &Source,
     key: KeyPath,
     value: f64,

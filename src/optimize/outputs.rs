@@ -1,0 +1,322 @@
+//! Files, charts and report sections of an optimisation and of a sensitivity screening, written
+//! into a results folder being staged.
+
+use std::fmt::Write;
+use std::path::Path;
+
+use polars::prelude::*;
+
+use super::design::{DesignResult, DesignSpec, Evaluation};
+use super::sensitivity::Sensitivity;
+use crate::report::charts::{self, Axes, Line, TornadoBar};
+use crate::report::summary;
+use crate::study::{Bump, Par, Study, run_study};
+
+fn io(e: impl std::fmt::Display) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
+
+fn write_csv(path: &Path, mut df: DataFrame) -> std::io::Result<()> {
+    std::fs::write(path, summary::to_csv(&mut df).map_err(io)?)
+}
+
+fn dims(spec: &DesignSpec, p: &[f64]) -> String {
+    spec.kind
+        .variables()
+        .iter()
+        .zip(p)
+        .map(|(n, x)| format!("{n} {:.1} mm", x * 1e3))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn describe(spec: &DesignSpec, e: &Evaluation) -> String {
+    format!(
+        "{}; critical speed {:.2} km/h; crossing at {} km/h; worst distance {}; peak body {:.3} m/s²{}",
+        dims(spec, &e.params),
+        e.critical_speed_kmh,
+        e.crossing_kmh
+            .iter()
+            .map(|v| format!("{v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        e.objective.map_or("none".into(), |d| format!("{d:.2} m")),
+        e.peak_body_ms2,
+        if e.lift_off { "; a tyre lifts off" } else { "" },
+    )
+}
+
+/// Writes `optimize_history.csv`, `optimum.csv` (the optimum's full summary rows) and
+/// `plots/optimize_convergence.png` into `dir`; returns the report section.
+pub fn design_outputs(
+    dir: &Path,
+    study: &Study,
+    spec: &DesignSpec,
+    r: &DesignResult,
+) -> std::io::Result<String> {
+    let vars = spec.kind.variables();
+    let mut cols = vec![
+        Column::new(
+            "iteration".into(),
+            r.history.iter().map(|h| h.iteration).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "best_cost_m".into(),
+            r.history.iter().map(|h| h.best_cost).collect::<Vec<_>>(),
+        ),
+    ];
+    for (i, v) in vars.iter().enumerate() {
+        let values: Vec<f64> = r
+            .history
+            .iter()
+            .map(|h| h.best_params.get(i).copied().unwrap_or(f64::NAN))
+            .collect();
+        cols.push(Column::new(format!("{v}_m").into(), values));
+    }
+    write_csv(
+        &dir.join("optimize_history.csv"),
+        DataFrame::new_infer_height(cols).map_err(io)?,
+    )?;
+
+    // The optimum as cases of the study's vehicles and loads, for its full summary rows.
+    let mut at = study.clone();
+    at.bumps = vec![Bump {
+        name: "optimum".into(),
+        profile: spec.kind.profile(&r.best.params),
+        rolling: spec.rolling,
+    }];
+    at.speeds_kmh = r.best.crossing_kmh.clone();
+    at.series_cases.clear();
+    if !at.speeds_kmh.is_empty() {
+        let rows = run_study(&at, Par::Threads(0));
+        let df = summary::summary_frame(&at, &rows).map_err(io)?;
+        write_csv(&dir.join("optimum.csv"), df)?;
+    }
+
+    let line = Line {
+        label: "best cost so far (distance + penalties)".into(),
+        points: r
+            .history
+            .iter()
+            .map(|h| (h.iteration as f64, h.best_cost))
+            .collect(),
+        flagged: Vec::new(),
+    };
+    let title = format!("{}: optimisation convergence", study.name);
+    let axes = Axes {
+        title: &title,
+        x: "iteration",
+        y: "best cost (m)",
+    };
+    charts::line_chart(
+        &dir.join("plots/optimize_convergence.png"),
+        &axes,
+        &[line],
+        &[],
+        false,
+    )
+    .map_err(io)?;
+
+    let mut s = String::new();
+    let _ = writeln!(s, "## Optimisation\n");
+    let feasible = r.best.violations.is_empty();
+    let _ = writeln!(
+        s,
+        "- Optimum: **{}**{}",
+        describe(spec, &r.best),
+        if feasible { "" } else { " — **infeasible**" }
+    );
+    for (name, amount) in &r.best.violations {
+        let _ = writeln!(s, "  - violates {name} by {:.1} %", amount * 100.0);
+    }
+    let active = if r.active.is_empty() {
+        "none".to_string()
+    } else {
+        r.active.join("; ")
+    };
+    let _ = writeln!(s, "- Active constraints: {active}");
+    let _ = writeln!(s, "- Cost evaluations: {}", r.evaluations);
+    if let Some(g) = &r.grid_best {
+        let _ = writeln!(
+            s,
+            "- Best point of the study's own grid: {}",
+            describe(spec, g)
+        );
+        if let (Some(a), Some(b)) = (r.best.objective, g.objective) {
+            let _ = writeln!(
+                s,
+                "- Optimum vs grid: {:+.2} m ({:+.1} %)",
+                a - b,
+                100.0 * (a - b) / b
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "- Files: `optimum.csv` (the optimum's summary rows), `optimize_history.csv` (convergence)\n"
+    );
+    let _ = writeln!(s, "![Convergence](plots/optimize_convergence.png)\n");
+    Ok(s)
+}
+
+/// Writes `sensitivity.csv` (and `morris.csv`) and `plots/sensitivity_tornado.png` into `dir`;
+/// returns the report section.
+pub fn sensitivity_outputs(
+    dir: &Path,
+    study: &Study,
+    step: f64,
+    case: usize,
+    r: &Sensitivity,
+) -> std::io::Result<String> {
+    let e = &r.elasticities;
+    let opt = |v: Option<f64>| v;
+    let mut cols = vec![
+        Column::new(
+            "parameter".into(),
+            e.iter().map(|x| x.factor.name.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "base".into(),
+            e.iter().map(|x| x.factor.base).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "elasticity_distance".into(),
+            e.iter().map(|x| opt(x.distance)).collect::<Vec<_>>(),
+        ),
+    ];
+    for (k, name) in r.peak_names.iter().enumerate() {
+        cols.push(Column::new(
+            format!("elasticity_peak_{name}").into(),
+            e.iter()
+                .map(|x| x.peaks.get(k).copied().flatten())
+                .collect::<Vec<_>>(),
+        ));
+    }
+    cols.push(Column::new(
+        "distance_minus_m".into(),
+        e.iter().map(|x| x.minus.distance).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "distance_plus_m".into(),
+        e.iter().map(|x| x.plus.distance).collect::<Vec<_>>(),
+    ));
+    write_csv(
+        &dir.join("sensitivity.csv"),
+        DataFrame::new_infer_height(cols).map_err(io)?,
+    )?;
+    if !r.morris.is_empty() {
+        let m = &r.morris;
+        let cols = vec![
+            Column::new(
+                "parameter".into(),
+                m.iter().map(|x| x.factor.name.clone()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "base".into(),
+                m.iter().map(|x| x.factor.base).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "distance_mu_star_m".into(),
+                m.iter().map(|x| x.distance_mu_star).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "distance_sigma_m".into(),
+                m.iter().map(|x| x.distance_sigma).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "body_mu_star_ms2".into(),
+                m.iter().map(|x| x.body_mu_star).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "body_sigma_ms2".into(),
+                m.iter().map(|x| x.body_sigma).collect::<Vec<_>>(),
+            ),
+        ];
+        write_csv(
+            &dir.join("morris.csv"),
+            DataFrame::new_infer_height(cols).map_err(io)?,
+        )?;
+    }
+    let base_d = r.base.distance.unwrap_or(f64::NAN);
+    let pct = |d: Option<f64>| d.map_or(0.0, |d| 100.0 * (d - base_d) / base_d);
+    let bars: Vec<TornadoBar> = e
+        .iter()
+        .filter(|x| x.distance.is_some())
+        .take(15)
+        .map(|x| TornadoBar {
+            label: x.factor.name.clone(),
+            low: pct(x.minus.distance),
+            high: pct(x.plus.distance),
+        })
+        .collect();
+    let title = format!(
+        "{}: required distance, ±{:.0} % on each parameter (case {case})",
+        study.name,
+        step * 100.0
+    );
+    let axes = Axes {
+        title: &title,
+        x: "change of the required distance (%)",
+        y: "",
+    };
+    charts::tornado_chart(&dir.join("plots/sensitivity_tornado.png"), &axes, &bars).map_err(io)?;
+
+    let mut s = String::new();
+    let _ = writeln!(s, "## Sensitivity\n");
+    let _ = writeln!(
+        s,
+        "Around case {case} (required distance {}), every parameter moved by ±{:.0} %; elasticity = \
+         relative change of the output / relative change of the parameter (central difference), \
+         ranked by its effect on the distance. {} simulations.\n",
+        r.base
+            .distance
+            .map_or("none".into(), |d| format!("{d:.2} m")),
+        step * 100.0,
+        r.evaluations
+    );
+    let _ = write!(s, "| parameter | base | E(distance) |");
+    for n in &r.peak_names {
+        let _ = write!(s, " E(peak {n}) |");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|---:|---:|{}", "---:|".repeat(r.peak_names.len()));
+    let f = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:+.3}"));
+    for x in e {
+        let _ = write!(
+            s,
+            "| `{}` | {} | {} |",
+            x.factor.name,
+            x.factor.base,
+            f(x.distance)
+        );
+        for p in &x.peaks {
+            let _ = write!(s, " {} |", f(*p));
+        }
+        let _ = writeln!(s);
+    }
+    if !r.skipped.is_empty() {
+        let _ = writeln!(s, "\nLeft out: {}.", r.skipped.join("; "));
+    }
+    let _ = writeln!(s, "\n![Tornado](plots/sensitivity_tornado.png)\n");
+    if !r.morris.is_empty() {
+        let _ = writeln!(
+            s,
+            "Morris screening (elementary effects over each parameter's ±{:.0} % range):\n",
+            step * 100.0
+        );
+        let _ = writeln!(
+            s,
+            "| parameter | μ* distance (m) | σ distance (m) | μ* body (m/s²) | σ body (m/s²) |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+        for m in &r.morris {
+            let _ = writeln!(
+                s,
+                "| `{}` | {:.3} | {:.3} | {:.4} | {:.4} |",
+                m.factor.name, m.distance_mu_star, m.distance_sigma, m.body_mu_star, m.body_sigma
+            );
+        }
+        let _ = writeln!(s);
+    }
+    Ok(s)
+}

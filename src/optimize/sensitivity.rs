@@ -1,0 +1,452 @@
+//! Which parameters the answer hangs on: one-at-a-time elasticities, or Morris screening.
+//!
+//! Around a base case of the study, every vehicle parameter (masses, pitch inertia, CoG
+//! position, axle positions, spring and damper rates, tyre rates and damping, payload bay), the
+//! payload, the speed and the bump dimensions is perturbed by ±δ (relative). The elasticity of an
+//! output `y` to a parameter `x` is the central difference
+//! `E = (y(x·(1+δ)) - y(x·(1-δ))) / (2·δ·y(x))`: the relative change of the output per relative
+//! change of the input. Outputs: the required distance and the peak accelerations. A parameter
+//! whose base value is 0 (a tyre damping of 0, the front axle's position) has no relative
+//! perturbation and is left out, said so.
+//!
+//! Morris screening moves every factor over `[x·(1-δ), x·(1+δ)]` on a `p`-level grid along `r`
+//! random one-at-a-time trajectories; each step gives an elementary effect
+//! `EE = (y(u + Δ·e_i) - y(u))/Δ` in the factor's unit range, `Δ = p/(2(p-1))`; `μ*` is the
+//! mean of `|EE|` (overall influence) and `σ` their standard deviation (non-linearity and
+//! interactions).
+//!
+//! References: A. Saltelli et al., *Global Sensitivity Analysis: The Primer*, Wiley 2008,
+//! ch. 3 (Morris, with the μ* of Campolongo et al. 2007); M. D. Morris, Technometrics 33(2), 1991.
+
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+
+use crate::model::{Signal, Vehicle};
+use crate::road::{Contact, Profile, RoadPath};
+use crate::sim::{Plant, Settings, Workspace, run_case};
+use crate::study::{Case, Study};
+
+/// How to screen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// One at a time, ±δ.
+    OneAtATime,
+    /// Morris: `trajectories` (r) over `levels` (p).
+    Morris {
+        trajectories: usize,
+        levels: usize,
+        seed: u64,
+    },
+}
+
+/// A `[sensitivity]` section, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivitySpec {
+    /// The study case perturbed.
+    pub case: usize,
+    /// Relative perturbation δ, e.g. 0.05 for ±5 %.
+    pub step: f64,
+    pub method: Method,
+}
+
+/// What one simulation gives for the screening.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    pub distance: Option<f64>,
+    /// Peaks of body, pitch, then each axle.
+    pub peaks: Vec<f64>,
+}
+
+/// One perturbed parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Factor {
+    /// `tandem.damping`, `payload_kg`, `speed_kmh`, `bump.height`, ...
+    pub name: String,
+    pub base: f64,
+}
+
+/// One row of the one-at-a-time table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Elasticity {
+    pub factor: Factor,
+    pub minus: Outputs,
+    pub plus: Outputs,
+    /// Elasticity of the required distance.
+    pub distance: Option<f64>,
+    /// Elasticities of the peaks (body, pitch, axles).
+    pub peaks: Vec<Option<f64>>,
+}
+
+/// One row of the Morris table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MorrisRow {
+    pub factor: Factor,
+    /// μ* and σ of the required distance's elementary effects, m.
+    pub distance_mu_star: f64,
+    pub distance_sigma: f64,
+    /// μ* and σ of the peak body acceleration's, m/s².
+    pub body_mu_star: f64,
+    pub body_sigma: f64,
+}
+
+/// The screening's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivity {
+    pub base: Outputs,
+    /// Output names, matching `Outputs::peaks`.
+    pub peak_names: Vec<String>,
+    /// One-at-a-time rows, ranked by |elasticity of the distance| (largest first).
+    pub elasticities: Vec<Elasticity>,
+    /// Morris rows, ranked by distance μ*, when Morris was asked for.
+    pub morris: Vec<MorrisRow>,
+    /// Parameters left out (zero base value), with why.
+    pub skipped: Vec<String>,
+    pub evaluations: usize,
+}
+
+/// The base point and how to move each factor.
+struct Setup {
+    vehicle: Vehicle,
+    payload: f64,
+    speed_kmh: f64,
+    profile: Profile,
+    rolling: bool,
+    settings: Settings,
+}
+
+impl Setup {
+    /// Simulates with factor values `x` (one per factor, in `factors` order).
+    fn run(&self, factors: &[Factor], x: &[f64]) -> Outputs {
+        let mut v = self.vehicle.clone();
+        let (mut payload, mut speed) = (self.payload, self.speed_kmh);
+        let mut profile = self.profile.clone();
+        for (f, value) in factors.iter().zip(x) {
+            match f.name.as_str() {
+                "payload_kg" => payload = *value,
+                "speed_kmh" => speed = *value,
+                "bump.height" | "bump.width" | "bump.ramp" => {
+                    set_dimension(&mut profile, &f.name, *value)
+                }
+                path => {
+                    let _ = v.set(path, *value);
+                }
+            }
+        }
+        let failed = Outputs {
+            distance: None,
+            peaks: vec![f64::NAN; 2 + v.n_axles()],
+        };
+        let Ok(plant) = Plant::new(v.with_payload(payload), self.settings.dt) else {
+            return failed;
+        };
+        let paths: Option<Vec<RoadPath>> = plant
+            .vehicle
+            .axles
+            .iter()
+            .map(|a| {
+                let contact = if self.rolling {
+                    Contact::Rolling {
+                        radius: a.tyre_radius,
+                    }
+                } else {
+                    Contact::Point
+                };
+                RoadPath::new(profile.clone(), contact).ok()
+            })
+            .collect();
+        let Some(paths) = paths else { return failed };
+        let r = run_case(
+            &plant,
+            &paths,
+            speed / 3.6,
+            &self.settings,
+            &mut Workspace::default(),
+        );
+        let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
+        signals.extend((0..plant.vehicle.n_axles()).map(Signal::AxleAcc));
+        Outputs {
+            distance: r.required_distance.clone().ok(),
+            peaks: signals
+                .iter()
+                .map(|s| r.signal(*s).map_or(f64::NAN, |x| x.peak))
+                .collect(),
+        }
+    }
+}
+
+fn set_dimension(p: &mut Profile, name: &str, value: f64) {
+    match (p, name) {
+        (
+            Profile::Arc { height, .. }
+            | Profile::Cosine { height, .. }
+            | Profile::Trapezoid { height, .. },
+            "bump.height",
+        ) => *height = value,
+        (
+            Profile::Arc { width, .. }
+            | Profile::Cosine { width, .. }
+            | Profile::Trapezoid { width, .. },
+            "bump.width",
+        ) => *width = value,
+        (Profile::Trapezoid { ramp, .. }, "bump.ramp") => *ramp = value,
+        _ => {}
+    }
+}
+
+/// Every numeric vehicle parameter by its override path, in file order.
+pub fn vehicle_parameters(v: &Vehicle) -> Vec<(String, f64)> {
+    let b = &v.body;
+    let mut out = vec![
+        ("body.mass".to_string(), b.mass),
+        ("body.pitch_inertia".to_string(), b.pitch_inertia),
+        ("body.cog_x".to_string(), b.cog_x),
+    ];
+    for a in &v.axles {
+        out.push((format!("{}.x", a.name), a.x));
+        out.push((format!("{}.mass", a.name), a.mass));
+        out.push((format!("{}.tyre_stiffness", a.name), a.tyre_stiffness));
+        out.push((format!("{}.tyre_damping", a.name), a.tyre_damping));
+    }
+    for s in &v.suspensions {
+        out.push((format!("{}.stiffness", s.name), s.stiffness));
+        out.push((format!("{}.damping", s.name), s.damping));
+    }
+    out.push(("payload.x".to_string(), v.payload_bay.x));
+    out.push(("payload.length".to_string(), v.payload_bay.length));
+    out
+}
+
+/// The factors of a base case: vehicle parameters, payload, speed, bump dimensions; those with
+/// a zero base value are returned apart.
+pub fn factors(study: &Study, case: &Case) -> (Vec<Factor>, Vec<String>) {
+    let v = &study.vehicles[case.vehicle];
+    let bump = &study.bumps[case.bump];
+    let mut all = vehicle_parameters(v);
+    all.push(("payload_kg".into(), study.loads[case.load].payload.kg(v)));
+    all.push(("speed_kmh".into(), case.speed_kmh));
+    match &bump.profile {
+        Profile::Arc { height, width } | Profile::Cosine { height, width } => {
+            all.push(("bump.height".into(), *height));
+            all.push(("bump.width".into(), *width));
+        }
+        Profile::Trapezoid {
+            height,
+            width,
+            ramp,
+        } => {
+            all.push(("bump.height".into(), *height));
+            all.push(("bump.width".into(), *width));
+            all.push(("bump.ramp".into(), *ramp));
+        }
+        Profile::Polyline { .. } => {}
+    }
+    let mut keep = Vec::new();
+    let mut skipped = Vec::new();
+    for (name, base) in all {
+        if base == 0.0 {
+            skipped.push(format!("{name} (base value 0: no relative perturbation)"));
+        } else {
+            keep.push(Factor { name, base });
+        }
+    }
+    (keep, skipped)
+}
+
+fn central(minus: Option<f64>, plus: Option<f64>, base: Option<f64>, step: f64) -> Option<f64> {
+    let (m, p, b) = (minus?, plus?, base?);
+    let e = (p - m) / (2.0 * step * b);
+    e.is_finite().then_some(e)
+}
+
+/// Runs the screening of `spec` on `study`.
+pub fn screen(study: &Study, spec: &SensitivitySpec) -> Result<Sensitivity, String> {
+    let cases = study.cases();
+    let case = *cases.get(spec.case).ok_or_else(|| {
+        format!(
+            "case {} is out of range: the study has {} cases",
+            spec.case,
+            cases.len()
+        )
+    })?;
+    let v = &study.vehicles[case.vehicle];
+    let bump = &study.bumps[case.bump];
+    let setup = Setup {
+        vehicle: v.clone(),
+        payload: study.loads[case.load].payload.kg(v),
+        speed_kmh: case.speed_kmh,
+        profile: bump.profile.clone(),
+        rolling: bump.rolling,
+        settings: study.settings.clone(),
+    };
+    let (factors, skipped) = factors(study, &case);
+    let base_x: Vec<f64> = factors.iter().map(|f| f.base).collect();
+    let base = setup.run(&factors, &base_x);
+    let mut peak_names = vec!["body".to_string(), "pitch".to_string()];
+    peak_names.extend((0..v.n_axles()).map(|i| format!("axle{}", i + 1)));
+    let mut evaluations = 1;
+
+    let perturbed: Vec<(Outputs, Outputs)> = (0..factors.len())
+        .into_par_iter()
+        .map(|i| {
+            let run = |sign: f64| {
+                let mut x = base_x.clone();
+                x[i] *= 1.0 + sign * spec.step;
+                setup.run(&factors, &x)
+            };
+            (run(-1.0), run(1.0))
+        })
+        .collect();
+    evaluations += 2 * factors.len();
+    let mut elasticities: Vec<Elasticity> = factors
+        .iter()
+        .zip(perturbed)
+        .map(|(f, (minus, plus))| Elasticity {
+            factor: f.clone(),
+            distance: central(minus.distance, plus.distance, base.distance, spec.step),
+            peaks: (0..base.peaks.len())
+                .map(|k| {
+                    central(
+                        minus.peaks.get(k).copied(),
+                        plus.peaks.get(k).copied(),
+                        base.peaks.get(k).copied(),
+                        spec.step,
+                    )
+                })
+                .collect(),
+            minus,
+            plus,
+        })
+        .collect();
+    elasticities.sort_by(|a, b| {
+        let m = |e: &Elasticity| e.distance.map_or(-1.0, f64::abs);
+        m(b).total_cmp(&m(a))
+    });
+
+    let morris = match spec.method {
+        Method::OneAtATime => Vec::new(),
+        Method::Morris {
+            trajectories,
+            levels,
+            seed,
+        } => {
+            let (rows, n) = morris(&setup, &factors, spec.step, trajectories, levels, seed);
+            evaluations += n;
+            rows
+        }
+    };
+    Ok(Sensitivity {
+        base,
+        peak_names,
+        elasticities,
+        morris,
+        skipped,
+        evaluations,
+    })
+}
+
+/// Morris elementary effects along `r` trajectories over a `p`-level grid.
+fn morris(
+    setup: &Setup,
+    factors: &[Factor],
+    step: f64,
+    r: usize,
+    p: usize,
+    seed: u64,
+) -> (Vec<MorrisRow>, usize) {
+    let k = factors.len();
+    let p = p.max(2);
+    let delta = p as f64 / (2.0 * (p as f64 - 1.0));
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    // Trajectories: a start on the grid {0, 1/(p-1), ..., 1 - Δ} and a random order of factors.
+    let starts_max = ((1.0 - delta) * (p as f64 - 1.0)).floor() as usize;
+    let plans: Vec<(Vec<f64>, Vec<usize>)> = (0..r)
+        .map(|_| {
+            let u: Vec<f64> = (0..k)
+                .map(|_| rng.random_range(0..=starts_max) as f64 / (p as f64 - 1.0))
+                .collect();
+            let mut order: Vec<usize> = (0..k).collect();
+            for i in (1..k).rev() {
+                order.swap(i, rng.random_range(0..=i));
+            }
+            (u, order)
+        })
+        .collect();
+    let to_x = |u: &[f64]| -> Vec<f64> {
+        factors
+            .iter()
+            .zip(u)
+            .map(|(f, ui)| f.base * (1.0 + step * (2.0 * ui - 1.0)))
+            .collect()
+    };
+    let effects: Vec<Vec<(usize, f64, f64)>> = plans
+        .par_iter()
+        .map(|(u0, order)| {
+            let mut u = u0.clone();
+            let mut prev = setup.run(factors, &to_x(&u));
+            let mut out = Vec::with_capacity(k);
+            for &i in order {
+                u[i] += delta;
+                let next = setup.run(factors, &to_x(&u));
+                let dd = match (next.distance, prev.distance) {
+                    (Some(a), Some(b)) => (a - b) / delta,
+                    _ => f64::NAN,
+                };
+                let db = (next.peaks[0] - prev.peaks[0]) / delta;
+                out.push((i, dd, db));
+                prev = next;
+            }
+            out
+        })
+        .collect();
+    let stats = |xs: &[f64]| -> (f64, f64) {
+        let xs: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+        if xs.is_empty() {
+            return (f64::NAN, f64::NAN);
+        }
+        let n = xs.len() as f64;
+        let mu_star = xs.iter().map(|x| x.abs()).sum::<f64>() / n;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = if xs.len() > 1 {
+            xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+        } else {
+            0.0
+        };
+        (mu_star, var.sqrt())
+    };
+    let mut rows: Vec<MorrisRow> = (0..k)
+        .map(|i| {
+            let d: Vec<f64> = effects
+                .iter()
+                .flatten()
+                .filter(|e| e.0 == i)
+                .map(|e| e.1)
+                .collect();
+            let b: Vec<f64> = effects
+                .iter()
+                .flatten()
+                .filter(|e| e.0 == i)
+                .map(|e| e.2)
+                .collect();
+            let (dm, ds) = stats(&d);
+            let (bm, bs) = stats(&b);
+            MorrisRow {
+                factor: factors[i].clone(),
+                distance_mu_star: dm,
+                distance_sigma: ds,
+                body_mu_star: bm,
+                body_sigma: bs,
+            }
+        })
+        .collect();
+    rows.sort_by(|a, b| {
+        let m = |r: &MorrisRow| {
+            if r.distance_mu_star.is_finite() {
+                r.distance_mu_star
+            } else {
+                -1.0
+            }
+        };
+        m(b).total_cmp(&m(a))
+    });
+    (rows, r * (k + 1))
+}

@@ -1,0 +1,298 @@
+//! Issue 5: bump design optimisation and sensitivity.
+
+use std::path::{Path, PathBuf};
+
+use proptest::prelude::*;
+use speedbump::model::Signal;
+use speedbump::optimize::design::{DesignProblem, optimize};
+use speedbump::optimize::sensitivity::screen;
+use speedbump::road::{Contact, Profile, RoadPath};
+use speedbump::sim::{Plant, Workspace, run_case};
+use speedbump::study::{Source, Study, resolve_study};
+
+fn studies_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies")
+}
+
+fn study(text: &str) -> Study {
+    let src = Source::from_text("opt.toml", text);
+    resolve_study(&src, &studies_dir(), false).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A small problem with a unique answer: laden preset, fixed crossing speed, coarse dt (only
+/// the search is under test; both the optimiser and the grid see the same objective).
+fn problem_text(method: &str) -> String {
+    format!(
+        r#"
+name = "o"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+speeds_kmh = [3.6]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+[settings]
+dt = 0.002
+[optimize]
+kind = "arc"
+speeds_kmh = [3.6]
+[optimize.constraints]
+enforcement = true
+scale_speed_kmh = 6.5
+[optimize.solver]
+{method}
+"#
+    )
+}
+
+/// The optimiser finds the optimum a fine brute-force grid finds, to within the grid spacing:
+/// its cost is no worse than the grid's best, and the grid's best cost is reached within one
+/// grid spacing of the optimiser's point.
+#[test]
+fn optimiser_matches_a_fine_brute_force_grid() {
+    for method in [
+        "method = \"particle_swarm\"\nparticles = 20\niterations = 15\nseed = 11",
+        "method = \"grid_nelder_mead\"\ngrid = 5\niterations = 40",
+    ] {
+        let s = study(&problem_text(method));
+        let spec = s.optimize.clone().unwrap();
+        let problem = DesignProblem::new(&s, &spec);
+        let n = 15;
+        let (h0, h1) = spec.bounds[0];
+        let (w0, w1) = spec.bounds[1];
+        let mut best = (f64::INFINITY, vec![]);
+        let mut grid = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let p = vec![
+                    h0 + (h1 - h0) * i as f64 / (n - 1) as f64,
+                    w0 + (w1 - w0) * j as f64 / (n - 1) as f64,
+                ];
+                let c = problem.evaluate(&p).cost;
+                if c < best.0 {
+                    best = (c, p.clone());
+                }
+                grid.push((p, c));
+            }
+        }
+        let r = optimize(&s, &spec).unwrap();
+        assert!(
+            r.best.violations.is_empty(),
+            "{method}: {:?}",
+            r.best.violations
+        );
+        // No worse than the grid, beyond the objective's own resolution (a decay time moves in
+        // steps of about one sample, dt = 2 ms, times the speed: 2e-3 m).
+        assert!(
+            r.best.cost <= best.0 + 2e-3,
+            "{method}: {} vs grid {}",
+            r.best.cost,
+            best.0
+        );
+        let (dh, dw) = ((h1 - h0) / (n - 1) as f64, (w1 - w0) / (n - 1) as f64);
+        let near: Vec<&(Vec<f64>, f64)> = grid
+            .iter()
+            .filter(|(p, _)| {
+                (p[0] - r.best.params[0]).abs() <= dh && (p[1] - r.best.params[1]).abs() <= dw
+            })
+            .collect();
+        let near_best = near.iter().map(|(_, c)| *c).fold(f64::INFINITY, f64::min);
+        assert!(
+            near_best <= best.0 + 0.05 * best.0.abs(),
+            "{method}: grid best {} at {:?} is not within a spacing of the optimum {:?}",
+            best.0,
+            best.1,
+            r.best.params
+        );
+        assert!(r.evaluations > 0);
+        assert!(!r.history.is_empty());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The penalty never yields NaN or infinity, whatever the candidate: out of bounds,
+    /// non-finite, or an arc taller than half its width.
+    #[test]
+    fn penalised_cost_is_always_finite(h in prop_oneof![-1.0f64..1.0, Just(f64::NAN), Just(f64::INFINITY)],
+                                       w in prop_oneof![-1.0f64..1.0, Just(f64::NAN), Just(0.0)]) {
+        let text = problem_text("method = \"particle_swarm\"")
+            .replace("height = { min", "height = { min")
+            .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nheight = { min = 0.01, max = 0.5 }\nwidth = { min = 0.05, max = 0.5 }");
+        let s = study(&text);
+        let spec = s.optimize.clone().unwrap();
+        let problem = DesignProblem::new(&s, &spec);
+        let e = problem.evaluate(&[h, w]);
+        prop_assert!(e.cost.is_finite(), "{e:?}");
+    }
+}
+
+/// An arc taller than half its width inside the bounds is infeasible, with a finite cost above
+/// every feasible one.
+#[test]
+fn invalid_candidate_costs_more_than_any_feasible_one() {
+    let text = problem_text("method = \"particle_swarm\"")
+        .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nheight = { min = 0.02, max = 0.3 }\nwidth = { min = 0.3, max = 0.4 }");
+    let s = study(&text);
+    let spec = s.optimize.clone().unwrap();
+    let p = DesignProblem::new(&s, &spec);
+    let bad = p.evaluate(&[0.25, 0.3]);
+    let good = p.evaluate(&[0.05, 0.38]);
+    assert!(
+        bad.cost.is_finite() && bad.cost > good.cost + 100.0,
+        "{} vs {}",
+        bad.cost,
+        good.cost
+    );
+    assert!(bad.violations.iter().any(|v| v.0.contains("invalid")));
+}
+
+/// Elasticities equal finite differences computed by hand for two parameters.
+#[test]
+fn elasticities_match_hand_finite_differences() {
+    let s = study(
+        r#"
+name = "s"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+speeds_kmh = [3.6]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+[sensitivity]
+case = 0
+step = 0.05
+"#,
+    );
+    let spec = s.sensitivity.clone().unwrap();
+    let r = screen(&s, &spec).unwrap();
+    let base_v = s.vehicles[0].clone();
+    let by_hand = |path: &str, signal: Option<Signal>| -> f64 {
+        let run = |factor: f64| -> f64 {
+            let mut v = base_v.clone();
+            let x0 = speedbump::optimize::sensitivity::vehicle_parameters(&v)
+                .into_iter()
+                .find(|(p, _)| p == path)
+                .unwrap()
+                .1;
+            v.set(path, x0 * factor).unwrap();
+            let plant = Plant::new(v.with_payload(12_500.0), s.settings.dt).unwrap();
+            let path = RoadPath::new(
+                Profile::Arc {
+                    height: 0.05,
+                    width: 0.38,
+                },
+                Contact::Point,
+            )
+            .unwrap();
+            let c = run_case(
+                &plant,
+                &vec![path; 3],
+                1.0,
+                &s.settings,
+                &mut Workspace::default(),
+            );
+            match signal {
+                None => c.required_distance.unwrap(),
+                Some(sig) => c.signal(sig).unwrap().peak,
+            }
+        };
+        (run(1.05) - run(0.95)) / (2.0 * 0.05 * run(1.0))
+    };
+    for (path, sig, k) in [
+        ("tandem.damping", None, None),
+        ("body.mass", Some(Signal::BodyAcc), Some(0)),
+    ] {
+        let row = r
+            .elasticities
+            .iter()
+            .find(|e| e.factor.name == path)
+            .unwrap();
+        let got = match k {
+            None => row.distance.unwrap(),
+            Some(k) => row.peaks[k].unwrap(),
+        };
+        let want = by_hand(path, sig);
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{path}: {got} vs {want}"
+        );
+    }
+    // Ranked by |E(distance)|, largest first.
+    let e: Vec<f64> = r
+        .elasticities
+        .iter()
+        .filter_map(|x| x.distance)
+        .map(f64::abs)
+        .collect();
+    assert!(e.windows(2).all(|w| w[0] >= w[1]));
+    // The front axle sits at x = 0: no relative perturbation, said so.
+    assert!(r.skipped.iter().any(|s| s.starts_with("front.x")));
+}
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_speedbump"))
+}
+
+/// Bad `[optimize]` and `[sensitivity]` sections: exit code 2 with the key named.
+#[test]
+fn bad_sections_name_the_key() {
+    let cases = [
+        (
+            "[optimize]\nkind = \"arc\"",
+            "[optimize]\nkind = \"arc\"\ndepth = { min = 0.1, max = 0.2 }",
+            "optimize.depth",
+        ),
+        (
+            "[optimize]\nkind = \"arc\"",
+            "[optimize]\nkind = \"arc\"\nheight = { min = 0.05, max = 0.05 }",
+            "optimize.height.max",
+        ),
+        (
+            "[optimize]\nkind = \"arc\"",
+            "[optimize]\nkind = \"arc\"\nwidth = { min = 0.4, max = 0.3 }",
+            "optimize.width.max",
+        ),
+        (
+            "method = \"particle_swarm\"",
+            "method = \"annealing\"",
+            "optimize.solver.method",
+        ),
+        (
+            "[optimize]\nkind = \"arc\"",
+            "[sensitivity]\ncase = 5\n\n[optimize]\nkind = \"arc\"",
+            "sensitivity.case",
+        ),
+    ];
+    for (from, to, key) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let text = problem_text("method = \"particle_swarm\"").replace(
+            "vehicles/",
+            &format!("{}/vehicles/", studies_dir().display()),
+        );
+        assert!(text.contains(from));
+        let text = text.replacen(from, to, 1);
+        std::fs::write(dir.path().join("bad.toml"), &text).unwrap();
+        let out = bin()
+            .current_dir(dir.path())
+            .args(["study", "bad.toml"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains(&format!("`{key}`")) && err.contains("bad.toml:"),
+            "{key}: {err}"
+        );
+        assert!(!dir.path().join("results").exists());
+    }
+}
