@@ -66,6 +66,18 @@ pub enum Command {
         /// The results folder the shards wrote into (e.g. results/sweep).
         dir: PathBuf,
     },
+    /// Fit vehicle parameters, within bounds, to measurements: target figures (a distance at a
+    /// speed) or measured time series (CSV); writes results/<name>/calibration.md and charts.
+    Calibrate {
+        /// The calibration file (TOML), e.g. studies/calibrate_paper.toml.
+        file: PathBuf,
+        /// Results folder [default: results/<calibration name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads; 0 uses every core.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Print natural frequencies, damping ratios and static axle loads of each load state.
     ///
     /// FILE is a vehicle file (load states: curb and rated payload) or a study file (its
@@ -132,8 +144,21 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         } => run_study(&file, out, threads, quiet, force, shard),
         Command::Check { file, force } => run_check(&file, force),
         Command::Merge { dir } => run_merge(&dir),
+        Command::Calibrate { file, out, threads } => run_calibrate(&file, out, threads),
         Command::Modes { file, dt } => run_modes(&file, dt),
     }
+}
+
+fn run_calibrate(file: &Path, out: Option<PathBuf>, threads: usize) -> anyhow::Result<Outcome> {
+    use optimize::calibrate;
+    let c = calibrate::load_calibration(file)?;
+    let r = calibrate::run_calibration_with(&c, Par::Threads(threads));
+    let dir = out.unwrap_or_else(|| Path::new("results").join(c.name()));
+    calibrate::write_calibration(&c, &r, &dir)
+        .with_context(|| format!("writing {}", dir.display()))?;
+    print!("{}", r.summary());
+    println!("wrote {}", dir.display());
+    Ok(Outcome::Ok)
 }
 
 fn progress_bar(n: usize, quiet: bool) -> ProgressBar {

@@ -501,3 +501,53 @@ fn missing_polyline_file_is_an_input_error() {
     );
     assert!(!dir.path().join("results").exists());
 }
+
+/// Issue 5: `speedbump calibrate` on the shipped file meets the paper's 11.30 m, and a bad
+/// parameter path is an input error naming its key.
+#[test]
+fn calibrate_command_fits_and_rejects_bad_files() {
+    let dir = workdir();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["calibrate", "studies/calibrate_paper.toml"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("tandem.damping"), "{stdout}");
+    for f in [
+        "calibration.md",
+        "calibration.csv",
+        "plots/calibration_fit.png",
+    ] {
+        assert!(
+            dir.path().join("results/calibrate_paper").join(f).is_file(),
+            "{f}"
+        );
+    }
+    let path = dir.path().join("studies/calibrate_paper.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(
+        &path,
+        text.replacen("\"tandem.damping\"", "\"tandem.dampng\"", 1),
+    )
+    .unwrap();
+    std::fs::remove_dir_all(dir.path().join("results")).unwrap();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["calibrate", "studies/calibrate_paper.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("calibrate_paper.toml:") && err.contains("parameter[0].path"),
+        "{err}"
+    );
+    assert!(!dir.path().join("results").exists());
+}

@@ -122,7 +122,6 @@ proptest! {
     fn penalised_cost_is_always_finite(h in prop_oneof![-1.0f64..1.0, Just(f64::NAN), Just(f64::INFINITY)],
                                        w in prop_oneof![-1.0f64..1.0, Just(f64::NAN), Just(0.0)]) {
         let text = problem_text("method = \"particle_swarm\"")
-            .replace("height = { min", "height = { min")
             .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nheight = { min = 0.01, max = 0.5 }\nwidth = { min = 0.05, max = 0.5 }");
         let s = study(&text);
         let spec = s.optimize.clone().unwrap();
