@@ -29,9 +29,9 @@ use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use rand::SeedableRng;
 
-use crate::road::{Contact, Profile, RoadPath};
+use crate::road::{Profile, RoadPath};
 use crate::sim::{Plant, Workspace, run_case};
-use crate::study::Study;
+use crate::study::{Bump, Study};
 
 /// Cost added per violated constraint, m. Far above any distance a bump needs, so every
 /// infeasible point costs more than every feasible one.
@@ -183,21 +183,12 @@ impl<'a> DesignProblem<'a> {
     }
 
     fn paths(&self, plant: &Plant, profile: &Profile) -> Option<Vec<RoadPath>> {
-        plant
-            .vehicle
-            .axles
-            .iter()
-            .map(|a| {
-                let contact = if self.spec.rolling {
-                    Contact::Rolling {
-                        radius: a.tyre_radius,
-                    }
-                } else {
-                    Contact::Point
-                };
-                RoadPath::new(profile.clone(), contact).ok()
-            })
-            .collect()
+        let bump = Bump {
+            name: String::new(),
+            profile: profile.clone(),
+            rolling: self.spec.rolling,
+        };
+        bump.paths(&plant.vehicle).ok()
     }
 
     /// Evaluates one candidate (never panics; a cost is always finite).

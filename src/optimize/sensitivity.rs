@@ -22,9 +22,9 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use crate::model::{Signal, Vehicle};
-use crate::road::{Contact, Profile, RoadPath};
+use crate::road::Profile;
 use crate::sim::{Plant, Settings, Workspace, run_case};
-use crate::study::{Case, Study};
+use crate::study::{Bump, Case, Study};
 
 /// How to screen.
 #[derive(Debug, Clone, PartialEq)]
@@ -139,22 +139,14 @@ impl Setup {
         let Ok(plant) = Plant::new(v.with_payload(payload), self.settings.dt) else {
             return failed;
         };
-        let paths: Option<Vec<RoadPath>> = plant
-            .vehicle
-            .axles
-            .iter()
-            .map(|a| {
-                let contact = if self.rolling {
-                    Contact::Rolling {
-                        radius: a.tyre_radius,
-                    }
-                } else {
-                    Contact::Point
-                };
-                RoadPath::new(profile.clone(), contact).ok()
-            })
-            .collect();
-        let Some(paths) = paths else { return failed };
+        let bump = Bump {
+            name: String::new(),
+            profile,
+            rolling: self.rolling,
+        };
+        let Ok(paths) = bump.paths(&plant.vehicle) else {
+            return failed;
+        };
         let r = run_case(
             &plant,
             &paths,

@@ -29,7 +29,7 @@ pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;
 
 use crate::model::Vehicle;
-use crate::road::Profile;
+use crate::road::{Contact, Profile, ProfileError, RoadPath};
 use crate::sim::Settings;
 
 /// Why a study cannot be run.
@@ -75,6 +75,26 @@ pub struct Bump {
     pub profile: Profile,
     /// `false`: point contact (the seed study); `true`: a rigid wheel of each axle's tyre radius.
     pub rolling: bool,
+}
+
+impl Bump {
+    /// The path every axle of `v` follows over this bump: the profile itself under point
+    /// contact, each axle's own rolling envelope otherwise.
+    pub fn paths(&self, v: &Vehicle) -> Result<Vec<RoadPath>, ProfileError> {
+        v.axles
+            .iter()
+            .map(|a| {
+                let contact = if self.rolling {
+                    Contact::Rolling {
+                        radius: a.tyre_radius,
+                    }
+                } else {
+                    Contact::Point
+                };
+                RoadPath::new(self.profile.clone(), contact)
+            })
+            .collect()
+    }
 }
 
 /// One case of a study's expansion.

@@ -54,7 +54,8 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         bumps.extend(resolve_bump(&src, &dir, i, b)?);
     }
     let speeds_kmh = resolve_speeds(&src, &raw.speeds_kmh)?;
-    let settings = resolve_settings(&src, &raw.settings, &files)?;
+    let n_axles = files.iter().map(Vehicle::n_axles).min().unwrap_or(0);
+    let settings = resolve_settings(&src, &raw.settings, n_axles)?;
     check_dt(&src, &settings, &bumps, &speeds_kmh)?;
     let mut study = Study {
         name: raw.name.clone(),
@@ -310,7 +311,7 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
                 points: read_polyline(src, &key.key("file"), &dir.join(file))?,
             };
             RoadPath::new(profile.clone(), Contact::Point)
-                .map_err(|e| profile_error(src, &key, b, dir, &e))?;
+                .map_err(|e| profile_error(src, &key, b.file.as_deref(), dir, &e))?;
             return Ok(vec![Bump {
                 name: b.name.clone(),
                 profile,
@@ -380,7 +381,7 @@ fn resolve_bump(src: &Source, dir: &Path, i: usize, b: &RawBump) -> Result<Vec<B
             .iter()
             .all(|x| RoadPath::new(x.profile.clone(), Contact::Point).is_err())
     {
-        return Err(profile_error(src, &key, b, dir, &e));
+        return Err(profile_error(src, &key, b.file.as_deref(), dir, &e));
     }
     Ok(out)
 }
@@ -477,15 +478,15 @@ fn kind_name(kind: RawBumpKind) -> &'static str {
 }
 
 /// A profile error at its key; a polyline's points are reported against its CSV file and line.
-fn profile_error(
+pub(crate) fn profile_error(
     src: &Source,
     key: &KeyPath,
-    b: &RawBump,
+    file: Option<&str>,
     dir: &Path,
     e: &ProfileError,
 ) -> InputError {
     let field = e.field();
-    if let (Some(file), Some(rest)) = (b.file.as_deref(), field.strip_prefix("points")) {
+    if let (Some(file), Some(rest)) = (file, field.strip_prefix("points")) {
         let point: Option<usize> = rest
             .trim_start_matches('[')
             .split(']')
@@ -502,7 +503,11 @@ fn profile_error(
 }
 
 /// Reads a polyline CSV: a header line, then `s_m,h_m` pairs in metres.
-fn read_polyline(src: &Source, key: &KeyPath, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
+pub(crate) fn read_polyline(
+    src: &Source,
+    key: &KeyPath,
+    path: &Path,
+) -> Result<Vec<(f64, f64)>, InputError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         src.error(
             key.clone(),
@@ -545,10 +550,11 @@ fn resolve_speeds(src: &Source, speeds: &RawValues) -> Result<Vec<f64>, InputErr
     Ok(values)
 }
 
-fn resolve_settings(
+/// The `[settings]` table; `n_axles` is the fewest axles of any vehicle (for `axle{i}`).
+pub(crate) fn resolve_settings(
     src: &Source,
     raw: &RawSettings,
-    vehicles: &[Vehicle],
+    n_axles: usize,
 ) -> Result<Settings, InputError> {
     let key = KeyPath::root().key("settings");
     let d = Settings::default();
@@ -586,7 +592,6 @@ fn resolve_settings(
         ok,
         "1 <= horizon_safety <= 10",
     )?;
-    let n_axles = vehicles.iter().map(Vehicle::n_axles).min().unwrap_or(0);
     let criterion = match raw.criterion.as_deref() {
         None => d.criterion,
         Some(name) => parse_criterion(name, n_axles).ok_or_else(|| {

@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use super::{Case, Study};
-use crate::road::{Contact, RoadPath};
+use crate::road::RoadPath;
 use crate::sim::{CaseResult, Plant, Settings, Workspace, run_case};
 
 /// How to run: on this thread, or on a pool of `n` threads (0: one per core).
@@ -58,25 +58,6 @@ pub struct CaseRow {
     pub result: Option<CaseResult>,
 }
 
-/// Road paths of every axle of a vehicle over one bump.
-fn axle_paths(study: &Study, vehicle: usize, bump: usize) -> Result<Vec<RoadPath>, String> {
-    let b = &study.bumps[bump];
-    study.vehicles[vehicle]
-        .axles
-        .iter()
-        .map(|a| {
-            let contact = if b.rolling {
-                Contact::Rolling {
-                    radius: a.tyre_radius,
-                }
-            } else {
-                Contact::Point
-            };
-            RoadPath::new(b.profile.clone(), contact).map_err(|e| e.to_string())
-        })
-        .collect()
-}
-
 /// Runs every case of `study`. Rows come back in case order whatever `par` is, and are
 /// identical for every thread count.
 pub fn run_study(study: &Study, par: Par) -> Vec<CaseRow> {
@@ -124,7 +105,11 @@ fn run_all(
     };
     let paths: Vec<Result<Vec<RoadPath>, String>> = (0..study.vehicles.len())
         .flat_map(|v| (0..nb).map(move |b| (v, b)))
-        .map(|(v, b)| axle_paths(study, v, b))
+        .map(|(v, b)| {
+            study.bumps[b]
+                .paths(&study.vehicles[v])
+                .map_err(|e| e.to_string())
+        })
         .collect();
     let with_series = Settings {
         keep_series: true,

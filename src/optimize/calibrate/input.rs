@@ -14,10 +14,12 @@ use super::{
 };
 use crate::keypath::KeyPath;
 use crate::model::Vehicle;
-use crate::road::{Contact, Profile, ProfileError, RoadPath};
+use crate::road::{Contact, Profile, RoadPath};
 use crate::sim::{Plant, Settings};
 use crate::study::raw::{RawBumpKind, RawContact, RawReference, RawSettings, RawValues};
-use crate::study::resolve::{MAX_PAYLOAD_FRACTION, MAX_SPEED_KMH, parse_criterion};
+use crate::study::resolve::{
+    MAX_PAYLOAD_FRACTION, MAX_SPEED_KMH, profile_error, read_polyline, resolve_settings,
+};
 use crate::study::source::{InputError, Source};
 use crate::study::vehicle_file::vehicle_from_source;
 use crate::study::{Bump, LoadAmount, ReferencePoint};
@@ -325,7 +327,7 @@ fn resolve_bump(src: &Source, dir: &Path, b: &RawOneBump) -> Result<Bump, InputE
         }
     };
     RoadPath::new(profile.clone(), Contact::Point)
-        .map_err(|e| profile_error(src, &key, b, dir, &e))?;
+        .map_err(|e| profile_error(src, &key, b.file.as_deref(), dir, &e))?;
     Ok(Bump {
         name: b.name.clone().unwrap_or_else(|| kind.to_owned()),
         profile,
@@ -333,138 +335,9 @@ fn resolve_bump(src: &Source, dir: &Path, b: &RawOneBump) -> Result<Bump, InputE
     })
 }
 
-/// A profile error at its key; a polyline's points are reported against its CSV file and line.
-fn profile_error(
-    src: &Source,
-    key: &KeyPath,
-    b: &RawOneBump,
-    dir: &Path,
-    e: &ProfileError,
-) -> InputError {
-    let field = e.field();
-    if let (Some(file), Some(rest)) = (b.file.as_deref(), field.strip_prefix("points")) {
-        let point: Option<usize> = rest
-            .trim_start_matches('[')
-            .split(']')
-            .next()
-            .and_then(|n| n.parse().ok());
-        return InputError {
-            file: dir.join(file),
-            line: point.map(|p| p + 2),
-            key: key.key("file"),
-            message: e.to_string(),
-        };
-    }
-    src.error(key.key(field), e.to_string())
-}
-
-/// A polyline CSV: a header line, then `s_m,h_m` pairs in metres.
-fn read_polyline(src: &Source, key: &KeyPath, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        src.error(
-            key.clone(),
-            format!("cannot read polyline file {}: {e}", path.display()),
-        )
-    })?;
-    let mut points = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let mut cols = line.split(',').map(|c| c.trim().parse::<f64>());
-        match (cols.next(), cols.next(), cols.next()) {
-            (Some(Ok(s)), Some(Ok(h)), None) => points.push((s, h)),
-            _ => {
-                return Err(InputError {
-                    file: path.to_owned(),
-                    line: Some(n + 1),
-                    key: key.clone(),
-                    message: format!("`{line}`: expected two numbers `s_m,h_m` (metres)"),
-                });
-            }
-        }
-    }
-    Ok(points)
-}
-
-/// The road path of every axle over the bump: the profile itself under point contact, each
-/// axle's rolling envelope otherwise.
+/// The road path of every axle over the bump.
 pub(super) fn axle_paths(vehicle: &Vehicle, bump: &Bump) -> Result<Vec<RoadPath>, String> {
-    vehicle
-        .axles
-        .iter()
-        .map(|a| {
-            let contact = if bump.rolling {
-                Contact::Rolling {
-                    radius: a.tyre_radius,
-                }
-            } else {
-                Contact::Point
-            };
-            RoadPath::new(bump.profile.clone(), contact).map_err(|e| e.to_string())
-        })
-        .collect()
-}
-
-fn resolve_settings(
-    src: &Source,
-    raw: &RawSettings,
-    n_axles: usize,
-) -> Result<Settings, InputError> {
-    let key = KeyPath::root().key("settings");
-    let d = Settings::default();
-    let dt = raw.dt.unwrap_or(d.dt);
-    in_range(
-        src,
-        key.key("dt"),
-        dt,
-        dt > 0.0 && dt <= 0.01,
-        "0 < dt <= 0.01 s",
-    )?;
-    let epsilon = raw.epsilon.unwrap_or(d.epsilon);
-    in_range(
-        src,
-        key.key("epsilon"),
-        epsilon,
-        epsilon > 0.0 && epsilon < 1.0,
-        "0 < epsilon < 1",
-    )?;
-    let max_horizon = raw.max_horizon.unwrap_or(d.max_horizon);
-    in_range(
-        src,
-        key.key("max_horizon"),
-        max_horizon,
-        max_horizon > 0.0 && max_horizon <= 3600.0,
-        "0 < max_horizon <= 3600 s",
-    )?;
-    let horizon_safety = raw.horizon_safety.unwrap_or(d.horizon_safety);
-    in_range(
-        src,
-        key.key("horizon_safety"),
-        horizon_safety,
-        (1.0..=10.0).contains(&horizon_safety),
-        "1 <= horizon_safety <= 10",
-    )?;
-    let criterion = match raw.criterion.as_deref() {
-        None => d.criterion,
-        Some(name) => parse_criterion(name, n_axles).ok_or_else(|| {
-            src.error(
-                key.key("criterion"),
-                format!(
-                    "`{name}` is not a signal: use `body`, `pitch` or `axle1` to `axle{n_axles}`"
-                ),
-            )
-        })?,
-    };
-    Ok(Settings {
-        dt,
-        epsilon,
-        criterion,
-        max_horizon,
-        horizon_safety,
-        keep_series: false,
-    })
+    bump.paths(vehicle).map_err(|e| e.to_string())
 }
 
 /// The hold must resolve the bump: at least 10 samples while a tyre crosses it at the fastest
