@@ -7,6 +7,7 @@ use clap::Parser;
 use speedbump::cli::{Cli, Outcome, is_input_error, run};
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
@@ -19,5 +20,15 @@ fn main() -> ExitCode {
                 ExitCode::from(3)
             }
         }
+    }
+}
+
+/// Rust ignores SIGPIPE, so `speedbump study ... | head` would panic on the closed pipe; a
+/// command-line tool should end quietly instead, as `cat` does.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
