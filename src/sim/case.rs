@@ -146,6 +146,12 @@ fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mut [f
     }
 }
 
+/// `y = Cy·x`, appended to `ys`: the outputs of the input-free phase, where `Dy·w = 0`.
+fn push_free_outputs(plant: &Plant, x: &[f64], ys: &mut Vec<f64>) {
+    let nx = x.len();
+    ys.extend(plant.c_rm.chunks_exact(nx).map(|c| dot(c, x)));
+}
+
 /// `y = Cy·x + Dy·w`, appended to `ys`.
 fn push_outputs(plant: &Plant, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
     let (nx, nw) = (x.len(), w.len());
@@ -238,7 +244,7 @@ pub fn run_case(
     for _ in 0..n_free {
         plant.disc.step_free(&ws.x, &mut ws.next);
         std::mem::swap(&mut ws.x, &mut ws.next);
-        push_outputs(plant, &ws.x, &ws.w0, &mut ws.ys);
+        push_free_outputs(plant, &ws.x, &mut ws.ys);
         if settings.keep_series {
             ws.road.extend_from_slice(&ws.w0[..na]);
         }
