@@ -163,7 +163,7 @@ fn empty_and_one_point_series_do_not_panic() {
         traces: vec![("a".into(), vec![(0.0, 1.0)])],
         band: Some(0.05),
         decay: Some(Ok(0.0)),
-        legend_left: false,
+        ..Panel::default()
     };
     charts::panels_chart(
         &dir.path().join("p1.png"),

@@ -99,6 +99,15 @@ pub struct Constraints {
     pub no_lift_off: bool,
 }
 
+/// What the optimiser minimises, worst over vehicles, loads and crossing speeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// The required distance `v·t_s` (the seed study's criterion).
+    Distance,
+    /// The distance the study's weighing class needs (`[scale]`, MODEL.md section 9).
+    DClass,
+}
+
 /// The solver and its budget.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
@@ -124,6 +133,9 @@ pub struct DesignSpec {
     pub crossing: Crossing,
     pub constraints: Constraints,
     pub method: Method,
+    pub objective: Objective,
+    /// Constraint: the weighing class's distance at most this, m (needs `[scale]`).
+    pub max_d_class_m: Option<f64>,
 }
 
 /// Everything one candidate gives.
@@ -141,6 +153,8 @@ pub struct Evaluation {
     pub peak_body_ms2: f64,
     /// Whether any case lifts a tyre off.
     pub lift_off: bool,
+    /// Worst distance the weighing class needs, m, when the study has a scale.
+    pub d_class: Option<f64>,
     /// Violated constraints and by how much (relative).
     pub violations: Vec<(String, f64)>,
     /// The penalised cost, m: finite always.
@@ -215,11 +229,13 @@ impl<'a> DesignProblem<'a> {
             crossing_kmh: Vec::new(),
             peak_body_ms2: 0.0,
             lift_off: false,
+            d_class: None,
             violations,
             cost: 0.0,
         };
         let profile = spec.kind.profile(&params);
         let mut worst: Option<f64> = Some(f64::NEG_INFINITY);
+        let mut worst_class: Option<f64> = Some(f64::NEG_INFINITY);
         let mut any_case = false;
         let mut ws = Workspace::default();
         for plant in &self.plants {
@@ -254,12 +270,22 @@ impl<'a> DesignProblem<'a> {
                     (Some(w), Some(d)) => Some(w.max(*d)),
                     _ => None,
                 };
+                let class = r.weighing.as_ref().and_then(|w| w.d_class);
+                worst_class = match (worst_class, class) {
+                    (Some(w), Some(d)) => Some(w.max(d)),
+                    _ => None,
+                };
             }
         }
         if !any_case {
             worst = None;
         }
-        eval.objective = worst.filter(|w| w.is_finite());
+        let worst_class = worst_class.filter(|w| w.is_finite());
+        eval.d_class = worst_class;
+        eval.objective = match spec.objective {
+            Objective::Distance => worst.filter(|w| w.is_finite()),
+            Objective::DClass => worst_class,
+        };
         self.judge(&mut eval);
         eval
     }
@@ -285,6 +311,19 @@ impl<'a> DesignProblem<'a> {
         {
             e.violations
                 .push(("comfort".into(), (e.peak_body_ms2 - limit) / limit));
+        }
+        if let Some(limit) = self.spec.max_d_class_m {
+            match e.d_class {
+                Some(d) if d > limit => e.violations.push((
+                    "weighing-class distance".into(),
+                    (d - limit) / limit.max(1e-9),
+                )),
+                None => e.violations.push((
+                    "weighing-class distance (not reached within the search)".into(),
+                    1.0,
+                )),
+                Some(_) => {}
+            }
         }
         if c.no_lift_off && e.lift_off {
             e.violations.push(("no lift-off".into(), 1.0));

@@ -281,10 +281,14 @@ pub struct Panel {
     pub traces: Vec<(String, Vec<(f64, f64)>)>,
     /// Half-width of the settling band `±ε·P`, drawn shaded.
     pub band: Option<f64>,
+    /// Legend text of the band (default: "±ε·peak").
+    pub band_label: Option<String>,
     /// Decay time, drawn as a vertical line, or the reason it has none.
     pub decay: Option<Result<f64, String>>,
     /// Put the legend top left rather than where the traces are quieter.
     pub legend_left: bool,
+    /// Legend text of the vertical marker (default: "decay time {t} s").
+    pub marker_label: Option<String>,
 }
 
 /// Top left when the traces are quieter in the first third of the time axis than in the last,
@@ -375,7 +379,7 @@ fn draw_panels<B: DrawingBackend>(
                     [(t0, -band), (t1, band)],
                     RGBColor(0, 158, 115).mix(0.18).filled(),
                 )))?
-                .label("±ε·peak")
+                .label(p.band_label.clone().unwrap_or_else(|| "±ε·peak".into()))
                 .legend(|(x, y)| {
                     Rectangle::new(
                         [(x, y - 6), (x + 24, y + 6)],
@@ -400,7 +404,11 @@ fn draw_panels<B: DrawingBackend>(
                         vec![(*td, y0), (*td, y1)],
                         red.stroke_width(2),
                     )))?
-                    .label(format!("decay time {td:.2} s"))
+                    .label(
+                        p.marker_label
+                            .clone()
+                            .unwrap_or_else(|| format!("decay time {td:.2} s")),
+                    )
                     .legend(move |(x, y)| {
                         PathElement::new(
                             vec![(x + 12, y - 8), (x + 12, y + 8)],

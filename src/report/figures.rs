@@ -37,6 +37,20 @@ pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figur
     {
         out.push(time_histories(dir, study, r)?);
     }
+    if let Some(scale) = &study.settings.scale {
+        out.push(d_class_vs_speed(dir, study, rows)?);
+        out.push(cheating(dir, study)?);
+        for r in rows {
+            let curves = r
+                .result
+                .as_ref()
+                .and_then(|c| c.weighing.as_ref())
+                .and_then(|w| w.curves.as_ref());
+            if let Some(curves) = curves {
+                out.push(weighing_errors(dir, study, scale, r, curves)?);
+            }
+        }
+    }
     Ok(out)
 }
 
@@ -258,7 +272,7 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
             traces: vec![(sig.name(), trace(&s.outputs[row], 1.0))],
             band: Some(eps * res.peak),
             decay: Some(res.decay.clone().map_err(|e| short_reason(&e.reason))),
-            legend_left: false,
+            ..Panel::default()
         });
     }
     let b = &study.bumps[r.case.bump];
@@ -474,4 +488,200 @@ fn critical_contour(
         out.push((w, 0.5 * (lo + hi)));
     }
     out
+}
+
+/// `d_class` against speed, a line per OIML class (largest over the other parameters), beside
+/// the paper's criterion `v·t_s`.
+fn d_class_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+    let file = PathBuf::from("plots/d_class_vs_speed.png");
+    let mut lines = Vec::new();
+    for (k, (class, _)) in crate::sim::weigh::OIML_CLASSES.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for &v in &study.speeds_kmh {
+            let worst = rows
+                .iter()
+                .filter(|r| r.case.speed_kmh == v)
+                .map(|r| {
+                    r.result
+                        .as_ref()
+                        .and_then(|c| c.weighing.as_ref())
+                        .and_then(|w| w.d_class_all.get(k).copied().flatten())
+                        .unwrap_or(f64::NAN)
+                })
+                .fold(f64::NEG_INFINITY, |a, b| {
+                    if b.is_nan() || a.is_nan() {
+                        f64::NAN
+                    } else {
+                        a.max(b)
+                    }
+                });
+            pts.push((v, worst));
+        }
+        lines.push(Line {
+            label: format!(
+                "class {class} (±{} %)",
+                crate::sim::weigh::OIML_CLASSES[k].1 * 100.0
+            ),
+            points: pts,
+            flagged: Vec::new(),
+        });
+    }
+    let decay = speed_lines(study, rows, &|r| {
+        r.result
+            .as_ref()
+            .and_then(|c| c.required_distance.clone().ok())
+    });
+    let mut criterion = Line {
+        label: "the paper's criterion v·t_s (largest)".into(),
+        ..Line::default()
+    };
+    for &v in &study.speeds_kmh {
+        let y = decay
+            .iter()
+            .filter_map(|l| l.points.iter().find(|p| p.0 == v).map(|p| p.1))
+            .fold(f64::NEG_INFINITY, f64::max);
+        criterion.points.push((v, y));
+    }
+    lines.push(criterion);
+    let title = format!(
+        "{}: distance each OIML R134 class needs (gaps: not reached within the search)",
+        study.name
+    );
+    let axes = Axes {
+        title: &title,
+        x: "speed (km/h)",
+        y: "bump-to-scale distance (m)",
+    };
+    charts::line_chart(&dir.join(&file), &axes, &lines, &[], false)?;
+    Ok(Figure {
+        file,
+        caption:
+            "Distance each weighing class needs against speed, beside the paper's decay criterion"
+                .into(),
+    })
+}
+
+/// Weighing error against distance for one case: each axle, each group and the vehicle, with
+/// the class's MPE band shaded.
+fn weighing_errors(
+    dir: &Path,
+    study: &Study,
+    scale: &crate::sim::weigh::Scale,
+    r: &CaseRow,
+    w: &crate::sim::weigh::Weighing,
+) -> Result<Figure, ChartError> {
+    let file = PathBuf::from(format!("plots/case{}_weighing_error.png", r.case.index));
+    let pct = |e: &[f64]| -> Vec<(f64, f64)> {
+        w.d.iter().zip(e).map(|(d, e)| (*d, 100.0 * e)).collect()
+    };
+    let mpe = crate::sim::weigh::class_mpe(&scale.class).unwrap_or(f64::NAN) * 100.0;
+    let summary = r.result.as_ref().and_then(|c| c.weighing.as_ref());
+    let marker = |d: Option<f64>| d.ok_or_else(|| "not reached within the search".to_string());
+    let d_class = summary.and_then(|s| s.d_class);
+    let vehicle = Panel {
+        title: "vehicle (sum of the axles)".into(),
+        y: "error (%)".into(),
+        traces: vec![("vehicle".into(), pct(&w.vehicle))],
+        band: Some(mpe),
+        band_label: Some(format!("class {} MPE ±{mpe} %", scale.class)),
+        decay: Some(marker(d_class)),
+        marker_label: d_class.map(|d| format!("d_class = {d:.2} m")),
+        ..Panel::default()
+    };
+    let axles = Panel {
+        title: "each axle".into(),
+        y: "error (%)".into(),
+        traces: w
+            .axle
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (format!("axle {}", i + 1), pct(e)))
+            .collect(),
+        ..Panel::default()
+    };
+    let mut panels = vec![vehicle, axles];
+    if !w.groups.is_empty() {
+        panels.push(Panel {
+            title: "axle groups (walking beams)".into(),
+            y: "error (%)".into(),
+            traces: w
+                .groups
+                .iter()
+                .map(|(n, _, e)| (n.clone(), pct(e)))
+                .collect(),
+            ..Panel::default()
+        });
+    }
+    let b = &study.bumps[r.case.bump];
+    let title = format!(
+        "case {}: weighing error on a {} m platform, {} {} at {} km/h",
+        r.case.index, scale.platform, study.loads[r.case.load].name, b.name, r.case.speed_kmh
+    );
+    charts::panels_chart(
+        &dir.join(&file),
+        &title,
+        "bump-to-scale distance d (m)",
+        &panels,
+        1400,
+        380,
+    )?;
+    Ok(Figure {
+        file,
+        caption: format!("Weighing error against distance, case {}", r.case.index),
+    })
+}
+
+/// The cheating chart: each axle's error under a steady `a_x`, and the vehicle's under the cheat,
+/// for the study's first vehicle in its heaviest load state.
+fn cheating(dir: &Path, study: &Study) -> Result<Figure, ChartError> {
+    let file = PathBuf::from("plots/cheating.png");
+    let v = &study.vehicles[0];
+    let heaviest = study
+        .loads
+        .iter()
+        .map(|l| l.payload.kg(v))
+        .fold(0.0, f64::max);
+    let loaded = v.with_payload(heaviest);
+    let ax: Vec<f64> = (0..=24).map(|k| -3.0 + 0.25 * k as f64).collect();
+    let errors: Vec<(Vec<f64>, f64)> = ax
+        .iter()
+        .map(|a| super::markdown::cheating_errors(&loaded, *a))
+        .collect();
+    let mut lines: Vec<Line> = loaded
+        .axles
+        .iter()
+        .enumerate()
+        .map(|(i, a)| Line {
+            label: format!("axle `{}` weighed at a_x", a.name),
+            points: ax
+                .iter()
+                .zip(&errors)
+                .map(|(x, e)| (*x, 100.0 * e.0[i]))
+                .collect(),
+            flagged: Vec::new(),
+        })
+        .collect();
+    lines.push(Line {
+        label: "vehicle: front at +a_x, the rest at -a_x".into(),
+        points: ax
+            .iter()
+            .zip(&errors)
+            .map(|(x, e)| (*x, 100.0 * e.1))
+            .collect(),
+        flagged: Vec::new(),
+    });
+    let title = format!(
+        "{} ({:.0} kg payload): weighing error from load transfer",
+        v.name, heaviest
+    );
+    let axes = Axes {
+        title: &title,
+        x: "longitudinal acceleration on the platform a_x (m/s²)",
+        y: "weighing error (%)",
+    };
+    charts::line_chart(&dir.join(&file), &axes, &lines, &[], false)?;
+    Ok(Figure {
+        file,
+        caption: "Cheating, shown: the weighing error a driver causes by accelerating or braking on the platform".into(),
+    })
 }

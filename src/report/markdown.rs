@@ -43,6 +43,9 @@ pub fn report(
             f.file.display()
         );
     }
+    if let Some(scale) = &study.settings.scale {
+        weighing(&mut s, study, scale, rows);
+    }
     for section in sections {
         s.push_str(section);
     }
@@ -312,5 +315,104 @@ fn warnings(s: &mut String, rows: &[CaseRow]) {
         && signals.is_empty()
     {
         let _ = writeln!(s, "None: every case is valid and every signal settles.\n");
+    }
+}
+
+/// Longitudinal accelerations of the cheating table, m/s².
+pub const CHEAT_AX: [f64; 7] = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
+
+/// The load transfer a driver causes on the platform (MODEL.md section 1): each axle's error
+/// when weighed under a steady `a_x`, and the vehicle's when the front axle is weighed
+/// accelerating at `a_x` and the rest braking at `-a_x` (the cheat the bump exists to stop).
+pub fn cheating_errors(v: &crate::model::Vehicle, ax: f64) -> (Vec<f64>, f64) {
+    let w = static_loads(v).tyre_force;
+    let up = crate::model::statics::load_transfer(v, ax);
+    let down = crate::model::statics::load_transfer(v, -ax);
+    let axles = up.iter().zip(&w).map(|(d, wi)| d / wi).collect();
+    let cheat = (up[0] + down[1..].iter().sum::<f64>()) / w.iter().sum::<f64>();
+    (axles, cheat)
+}
+
+fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, rows: &[CaseRow]) {
+    use crate::sim::weigh::OIML_CLASSES;
+    let _ = writeln!(s, "## Weighing at the scale\n");
+    let _ = writeln!(
+        s,
+        "A {} m platform; each axle's weighed load is the mean of its tyre force while it is on \
+         the platform, for every bump-to-scale distance d from 0 to {} m in steps of {} m. \
+         `d_class` is the shortest d from which the vehicle error stays within the class's MPE \
+         (OIML R134-1, vehicle mass, initial verification) to the end of the search; errors are \
+         taken at the planned distance ({}).\n",
+        scale.platform,
+        scale.d_max,
+        scale.d_step,
+        scale
+            .planned
+            .map_or("each case's v·t_s".to_string(), |d| format!("{d} m"))
+    );
+    let _ = write!(s, "| case | load | bump | km/h | v·t_s (m) |");
+    for (c, _) in OIML_CLASSES {
+        let _ = write!(s, " d_class {c} (m) |");
+    }
+    let _ = writeln!(s, " vehicle error at planned d (%) | DLC front |");
+    let _ = writeln!(
+        s,
+        "|---:|---|---|---:|---:|{}---:|---:|",
+        "---:|".repeat(OIML_CLASSES.len())
+    );
+    for r in rows.iter().take(MAX_TABLE_ROWS) {
+        let Some(c) = &r.result else { continue };
+        let Some(w) = &c.weighing else { continue };
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            r.case.index,
+            study.loads[r.case.load].name,
+            study.bumps[r.case.bump].name,
+            r.case.speed_kmh,
+            fmt_opt(c.required_distance.clone().ok(), 2)
+        );
+        for d in &w.d_class_all {
+            let _ = write!(
+                s,
+                " {} |",
+                d.map_or("> search".into(), |d| format!("{d:.2}"))
+            );
+        }
+        let _ = writeln!(
+            s,
+            " {} | {} |",
+            fmt_opt(Some(100.0 * w.error_vehicle).filter(|x| x.is_finite()), 3),
+            fmt_opt(w.dlc.first().copied().filter(|x| x.is_finite()), 4)
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "**Cheating, shown.** A steady longitudinal acceleration a_x on the platform moves load \
+         between the axles (MODEL.md section 1; the paper's eqs. 1-8). Axle columns: each axle \
+         weighed under a_x. Vehicle: the front axle weighed accelerating at a_x, the rest braking \
+         at -a_x.\n"
+    );
+    for v in study.vehicles.iter().take(1) {
+        for l in &study.loads {
+            let loaded = v.with_payload(l.payload.kg(v));
+            let _ = writeln!(s, "{} · {}:\n", v.name, l.name);
+            let _ = write!(s, "| a_x (m/s²) |");
+            for a in &loaded.axles {
+                let _ = write!(s, " axle `{}` (%) |", a.name);
+            }
+            let _ = writeln!(s, " vehicle, cheat (%) |");
+            let _ = writeln!(s, "|---:|{}---:|", "---:|".repeat(loaded.n_axles()));
+            for ax in CHEAT_AX {
+                let (axles, cheat) = cheating_errors(&loaded, ax);
+                let _ = write!(s, "| {ax:+.1} |");
+                for e in axles {
+                    let _ = write!(s, " {:+.2} |", 100.0 * e);
+                }
+                let _ = writeln!(s, " {:+.2} |", 100.0 * cheat);
+            }
+            let _ = writeln!(s);
+        }
     }
 }

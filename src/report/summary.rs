@@ -39,6 +39,61 @@ fn unsettled(r: &CaseRow) -> String {
     })
 }
 
+/// The weighing columns (MODEL.md section 9): `weigh_class`, `d_class_m`,
+/// `planned_distance_m`, `error_vehicle_pct` and `error_axle{i}_pct` (signed, at the planned
+/// distance), `error_at_decay_distance_pct` (vehicle, at v·t_s), `dlc_axle{i}`, then
+/// `d_class_{class}_m` for every OIML R134 class.
+fn weighing_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
+    fn wg(r: &CaseRow) -> Option<&crate::sim::weigh::WeighSummary> {
+        res(r).and_then(|c| c.weighing.as_ref())
+    }
+    let col = |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter()
+            .map(|r| f(r).filter(|v| v.is_finite()))
+            .collect()
+    };
+    cols.push(Column::new(
+        "weigh_class".into(),
+        rows.iter()
+            .map(|r| wg(r).map(|w| w.class.clone()))
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(column_f64(
+        "d_class_m",
+        col(&|r| wg(r).and_then(|w| w.d_class)),
+    ));
+    cols.push(column_f64(
+        "planned_distance_m",
+        col(&|r| wg(r).and_then(|w| w.planned)),
+    ));
+    cols.push(column_f64(
+        "error_vehicle_pct",
+        col(&|r| wg(r).map(|w| 100.0 * w.error_vehicle)),
+    ));
+    for i in 0..n_axles {
+        cols.push(column_f64(
+            &format!("error_axle{}_pct", i + 1),
+            col(&|r| wg(r).and_then(|w| w.error_axles.get(i)).map(|e| 100.0 * e)),
+        ));
+    }
+    cols.push(column_f64(
+        "error_at_decay_distance_pct",
+        col(&|r| wg(r).map(|w| 100.0 * w.error_at_decay_distance)),
+    ));
+    for i in 0..n_axles {
+        cols.push(column_f64(
+            &format!("dlc_axle{}", i + 1),
+            col(&|r| wg(r).and_then(|w| w.dlc.get(i).copied())),
+        ));
+    }
+    for (k, (name, _)) in crate::sim::weigh::OIML_CLASSES.iter().enumerate() {
+        cols.push(column_f64(
+            &format!("d_class_{name}_m"),
+            col(&|r| wg(r).and_then(|w| w.d_class_all.get(k).copied().flatten())),
+        ));
+    }
+}
+
 /// Builds the summary table of a run.
 pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame> {
     let n_axles = study
@@ -177,6 +232,9 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
         "t_exit_s",
         per_row_f64(&|r| res(r).map(|c| c.t_exit)),
     ));
+    if study.settings.scale.is_some() {
+        weighing_columns(&mut cols, rows, n_axles);
+    }
     DataFrame::new_infer_height(cols)
 }
 

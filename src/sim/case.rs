@@ -11,6 +11,7 @@ use super::bound::Unsettled;
 use super::discretize::dot;
 use super::metrics::{last_crossing, peak};
 use super::plant::Plant;
+use super::weigh::{self, Scale, WeighSummary};
 use crate::model::Signal;
 use crate::road::RoadPath;
 
@@ -32,6 +33,8 @@ pub struct Settings {
     pub horizon_safety: f64,
     /// Keep the time series of the case. Default false.
     pub keep_series: bool,
+    /// The scale, when the weighing error is computed (MODEL.md section 9). Default none.
+    pub scale: Option<Scale>,
 }
 
 impl Default for Settings {
@@ -43,6 +46,7 @@ impl Default for Settings {
             max_horizon: 120.0,
             horizon_safety: 1.1,
             keep_series: false,
+            scale: None,
         }
     }
 }
@@ -109,6 +113,8 @@ pub struct CaseResult {
     /// Last simulated time, s.
     pub t_end: f64,
     pub series: Option<Series>,
+    /// Weighing at the scale, when the settings have one.
+    pub weighing: Option<WeighSummary>,
 }
 
 impl CaseResult {
@@ -239,7 +245,12 @@ pub fn run_case(
         .iter()
         .filter_map(|s| s.as_ref().ok())
         .fold(0.0, |a: f64, b| a.max(*b));
-    let n_free = ((settings.horizon_safety * tau) / dt).ceil() as usize + 1;
+    let mut n_free = ((settings.horizon_safety * tau) / dt).ceil() as usize + 1;
+    if let Some(scale) = &settings.scale {
+        // The last axle must have crossed the farthest platform of the search.
+        let t_need = (scale.d_max + scale.platform + plant.vehicle.wheelbase()) / speed + dt;
+        n_free = n_free.max(((t_need - t_free) / dt).ceil().max(0.0) as usize + 1);
+    }
     ws.w0.iter_mut().for_each(|w| *w = 0.0);
     for _ in 0..n_free {
         plant.disc.step_free(&ws.x, &mut ws.next);
@@ -301,6 +312,10 @@ pub fn run_case(
             .map(|r| (0..n_samples).map(|j| ws.ys[j * ny + r]).collect())
             .collect(),
     });
+    let weighing = settings
+        .scale
+        .as_ref()
+        .map(|scale| weigh_case(plant, &ws.ys, t_start, speed, scale, &signals, settings));
     CaseResult {
         speed,
         critical_speed,
@@ -312,6 +327,75 @@ pub fn run_case(
         t_exit,
         t_end,
         series,
+        weighing,
+    }
+}
+
+/// Axle groups of a vehicle: the axles of each walking beam, by the beam's name.
+pub fn axle_groups(v: &crate::model::Vehicle) -> Vec<(String, Vec<usize>)> {
+    v.suspensions
+        .iter()
+        .filter_map(|s| match s.mount {
+            crate::model::Mount::WalkingBeam(j, k) => Some((s.name.clone(), vec![j, k])),
+            crate::model::Mount::Axle(_) => None,
+        })
+        .collect()
+}
+
+fn weigh_case(
+    plant: &Plant,
+    ys: &[f64],
+    t_start: f64,
+    speed: f64,
+    scale: &Scale,
+    signals: &[SignalResult],
+    settings: &Settings,
+) -> WeighSummary {
+    let dt = plant.disc.dt;
+    let ny = plant.n_outputs();
+    let n_samples = ys.len() / ny;
+    let w = &plant.static_loads.tyre_force;
+    let force: Vec<Vec<f64>> = (0..plant.vehicle.n_axles())
+        .map(|i| {
+            let r = plant
+                .outputs
+                .row(Signal::TyreForce(i))
+                .expect("tyre force row");
+            (0..n_samples).map(|j| w[i] + ys[j * ny + r]).collect()
+        })
+        .collect();
+    let x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
+    let groups = axle_groups(&plant.vehicle);
+    let forces = weigh::Forces {
+        force: &force,
+        t0: t_start,
+        dt,
+    };
+    let curves = weigh::weigh(forces, &x, speed, w, &groups, scale);
+    let t_s = signals
+        .iter()
+        .find(|s| s.signal == settings.criterion)
+        .and_then(|s| s.decay.clone().ok());
+    let decay_distance = t_s.map(|t| speed * t);
+    let planned = scale.planned.or(decay_distance);
+    let mpe = weigh::class_mpe(&scale.class).unwrap_or(f64::NAN);
+    let at = |curve: &[f64], d: Option<f64>| d.map_or(f64::NAN, |d| weigh::at(&curves.d, curve, d));
+    WeighSummary {
+        class: scale.class.clone(),
+        d_class: weigh::d_class(&curves, mpe, scale.axle_limit, scale.group_limit),
+        d_class_all: weigh::OIML_CLASSES
+            .iter()
+            .map(|(_, m)| weigh::d_class(&curves, *m, scale.axle_limit, scale.group_limit))
+            .collect(),
+        planned,
+        error_vehicle: at(&curves.vehicle, planned),
+        error_axles: curves.axle.iter().map(|a| at(a, planned)).collect(),
+        error_at_decay_distance: at(&curves.vehicle, decay_distance),
+        dlc: force
+            .iter()
+            .map(|f| weigh::dlc(f, t_start, dt, t_s.unwrap_or(f64::NAN)))
+            .collect(),
+        curves: settings.keep_series.then_some(curves),
     }
 }
 

@@ -7,6 +7,7 @@ pub mod discretize;
 pub mod expm;
 pub mod metrics;
 pub mod plant;
+pub mod weigh;
 
 pub use case::{
     CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Workspace, run_case,

@@ -5,7 +5,7 @@ use super::raw::{RawBounds, RawBumpKind, RawContact, RawOptimize, RawSensitivity
 use super::resolve::in_range;
 use super::source::{InputError, Source};
 use crate::keypath::KeyPath;
-use crate::optimize::design::{Constraints, Crossing, DesignKind, DesignSpec, Method};
+use crate::optimize::design::{Constraints, Crossing, DesignKind, DesignSpec, Method, Objective};
 use crate::optimize::sensitivity::{self, SensitivitySpec};
 
 /// JT/T 713-2008 speed-hump heights, m.
@@ -55,8 +55,8 @@ fn whole(
     }
 }
 
-/// `[optimize]`.
-pub fn design(src: &Source, raw: &RawOptimize) -> Result<DesignSpec, InputError> {
+/// `[optimize]`; `has_scale` says whether the study has a `[scale]` (for `d_class`).
+pub fn design(src: &Source, raw: &RawOptimize, has_scale: bool) -> Result<DesignSpec, InputError> {
     let key = KeyPath::root().key("optimize");
     let kind = match raw.kind {
         RawBumpKind::Arc => DesignKind::Arc,
@@ -160,7 +160,41 @@ pub fn design(src: &Source, raw: &RawOptimize) -> Result<DesignSpec, InputError>
             ));
         }
     };
+    let objective = match raw.objective.as_deref().unwrap_or("distance") {
+        "distance" => Objective::Distance,
+        "d_class" => Objective::DClass,
+        other => {
+            return Err(src.error(
+                key.key("objective"),
+                format!("`{other}`: use `distance` or `d_class`"),
+            ));
+        }
+    };
+    let max_d_class_m = c.max_d_class_m;
+    if let Some(m) = max_d_class_m {
+        in_range(
+            src,
+            ck.key("max_d_class_m"),
+            m,
+            m > 0.0,
+            "max_d_class_m > 0 m",
+        )?;
+    }
+    let needs_scale = objective == Objective::DClass || max_d_class_m.is_some();
+    if needs_scale && !has_scale {
+        let k = if objective == Objective::DClass {
+            key.key("objective")
+        } else {
+            ck.key("max_d_class_m")
+        };
+        return Err(src.error(
+            k,
+            "the weighing-class distance needs a `[scale]` section in the study",
+        ));
+    }
     Ok(DesignSpec {
+        objective,
+        max_d_class_m,
         kind,
         rolling: raw.contact == RawContact::Rolling,
         bounds: b,

@@ -96,6 +96,28 @@ pub struct RawStudy {
     pub optimize: Option<RawOptimize>,
     /// Sensitivity screening around one case.
     pub sensitivity: Option<RawSensitivity>,
+    /// The scale: weighing error and the distance each accuracy class needs.
+    pub scale: Option<RawScale>,
+}
+
+/// `[scale]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScale {
+    /// Platform length, m.
+    pub platform_length: Option<f64>,
+    /// The layout's bump-to-scale distance, m (default: each case's v·t_s).
+    pub planned_distance_m: Option<f64>,
+    /// End and step of the distance search, m.
+    pub search_to: Option<f64>,
+    pub search_step: Option<f64>,
+    /// `mean`.
+    pub estimator: Option<String>,
+    /// OIML R134 vehicle-mass class: "0.2", "0.5", "1", "2", "5", "10".
+    pub class: Option<String>,
+    /// Limits for single axles and axle groups, % (no default: no citable source).
+    pub axle_limit_pct: Option<f64>,
+    pub group_limit_pct: Option<f64>,
 }
 
 /// `[optimize]`.
@@ -118,6 +140,8 @@ pub struct RawOptimize {
     pub constraints: RawConstraints,
     #[serde(default)]
     pub solver: RawSolver,
+    /// `distance` (default) or `d_class` (needs `[scale]`).
+    pub objective: Option<String>,
 }
 
 /// `{ min, max }`.
@@ -138,6 +162,8 @@ pub struct RawConstraints {
     pub comfort: Option<bool>,
     pub max_body_acc_ms2: Option<f64>,
     pub no_lift_off: Option<bool>,
+    /// The weighing class's distance at most this, m (needs `[scale]`).
+    pub max_d_class_m: Option<f64>,
 }
 
 /// `[optimize.solver]`.

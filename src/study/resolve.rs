@@ -57,6 +57,10 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     let n_axles = files.iter().map(Vehicle::n_axles).min().unwrap_or(0);
     let settings = resolve_settings(&src, &raw.settings, n_axles)?;
     check_dt(&src, &settings, &bumps, &speeds_kmh)?;
+    let mut settings = settings;
+    if let Some(raw_scale) = &raw.scale {
+        settings.scale = Some(resolve_scale(&src, raw_scale)?);
+    }
     let mut study = Study {
         name: raw.name.clone(),
         description: raw.description.clone(),
@@ -98,7 +102,11 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     check_size(&src, &study, &raw, force)?;
     study.series_cases = series::resolve(&src, &raw.output, &study)?;
     if let Some(o) = &raw.optimize {
-        study.optimize = Some(optimize_spec::design(&src, o)?);
+        study.optimize = Some(optimize_spec::design(
+            &src,
+            o,
+            study.settings.scale.is_some(),
+        )?);
     }
     if let Some(s) = &raw.sensitivity {
         study.sensitivity = Some(optimize_spec::sensitivity(&src, s, study.n_cases())?);
@@ -610,6 +618,7 @@ pub(crate) fn resolve_settings(
         max_horizon,
         horizon_safety,
         keep_series: false,
+        scale: None,
     })
 }
 
@@ -651,4 +660,91 @@ fn check_dt(src: &Source, s: &Settings, bumps: &[Bump], speeds: &[f64]) -> Resul
         ));
     }
     Ok(())
+}
+
+/// `[scale]`: the weighing platform and the search for `d_class` (MODEL.md section 9).
+fn resolve_scale(
+    src: &Source,
+    raw: &super::raw::RawScale,
+) -> Result<crate::sim::weigh::Scale, InputError> {
+    use crate::sim::weigh::{OIML_CLASSES, class_mpe};
+    let key = KeyPath::root().key("scale");
+    let platform = raw.platform_length.unwrap_or(3.0);
+    in_range(
+        src,
+        key.key("platform_length"),
+        platform,
+        platform > 0.0 && platform <= 50.0,
+        "0 < platform_length <= 50 m",
+    )?;
+    let d_max = raw.search_to.unwrap_or(40.0);
+    in_range(
+        src,
+        key.key("search_to"),
+        d_max,
+        d_max > 0.0 && d_max <= 500.0,
+        "0 < search_to <= 500 m",
+    )?;
+    let d_step = raw.search_step.unwrap_or(0.05);
+    let ok = d_step > 0.0 && d_step <= d_max && d_max / d_step <= 100_000.0;
+    in_range(
+        src,
+        key.key("search_step"),
+        d_step,
+        ok,
+        "0 < search_step <= search_to, at most 100 000 steps",
+    )?;
+    if let Some(p) = raw.planned_distance_m {
+        in_range(
+            src,
+            key.key("planned_distance_m"),
+            p,
+            p >= 0.0 && p <= d_max,
+            "0 <= planned_distance_m <= search_to",
+        )?;
+    }
+    let class = raw.class.clone().unwrap_or_else(|| "1".into());
+    if class_mpe(&class).is_none() {
+        let names: Vec<&str> = OIML_CLASSES.iter().map(|c| c.0).collect();
+        return Err(src.error(
+            key.key("class"),
+            format!(
+                "`{class}` is not an OIML R134 vehicle-mass class: use one of {}",
+                names.join(", ")
+            ),
+        ));
+    }
+    match raw.estimator.as_deref() {
+        None | Some("mean") => {}
+        Some(other) => {
+            return Err(src.error(
+                key.key("estimator"),
+                format!("`{other}`: the estimator built in is `mean`"),
+            ));
+        }
+    }
+    let pct = |k: &str, v: Option<f64>| -> Result<Option<f64>, InputError> {
+        match v {
+            None => Ok(None),
+            Some(v) => {
+                in_range(
+                    src,
+                    key.key(k),
+                    v,
+                    v > 0.0 && v < 100.0,
+                    "0 < limit < 100 %",
+                )?;
+                Ok(Some(v / 100.0))
+            }
+        }
+    };
+    Ok(crate::sim::weigh::Scale {
+        platform,
+        d_max,
+        d_step,
+        planned: raw.planned_distance_m,
+        class,
+        axle_limit: pct("axle_limit_pct", raw.axle_limit_pct)?,
+        group_limit: pct("group_limit_pct", raw.group_limit_pct)?,
+    })
 }

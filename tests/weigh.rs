@@ -1,0 +1,182 @@
+//! Issue 6: weighing error, the distance each class needs, the load-transfer table.
+
+use speedbump::model::{Signal, Vehicle, static_loads};
+use speedbump::report::markdown::cheating_errors;
+use speedbump::road::RoadPath;
+use speedbump::samples::{sx3255dr434c, type_b};
+use speedbump::sim::weigh::{Forces, OIML_CLASSES, Scale, d_class, weigh};
+use speedbump::sim::{CaseResult, Plant, Settings, Workspace, run_case};
+
+fn scale() -> Scale {
+    Scale {
+        platform: 3.0,
+        d_max: 30.0,
+        d_step: 0.1,
+        planned: None,
+        class: "1".into(),
+        axle_limit: None,
+        group_limit: None,
+    }
+}
+
+fn run(v: Vehicle, path: &RoadPath, kmh: f64, keep: bool) -> (Plant, CaseResult) {
+    let s = Settings {
+        scale: Some(scale()),
+        keep_series: keep,
+        ..Settings::default()
+    };
+    let plant = Plant::new(v, s.dt).unwrap();
+    let paths = vec![path.clone(); plant.vehicle.n_axles()];
+    let r = run_case(&plant, &paths, kmh / 3.6, &s, &mut Workspace::default());
+    (plant, r)
+}
+
+/// A nearly rigid, heavily damped truck: once every axle has left the bump its loads are static
+/// again within microseconds, so every window that starts after that weighs static to 1e-6.
+#[test]
+fn rigid_damped_vehicle_weighs_static_past_the_bump() {
+    let mut v = sx3255dr434c().with_payload(12_500.0);
+    for a in &mut v.axles {
+        a.tyre_stiffness = 1e10;
+        a.tyre_damping = 1e7;
+    }
+    for s in &mut v.suspensions {
+        s.stiffness = 1e10;
+        s.damping = 1e8;
+    }
+    let (_, r) = run(v, &type_b(), 3.6, true);
+    let w = r.weighing.unwrap().curves.unwrap();
+    // The front axle's window starts at (d + 0)/v; the last axle leaves the bump at
+    // (5.70 + 0.38)/v: from d = 6.08 m plus a margin every window is after the bump.
+    for (k, d) in w.d.iter().enumerate() {
+        if *d >= 6.6 {
+            assert!(w.vehicle[k].abs() < 1e-6, "d = {d}: {}", w.vehicle[k]);
+            for a in &w.axle {
+                assert!(a[k].abs() < 1e-6, "d = {d}: axle {}", a[k]);
+            }
+        }
+    }
+}
+
+/// With tyre damping every mode decays: far from the bump the scale reads static.
+#[test]
+fn errors_go_to_zero_far_from_the_bump() {
+    let mut v = sx3255dr434c().with_payload(12_500.0);
+    for a in &mut v.axles {
+        a.tyre_damping = 3e3;
+    }
+    let (_, r) = run(v, &type_b(), 5.4, true);
+    let w = r.weighing.unwrap().curves.unwrap();
+    let last = w.d.len() - 1;
+    assert!(w.vehicle[last].abs() < 1e-4, "{}", w.vehicle[last]);
+    for a in &w.axle {
+        assert!(a[last].abs() < 1e-4, "{}", a[last]);
+    }
+    // ... and near the bump it does not.
+    let near = w
+        .vehicle
+        .iter()
+        .take(20)
+        .fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(near > 1e-3, "{near}");
+}
+
+/// The prefix-sum window mean equals a direct numerical mean of the same force series,
+/// computed here by brute force on a 100x finer resampling.
+#[test]
+fn window_mean_matches_a_direct_mean() {
+    let v = sx3255dr434c().with_payload(12_500.0);
+    let (plant, r) = run(v, &type_b(), 3.6, true);
+    let series = r.series.as_ref().unwrap();
+    let w = &plant.static_loads.tyre_force;
+    let force: Vec<Vec<f64>> = (0..3)
+        .map(|i| {
+            let row = plant.outputs.row(Signal::TyreForce(i)).unwrap();
+            series.outputs[row].iter().map(|f| f + w[i]).collect()
+        })
+        .collect();
+    let speed = 1.0;
+    let (t0, dt) = (series.time[0], series.time[1] - series.time[0]);
+    let x = [0.0, 4.3, 5.7];
+    let sc = scale();
+    let forces = Forces {
+        force: &force,
+        t0,
+        dt,
+    };
+    let curves = weigh(forces, &x, speed, w, &[], &sc);
+    let interp = |f: &[f64], t: f64| -> f64 {
+        let u = (t - t0) / dt;
+        if u <= 0.0 {
+            return f[0];
+        }
+        let k = u.floor() as usize;
+        f[k] + (f[k + 1] - f[k]) * (u - k as f64)
+    };
+    for &d in &[0.5, 2.0, 7.3, 12.0] {
+        let k = (d / sc.d_step).round() as usize;
+        for i in 0..3 {
+            let (ta, tb) = ((d + x[i]) / speed, (d + sc.platform + x[i]) / speed);
+            let n = 300_000;
+            let h = (tb - ta) / n as f64;
+            let mean: f64 = (0..n)
+                .map(|j| {
+                    0.5 * (interp(&force[i], ta + j as f64 * h)
+                        + interp(&force[i], ta + (j + 1) as f64 * h))
+                })
+                .sum::<f64>()
+                / n as f64;
+            let want = (mean - w[i]) / w[i];
+            // The brute force resolves each 1 ms sample with 100 sub-steps of a linear
+            // interpolant, which the trapezoid integrates exactly: only round-off remains.
+            assert!(
+                (curves.axle[i][k] - want).abs() < 1e-9,
+                "d = {d}, axle {i}: {} vs {want}",
+                curves.axle[i][k]
+            );
+        }
+    }
+}
+
+/// MODEL.md section 1, the paper's eqs. 1-8: the front axle loses, and the tandem gains,
+/// m·a_x·h/x_t; the cheat moves the vehicle reading by the front's loss plus the tandem's.
+#[test]
+fn load_transfer_table_matches_the_closed_form() {
+    let v = sx3255dr434c().with_payload(12_500.0);
+    let w = static_loads(&v).tyre_force;
+    for ax in [-3.0, -1.0, 2.0, 3.0] {
+        let (axles, cheat) = cheating_errors(&v, ax);
+        let dw = v.total_mass() * ax * v.cog_height() / 5.0;
+        assert!((axles[0] - (-dw / w[0])).abs() < 1e-9);
+        assert!((axles[1] - dw / 2.0 / w[1]).abs() < 1e-9);
+        let total: f64 = w.iter().sum();
+        assert!((cheat - (-dw - dw) / total).abs() < 1e-9, "{cheat}");
+    }
+}
+
+/// A tighter class never needs a shorter distance.
+#[test]
+fn d_class_grows_as_the_class_tightens() {
+    for kmh in [1.8, 3.6, 5.4, 7.0] {
+        for payload in [0.0, 12_500.0] {
+            let (_, r) = run(sx3255dr434c().with_payload(payload), &type_b(), kmh, false);
+            let all = r.weighing.unwrap().d_class_all;
+            assert_eq!(all.len(), OIML_CLASSES.len());
+            // OIML_CLASSES runs from the tightest (0.2) to the loosest (10).
+            for pair in all.windows(2) {
+                let tight = pair[0].unwrap_or(f64::INFINITY);
+                let loose = pair[1].unwrap_or(f64::INFINITY);
+                assert!(tight >= loose, "{kmh} km/h {payload} kg: {all:?}");
+            }
+        }
+    }
+    // And d_class itself: the search from the end stops at the first failure.
+    let w = speedbump::sim::weigh::Weighing {
+        d: vec![0.0, 1.0, 2.0, 3.0],
+        axle: vec![],
+        groups: vec![],
+        vehicle: vec![0.0, 0.02, 0.001, 0.0],
+    };
+    assert_eq!(d_class(&w, 0.005, None, None), Some(2.0));
+    assert_eq!(d_class(&w, 0.05, None, None), Some(0.0));
+}
