@@ -295,3 +295,35 @@ fn bad_sections_name_the_key() {
         assert!(!dir.path().join("results").exists());
     }
 }
+
+/// Issue 6: the weighing-class distance is an objective: the optimum needs no longer a
+/// distance for the class than the study's own grid points do, and asking for it without a
+/// scale names the key.
+#[test]
+fn d_class_is_an_optimisation_objective() {
+    let text = problem_text("method = \"grid_nelder_mead\"\ngrid = 4\niterations = 10")
+        .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nobjective = \"d_class\"")
+        .replace(
+            "[[bump]]",
+            "[scale]\nplatform_length = 3.0\nsearch_to = 20.0\nsearch_step = 0.1\nclass = \"2\"\n\n[[bump]]",
+        );
+    let s = study(&text);
+    let spec = s.optimize.clone().unwrap();
+    let r = optimize(&s, &spec).unwrap();
+    let problem = DesignProblem::new(&s, &spec);
+    let mut grid_best = f64::INFINITY;
+    for h in [0.025, 0.04, 0.055, 0.07] {
+        for w in [0.30, 0.3333, 0.3667, 0.40] {
+            grid_best = grid_best.min(problem.evaluate(&[h, w]).cost);
+        }
+    }
+    assert!(r.best.d_class.is_some());
+    assert_eq!(r.best.objective, r.best.d_class);
+    assert!(r.best.cost <= grid_best + 1e-9, "{} vs {grid_best}", r.best.cost);
+
+    let no_scale = problem_text("method = \"particle_swarm\"")
+        .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nobjective = \"d_class\"");
+    let src = Source::from_text("opt.toml", no_scale);
+    let e = resolve_study(&src, &studies_dir(), false).unwrap_err();
+    assert_eq!(e.key.to_string(), "optimize.objective");
+}
