@@ -319,10 +319,16 @@ fn d_class_is_an_optimisation_objective() {
     }
     assert!(r.best.d_class.is_some());
     assert_eq!(r.best.objective, r.best.d_class);
-    assert!(r.best.cost <= grid_best + 1e-9, "{} vs {grid_best}", r.best.cost);
+    assert!(
+        r.best.cost <= grid_best + 1e-9,
+        "{} vs {grid_best}",
+        r.best.cost
+    );
 
-    let no_scale = problem_text("method = \"particle_swarm\"")
-        .replace("[optimize]\nkind = \"arc\"", "[optimize]\nkind = \"arc\"\nobjective = \"d_class\"");
+    let no_scale = problem_text("method = \"particle_swarm\"").replace(
+        "[optimize]\nkind = \"arc\"",
+        "[optimize]\nkind = \"arc\"\nobjective = \"d_class\"",
+    );
     let src = Source::from_text("opt.toml", no_scale);
     let e = resolve_study(&src, &studies_dir(), false).unwrap_err();
     assert_eq!(e.key.to_string(), "optimize.objective");
