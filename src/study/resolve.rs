@@ -138,7 +138,8 @@ fn check_size(src: &Source, study: &Study, raw: &RawStudy, force: bool) -> Resul
     ))
 }
 
-fn check_name(src: &Source, name: &str) -> Result<(), InputError> {
+/// A study or calibration name names its results folder: letters, digits, `-`, `_`.
+pub(crate) fn check_name(src: &Source, name: &str) -> Result<(), InputError> {
     let ok = !name.is_empty()
         && name
             .chars()
@@ -164,7 +165,8 @@ fn non_empty(src: &Source, key: KeyPath, len: usize) -> Result<(), InputError> {
     }
 }
 
-pub(super) fn in_range(
+/// `value` if it is finite and `ok`, else an error at `key` quoting the valid `range`.
+pub(crate) fn in_range(
     src: &Source,
     key: KeyPath,
     value: f64,

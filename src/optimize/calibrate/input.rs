@@ -18,7 +18,8 @@ use crate::road::{Contact, Profile, RoadPath};
 use crate::sim::{Plant, Settings};
 use crate::study::raw::{RawBumpKind, RawContact, RawReference, RawSettings, RawValues};
 use crate::study::resolve::{
-    MAX_PAYLOAD_FRACTION, MAX_SPEED_KMH, profile_error, read_polyline, resolve_settings,
+    MAX_PAYLOAD_FRACTION, MAX_SPEED_KMH, check_name, in_range, profile_error, read_polyline,
+    resolve_settings,
 };
 use crate::study::source::{InputError, Source};
 use crate::study::vehicle_file::vehicle_from_source;
@@ -166,37 +167,6 @@ pub(super) fn resolve(src: &Source, dir: &Path) -> Result<Calibration, InputErro
         solver,
         report,
     })
-}
-
-fn check_name(src: &Source, name: &str) -> Result<(), InputError> {
-    let ok = !name.is_empty()
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-    if ok {
-        return Ok(());
-    }
-    Err(src.error(
-        KeyPath::root().key("name"),
-        format!(
-            "`{name}` names the results folder: use 1 or more of the letters a-z, A-Z, digits, \
-             `-` and `_`"
-        ),
-    ))
-}
-
-fn in_range(
-    src: &Source,
-    key: KeyPath,
-    value: f64,
-    ok: bool,
-    range: &str,
-) -> Result<f64, InputError> {
-    if value.is_finite() && ok {
-        Ok(value)
-    } else {
-        Err(src.error(key, format!("{value} is out of range: {range}")))
-    }
 }
 
 fn speed(src: &Source, key: KeyPath, v: f64) -> Result<f64, InputError> {
