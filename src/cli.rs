@@ -29,9 +29,10 @@ pub struct Cli {
 pub enum Command {
     /// Run a study file: print the tables and write results/<study name>/.
     ///
-    /// Writes summary.parquet, summary.csv and study.toml (the resolved study), and
-    /// series.parquet when the study asks for time series. The folder is replaced whole, so an
-    /// interrupted run leaves the previous complete results or none.
+    /// Writes summary.parquet, summary.csv, study.toml (the resolved study), report.md and the
+    /// charts in plots/, series.parquet when the study asks for time series, and the
+    /// optimisation and sensitivity files when it has those sections. The folder is replaced
+    /// whole, so an interrupted run leaves the previous complete results or none.
     Study {
         /// The study file (TOML), e.g. studies/paper.toml.
         file: PathBuf,
