@@ -79,6 +79,22 @@ pub enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Write one case's A, B, output map, dt, input samples and the engine's accelerations to a
+    /// JSON file, with the engine's time per case, for comparison with other tools
+    /// (benches/peer/compare.py).
+    Export {
+        /// The study file.
+        file: PathBuf,
+        /// The case number.
+        #[arg(long, default_value_t = 0)]
+        case: usize,
+        /// The JSON file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs timed for the engine's median time per case.
+        #[arg(long, default_value_t = 50)]
+        repeats: usize,
+    },
     /// Print natural frequencies, damping ratios and static axle loads of each load state.
     ///
     /// FILE is a vehicle file (load states: curb and rated payload) or a study file (its
@@ -146,6 +162,28 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Check { file, force } => run_check(&file, force),
         Command::Merge { dir } => run_merge(&dir),
         Command::Calibrate { file, out, threads } => run_calibrate(&file, out, threads),
+        Command::Export {
+            file,
+            case,
+            out,
+            repeats,
+        } => {
+            let study = study::load_study(&file)?;
+            let e = crate::export::export(&study, case, repeats)
+                .map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
+            let json = serde_json::to_vec(&e).context("formatting the export")?;
+            output::write_atomic(&out, &json)
+                .with_context(|| format!("writing {}", out.display()))?;
+            println!(
+                "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
+                out.display(),
+                e.description,
+                e.t.len(),
+                e.engine_ms,
+                e.repeats
+            );
+            Ok(Outcome::Ok)
+        }
         Command::Modes { file, dt } => run_modes(&file, dt),
     }
 }

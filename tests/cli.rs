@@ -551,3 +551,54 @@ fn calibrate_command_fits_and_rejects_bad_files() {
     );
     assert!(!dir.path().join("results").exists());
 }
+
+/// `speedbump export` writes the case as plain data: consistent shapes, and the engine's own
+/// accelerations, whose peak is the summary's.
+#[test]
+fn export_writes_the_case_for_peer_tools() {
+    let dir = workdir();
+    let json = dir.path().join("case.json");
+    let out = bin()
+        .current_dir(dir.path())
+        .args([
+            "export",
+            "studies/paper.toml",
+            "--case",
+            "5",
+            "--repeats",
+            "2",
+            "--out",
+        ])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let len = |k: &str| e[k].as_array().unwrap().len();
+    assert_eq!(len("a"), 10);
+    assert_eq!(e["a"][0].as_array().unwrap().len(), 10);
+    assert_eq!(e["b"][0].as_array().unwrap().len(), 6);
+    assert_eq!(len("c"), 5);
+    assert_eq!(len("t"), len("u"));
+    assert_eq!(len("t"), len("y"));
+    let peak = e["y"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|row| row[0].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    // Case 5 of the paper study: laden, 3.6 km/h; its body peak is 2.842 m/s² (summary.csv).
+    assert!((peak - 2.842).abs() < 1e-3, "{peak}");
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["export", "studies/paper.toml", "--case", "99", "--out"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

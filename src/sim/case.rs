@@ -137,7 +137,7 @@ pub struct Workspace {
 }
 
 /// Road inputs `w = [u; u̇]` of every axle at time `t`; `paths[i]` is the path axle i follows.
-fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mut [f64]) {
+pub fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mut [f64]) {
     let n = axle_x.len();
     for (i, (x, path)) in axle_x.iter().zip(paths).enumerate() {
         let (s0, s1) = path.support();

@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Peer comparison: speedbump against scipy.signal.lsim (first-order hold) and python-control's
+forced_response, on exactly the same case, input samples and time step.
+
+    python3 benches/peer/compare.py [--study studies/paper.toml] [--case 7] [--repeats 5]
+
+It installs its own dependencies (numpy, scipy, control) into benches/peer/.venv on first use,
+builds and runs `speedbump export` for the case, checks that both peers' accelerations agree
+with the engine's to 1e-6 of the peak, and prints each tool's time per case and the ratio. It
+exits non-zero when they disagree.
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import time
+import venv
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+VENV = HERE / ".venv"
+TOLERANCE = 1e-6
+
+
+def ensure_dependencies():
+    try:
+        import numpy  # noqa: F401
+        import scipy  # noqa: F401
+        import control  # noqa: F401
+        return
+    except ImportError:
+        pass
+    if os.environ.get("SPEEDBUMP_PEER_VENV") == "1":
+        sys.exit("numpy, scipy and control do not import even after installing them")
+    python = VENV / "bin" / "python"
+    if not python.exists():
+        venv.create(VENV, with_pip=True)
+    subprocess.check_call([str(python), "-m", "pip", "install", "--quiet", "numpy", "scipy", "control"])
+    env = dict(os.environ, SPEEDBUMP_PEER_VENV="1")
+    os.execve(str(python), [str(python), __file__, *sys.argv[1:]], env)
+
+
+def export(study, case, out):
+    cmd = ["cargo", "run", "--quiet", "--release", "--", "export", study, "--case", str(case), "--out", str(out)]
+    subprocess.check_call(cmd, cwd=ROOT)
+    return json.loads(out.read_text())
+
+
+def timed(fn, repeats):
+    times = []
+    result = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = fn()
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times), result
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--study", default="studies/paper.toml")
+    ap.add_argument("--case", type=int, default=7, help="case number (paper study: 7 = laden, 7.0 km/h)")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    ensure_dependencies()
+
+    import numpy as np
+    import scipy
+    import scipy.signal
+    import control
+
+    out = ROOT / "target" / "peer" / f"case{args.case}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    e = export(args.study, args.case, out)
+    a, b, c, d = (np.array(e[k]) for k in ("a", "b", "c", "d"))
+    t = np.array(e["t"])
+    u = np.array(e["u"])
+    y_engine = np.array(e["y"])
+    # lsim wants times from 0; the system is time invariant, so shifting the clock changes nothing.
+    tt = t - t[0]
+    x0 = np.zeros(a.shape[0])
+
+    def run_scipy():
+        system = scipy.signal.StateSpace(a, b, c, d)
+        _, y, _ = scipy.signal.lsim(system, u, tt, X0=x0, interp=True)
+        return y
+
+    def run_control():
+        system = control.ss(a, b, c, d)
+        response = control.forced_response(system, T=tt, U=u.T, X0=x0)
+        return np.asarray(response.outputs).T
+
+    peak = np.max(np.abs(y_engine), axis=0)
+    rows = []
+    worst = 0.0
+    for name, version, fn in (
+        ("scipy.signal.lsim (interp=True)", scipy.__version__, run_scipy),
+        ("control.forced_response", control.__version__, run_control),
+    ):
+        ms, y = timed(fn, args.repeats)
+        err = float(np.max(np.abs(y - y_engine) / peak))
+        worst = max(worst, err)
+        rows.append((f"{name} {version}", ms, err))
+
+    print(f"case {e['case']} of {e['study']}: {e['description']}, dt = {e['dt']} s, "
+          f"{len(t)} samples ({t[-1] - t[0]:.2f} s)")
+    print(f"{'tool':<44} {'ms/case':>10} {'engine faster by':>17} {'max |Δy|/peak':>14}")
+    print(f"{'speedbump (median of ' + str(e['repeats']) + ')':<44} {e['engine_ms']:>10.3f} {'':>17} {'':>14}")
+    for name, ms, err in rows:
+        print(f"{name:<44} {ms:>10.3f} {ms / e['engine_ms']:>16.1f}x {err:>14.2e}")
+    fastest = min(ms for _, ms, _ in rows)
+    print(f"against the faster peer: {fastest / e['engine_ms']:.1f}x")
+    if worst > TOLERANCE:
+        sys.exit(f"the peers disagree with the engine by {worst:.2e} of the peak (> {TOLERANCE})")
+    print(f"outputs agree to {worst:.2e} of the peak (tolerance {TOLERANCE})")
+
+
+if __name__ == "__main__":
+    main()
