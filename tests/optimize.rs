@@ -114,7 +114,12 @@ fn optimiser_matches_a_fine_brute_force_grid() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    // A fixed seed, so that CI runs the same cases every time.
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_b0b5),
+        ..ProptestConfig::default()
+    })]
 
     /// The penalty never yields NaN or infinity, whatever the candidate: out of bounds,
     /// non-finite, or an arc taller than half its width.

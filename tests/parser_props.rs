@@ -99,7 +99,12 @@ fn apply(text: &str, m: &Mutation) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    // A fixed seed, so that CI runs the same cases every time.
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_b0b5),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn mutated_study_files_never_panic_and_name_a_key(ms in proptest::collection::vec(mutation(), 1..4)) {
