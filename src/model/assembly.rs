@@ -200,15 +200,22 @@ pub struct OutputMap {
 }
 
 impl OutputMap {
+    /// The signals of a vehicle with `n_axles` axles and `n_suspensions` suspensions, in output
+    /// order: the `n + 2` accelerations, the tyre forces, the suspension deflections.
+    pub fn signals(n_axles: usize, n_suspensions: usize) -> Vec<Signal> {
+        let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
+        signals.extend((0..n_axles).map(Signal::AxleAcc));
+        signals.extend((0..n_axles).map(Signal::TyreForce));
+        signals.extend((0..n_suspensions).map(Signal::Deflection));
+        signals
+    }
+
     /// Accelerations `q̈ = M⁻¹·(-K·q - C·q̇ + Kt·u + Ct·u̇)` are the lower rows of `[A | B]`.
     pub fn new(m: &Matrices, ss: &StateSpace) -> Self {
         let nd = m.n_dof();
         let na = m.n_axles();
         let ns = m.deflection.nrows();
-        let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
-        signals.extend((0..na).map(Signal::AxleAcc));
-        signals.extend((0..na).map(Signal::TyreForce));
-        signals.extend((0..ns).map(Signal::Deflection));
+        let signals = Self::signals(na, ns);
         let ny = signals.len();
         let mut c = Mat::<f64>::zeros(ny, 2 * nd);
         let mut d = Mat::<f64>::zeros(ny, 2 * na);

@@ -67,13 +67,7 @@ fn line_label(study: &Study, r: &CaseRow) -> String {
         parts.push(study.loads[r.case.load].name.clone());
     }
     if study.bumps.len() > 1 {
-        let b = &study.bumps[r.case.bump];
-        parts.push(format!(
-            "{} {:.0}×{:.0} mm",
-            b.name,
-            b.profile.height() * 1e3,
-            b.profile.width() * 1e3
-        ));
+        parts.push(study.bumps[r.case.bump].label());
     }
     if parts.is_empty() {
         parts.push(study.loads[r.case.load].name.clone());
@@ -187,12 +181,7 @@ fn criterion_words(study: &Study) -> String {
 
 fn peaks_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/peak_acceleration_vs_speed.png");
-    let n_axles = study
-        .vehicles
-        .iter()
-        .map(|v| v.n_axles())
-        .max()
-        .unwrap_or(0);
+    let n_axles = study.max_axles();
     let mut signals = vec![
         (Signal::BodyAcc, "body (m/s²)".to_string()),
         (Signal::PitchAcc, "pitch (rad/s²)".to_string()),
@@ -275,15 +264,12 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
             ..Panel::default()
         });
     }
-    let b = &study.bumps[r.case.bump];
     let title = format!(
-        "case {}: {}, {}, {} {:.0}×{:.0} mm at {} km/h",
+        "case {}: {}, {}, {} at {} km/h",
         r.case.index,
         study.vehicles[r.case.vehicle].name,
         study.loads[r.case.load].name,
-        b.name,
-        b.profile.height() * 1e3,
-        b.profile.width() * 1e3,
+        study.bumps[r.case.bump].label(),
         r.case.speed_kmh
     );
     charts::panels_chart(

@@ -220,13 +220,11 @@ fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
             .and_then(|x| x.decay.clone().ok());
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} {:.0}×{:.0} mm | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.case.index,
             study.vehicles[r.case.vehicle].name,
             study.loads[r.case.load].name,
-            b.name,
-            b.profile.height() * 1e3,
-            b.profile.width() * 1e3,
+            b.label(),
             r.case.speed_kmh,
             fmt_opt(res.map(|c| c.critical_speed * 3.6), 2),
             fmt_opt(peak(Signal::BodyAcc), 3),

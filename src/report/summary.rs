@@ -96,12 +96,7 @@ fn weighing_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
 
 /// Builds the summary table of a run.
 pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame> {
-    let n_axles = study
-        .vehicles
-        .iter()
-        .map(|v| v.n_axles())
-        .max()
-        .unwrap_or(0);
+    let n_axles = study.max_axles();
     let per_row_f64 =
         |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> { rows.iter().map(f).collect() };
     let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);

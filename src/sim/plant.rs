@@ -64,12 +64,10 @@ impl Plant {
     /// Names of the output signals a vehicle's plant gives, in output order, without building
     /// the plant.
     pub fn signal_names(v: &Vehicle) -> Vec<String> {
-        let n = v.n_axles();
-        let mut out = vec!["body".to_string(), "pitch".to_string()];
-        out.extend((0..n).map(|i| Signal::AxleAcc(i).name()));
-        out.extend((0..n).map(|i| Signal::TyreForce(i).name()));
-        out.extend((0..v.suspensions.len()).map(|s| Signal::Deflection(s).name()));
-        out
+        OutputMap::signals(v.n_axles(), v.suspensions.len())
+            .iter()
+            .map(Signal::name)
+            .collect()
     }
 
     /// Number of output signals.

@@ -78,6 +78,16 @@ pub struct Bump {
 }
 
 impl Bump {
+    /// `name A×B mm`, as tables and legends name a bump.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {:.0}×{:.0} mm",
+            self.name,
+            self.profile.height() * 1e3,
+            self.profile.width() * 1e3
+        )
+    }
+
     /// The path every axle of `v` follows over this bump: the profile itself under point
     /// contact, each axle's own rolling envelope otherwise.
     pub fn paths(&self, v: &Vehicle) -> Result<Vec<RoadPath>, ProfileError> {
@@ -146,6 +156,15 @@ pub struct ReferencePoint {
 }
 
 impl Study {
+    /// Most axles of any vehicle (the number of `axle{i}` columns).
+    pub fn max_axles(&self) -> usize {
+        self.vehicles
+            .iter()
+            .map(Vehicle::n_axles)
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Number of cases.
     pub fn n_cases(&self) -> usize {
         self.vehicles.len() * self.loads.len() * self.bumps.len() * self.speeds_kmh.len()
