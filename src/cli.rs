@@ -319,14 +319,14 @@ fn run_study(
             r.evaluations
         );
     }
-    if let Some(r) = &screening {
-        if let Some(top) = r.elasticities.first() {
-            println!(
-                "sensitivity: largest elasticity of the distance: {} ({})",
-                top.factor.name,
-                top.distance.map_or("—".into(), |e| format!("{e:+.3}"))
-            );
-        }
+    if let Some(r) = &screening
+        && let Some(top) = r.elasticities.first()
+    {
+        println!(
+            "sensitivity: largest elasticity of the distance: {} ({})",
+            top.factor.name,
+            top.distance.map_or("—".into(), |e| format!("{e:+.3}"))
+        );
     }
     if !quiet && rows.len() <= MAX_PRINTED_CASES {
         print!("{}", table::render(&study, &rows));

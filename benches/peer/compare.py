@@ -3,11 +3,13 @@
 forced_response, on exactly the same case, input samples and time step.
 
     python3 benches/peer/compare.py [--study studies/paper.toml] [--case 7] [--repeats 5]
+                                    [--seconds 15]
 
 It installs its own dependencies (numpy, scipy, control) into benches/peer/.venv on first use,
-builds and runs `speedbump export` for the case, checks that both peers' accelerations agree
-with the engine's to 1e-6 of the peak, and prints each tool's time per case and the ratio. It
-exits non-zero when they disagree.
+builds and runs `speedbump export` for the case, checks that both peers' outputs agree with the
+engine's to 1e-6 of the peak, and prints each tool's time per case and the ratio: first on the
+engine's own record (the horizon its bound proves), then with the peers on a fixed record of
+--seconds, as a script without that bound would run them. It exits non-zero when they disagree.
 """
 
 import argparse
@@ -65,6 +67,9 @@ def main():
     ap.add_argument("--study", default="studies/paper.toml")
     ap.add_argument("--case", type=int, default=7, help="case number (paper study: 7 = laden, 7.0 km/h)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--seconds", type=float, default=15.0,
+                    help="also time the peers on a record this long, the input padded with zeros: the "
+                         "fixed horizon a script would simulate without the engine's proven one")
     args = ap.parse_args()
     ensure_dependencies()
 
@@ -84,15 +89,21 @@ def main():
     tt = t - t[0]
     x0 = np.zeros(a.shape[0])
 
-    def run_scipy():
+    def run_scipy(u=u, tt=tt):
         system = scipy.signal.StateSpace(a, b, c, d)
         _, y, _ = scipy.signal.lsim(system, u, tt, X0=x0, interp=True)
         return y
 
-    def run_control():
+    def run_control(u=u, tt=tt):
         system = control.ss(a, b, c, d)
         response = control.forced_response(system, T=tt, U=u.T, X0=x0)
         return np.asarray(response.outputs).T
+
+    # The same case on a fixed record of --seconds: the input is zero after the engine's record.
+    n_long = max(len(tt), int(round(args.seconds / e["dt"])) + 1)
+    tt_long = np.arange(n_long) * e["dt"]
+    u_long = np.zeros((n_long, u.shape[1]))
+    u_long[: len(u)] = u
 
     peak = np.max(np.abs(y_engine), axis=0)
     rows = []
@@ -113,7 +124,21 @@ def main():
     for name, ms, err in rows:
         print(f"{name:<44} {ms:>10.3f} {ms / e['engine_ms']:>16.1f}x {err:>14.2e}")
     fastest = min(ms for _, ms, _ in rows)
-    print(f"against the faster peer: {fastest / e['engine_ms']:.1f}x")
+    print(f"against the faster peer, same samples: {fastest / e['engine_ms']:.1f}x")
+    long_rows = []
+    for name, version, fn in (
+        ("scipy.signal.lsim (interp=True)", scipy.__version__, run_scipy),
+        ("control.forced_response", control.__version__, run_control),
+    ):
+        ms, y = timed(lambda: fn(u_long, tt_long), args.repeats)
+        err = float(np.max(np.abs(y[: len(t)] - y_engine) / peak))
+        worst = max(worst, err)
+        long_rows.append((f"{name} {version}", ms, err))
+    print(f"the peers on a fixed {tt_long[-1]:.2f} s record ({n_long} samples), the engine on its own:")
+    for name, ms, err in long_rows:
+        print(f"{name:<44} {ms:>10.3f} {ms / e['engine_ms']:>16.1f}x {err:>14.2e}")
+    fastest_long = min(ms for _, ms, _ in long_rows)
+    print(f"against the faster peer, {tt_long[-1]:.0f} s record: {fastest_long / e['engine_ms']:.1f}x")
     if worst > TOLERANCE:
         sys.exit(f"the peers disagree with the engine by {worst:.2e} of the peak (> {TOLERANCE})")
     print(f"outputs agree to {worst:.2e} of the peak (tolerance {TOLERANCE})")

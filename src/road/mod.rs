@@ -96,7 +96,7 @@ impl RoadPath {
     /// edge, evaluated exactly at `s` (no table). At a kink `p'` is the right derivative.
     pub fn eval(&self, s: f64) -> (f64, f64) {
         match &self.follower {
-            Follower::Surface => (self.profile.h(s), self.profile.dh(s)),
+            Follower::Surface => self.profile.h_dh(s),
             Follower::Arc(arc) => arc.eval(s),
             Follower::Cosine(cosine) => cosine.eval(s),
             Follower::Polygon(polygon) => polygon.eval(s),

@@ -161,6 +161,15 @@ impl Profile {
         }
     }
 
+    /// `(h(s), dh(s))` together: the same values as the two calls, computed once where they
+    /// share work (the arc's radius and square root).
+    pub fn h_dh(&self, s: f64) -> (f64, f64) {
+        match self {
+            Profile::Arc { height, width } => arc_h_dh(*height, *width, s),
+            _ => (self.h(s), self.dh(s)),
+        }
+    }
+
     /// Largest curvature of a convex crest of `h`, 1/m: `1/r` for the arc, `2π²A/B²` for the
     /// cosine (at its top, where the slope is zero), `∞` for a piecewise-linear bump with a
     /// convex corner.
@@ -237,6 +246,21 @@ fn arc_dh(height: f64, width: f64, s: f64) -> f64 {
     let r = arc_radius(height, width);
     let d = s - width / 2.0;
     -d / (r * r - d * d).max(0.0).sqrt()
+}
+
+/// `(arc_h, arc_dh)` with their common terms computed once, in the same operations.
+fn arc_h_dh(height: f64, width: f64, s: f64) -> (f64, f64) {
+    if !(0.0..=width).contains(&s) {
+        return (0.0, 0.0);
+    }
+    let r = arc_radius(height, width);
+    let d = s - width / 2.0;
+    let half = width / 2.0;
+    let root = (r * r - d * d).max(0.0).sqrt();
+    let h = (half - d) * (half + d) / (root + (r - height));
+    // The slope is the right derivative: 0 at the far end, like `arc_dh`.
+    let dh = if s < width { -d / root } else { 0.0 };
+    (h, dh)
 }
 
 fn cosine_h(height: f64, width: f64, s: f64) -> f64 {

@@ -13,9 +13,11 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, c64};
 
+use super::modal::newton_crossing;
+
 /// A mode counts as undamped when `-Re λ <= UNDAMPED_RTOL·|λ|` (ζ below 1e-9): eigen-solvers
 /// return such modes with `Re λ` of order 1e-15·|λ| and either sign.
-const UNDAMPED_RTOL: f64 = 1e-9;
+pub(crate) const UNDAMPED_RTOL: f64 = 1e-9;
 
 /// Modal data of `(A, Cy)` for bounding free responses.
 #[derive(Debug, Clone)]
@@ -66,8 +68,8 @@ impl ModalBound {
         envelope(&self.amplitudes(row, z), &self.lambda, tau)
     }
 
-    /// The smallest `τ` in `[0, max_tau]` with `β(τ) <= threshold` (to 1e-9 s), or why there is
-    /// none.
+    /// The smallest `τ` in `[0, max_tau]` with `β(τ) <= threshold` (to 1e-12 relative, by
+    /// Newton's method on `ln β`), or why there is none.
     pub fn settle_time(
         &self,
         row: usize,
@@ -99,16 +101,16 @@ impl ModalBound {
         if beta(max_tau) > threshold {
             return Err(Unsettled::BeyondHorizon { horizon_s: max_tau });
         }
-        let (mut lo, mut hi) = (0.0, max_tau);
-        while hi - lo > 1e-9 {
-            let mid = 0.5 * (lo + hi);
-            if beta(mid) > threshold {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        Ok(hi)
+        let with_slope = |tau: f64| {
+            amps.iter()
+                .zip(&self.lambda)
+                .fold((0.0, 0.0), |(b, db), (a, l)| {
+                    let rate = l.re.min(0.0);
+                    let term = a * (rate * tau).exp();
+                    (b + term, db + rate * term)
+                })
+        };
+        Ok(newton_crossing(with_slope, threshold).map_or(max_tau, |t| t.min(max_tau)))
     }
 }
 

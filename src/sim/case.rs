@@ -127,6 +127,7 @@ impl CaseResult {
 /// Reusable buffers, so that a sweep allocates once per thread, not once per case.
 #[derive(Debug, Default)]
 pub struct Workspace {
+    fast: super::fast::FastWorkspace,
     x: Vec<f64>,
     next: Vec<f64>,
     w0: Vec<f64>,
@@ -171,9 +172,33 @@ fn push_outputs(plant: &Plant, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
 /// Simulates one crossing at `speed` (m/s, > 0); axle i follows `paths[i]` (the same path for
 /// every axle under point contact; under rolling contact each axle's own tyre radius).
 ///
+/// Evaluates only the samples that can change a reported number ([`super::fast`]) when no time
+/// series and no weighing are asked for and the plant's modal form is accurate; otherwise it
+/// steps every sample ([`run_case_stepped`]). Both give the same results to round-off.
+///
 /// # Panics
 /// If `paths` does not hold one path per axle.
 pub fn run_case(
+    plant: &Plant,
+    paths: &[RoadPath],
+    speed: f64,
+    settings: &Settings,
+    ws: &mut Workspace,
+) -> CaseResult {
+    match &plant.modal {
+        Some(form) if !settings.keep_series && settings.scale.is_none() => {
+            super::fast::run(plant, form, paths, speed, settings, &mut ws.fast)
+        }
+        _ => run_case_stepped(plant, paths, speed, settings, ws),
+    }
+}
+
+/// [`run_case`] by plain stepping: every sample from the first input to the proven horizon is
+/// stepped, stored and reduced. The reference the shortcuts of [`run_case`] are tested against.
+///
+/// # Panics
+/// If `paths` does not hold one path per axle.
+pub fn run_case_stepped(
     plant: &Plant,
     paths: &[RoadPath],
     speed: f64,
@@ -294,10 +319,7 @@ pub fn run_case(
         .collect();
     let lift_off = first_lift_off(plant, &ws.ys, t_start, dt);
 
-    let critical_speed = paths
-        .iter()
-        .map(RoadPath::critical_speed)
-        .fold(f64::INFINITY, f64::min);
+    let critical_speed = critical_speed(paths);
     let criterion = signals
         .iter()
         .find(|s| s.signal == settings.criterion)
@@ -329,6 +351,14 @@ pub fn run_case(
         series,
         weighing,
     }
+}
+
+/// The lowest critical speed of the paths, m/s.
+pub(super) fn critical_speed(paths: &[RoadPath]) -> f64 {
+    paths
+        .iter()
+        .map(RoadPath::critical_speed)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Axle groups of a vehicle: the axles of each walking beam, by the beam's name.
@@ -430,7 +460,7 @@ fn signal_result(
     }
 }
 
-fn describe(why: &Unsettled, eps: f64) -> String {
+pub(super) fn describe(why: &Unsettled, eps: f64) -> String {
     match why {
         Unsettled::UndampedMode {
             frequency_hz,

@@ -83,6 +83,16 @@ impl Discretized {
         &self.phi
     }
 
+    /// `Γ0` as a row-major slice.
+    pub fn gamma0(&self) -> &[f64] {
+        &self.gamma0
+    }
+
+    /// `Γ1` as a row-major slice.
+    pub fn gamma1(&self) -> &[f64] {
+        &self.gamma1
+    }
+
     /// One step: `next = Φ·x + Γ0·w0 + Γ1·w1`. No allocation.
     #[inline]
     pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
@@ -108,7 +118,7 @@ impl Discretized {
 /// Dot product of two equal-length slices, in four interleaved partial sums so that the
 /// compiler can keep them in vector registers (a single running sum is a serial dependency
 /// chain that floating-point rules forbid it to reorder).
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);

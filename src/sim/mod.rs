@@ -5,12 +5,16 @@ pub mod bound;
 pub mod case;
 pub mod discretize;
 pub mod expm;
+mod fast;
+mod kernel;
 pub mod metrics;
+pub mod modal;
 pub mod plant;
 pub mod weigh;
 
 pub use case::{
     CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Workspace, run_case,
+    run_case_stepped,
 };
 pub use discretize::Discretized;
 pub use plant::Plant;

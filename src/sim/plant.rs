@@ -6,6 +6,7 @@ use faer::Mat;
 
 use super::bound::ModalBound;
 use super::discretize::Discretized;
+use super::modal::ModalForm;
 use crate::model::{
     Matrices, Mode, ModelError, OutputMap, Signal, StateSpace, StaticLoads, Vehicle, modes,
     static_loads,
@@ -22,6 +23,9 @@ pub struct Plant {
     pub modes: Vec<Mode>,
     pub disc: Discretized,
     pub(crate) bound: ModalBound,
+    /// The free motion in real modal form, when it reproduces `Φ` accurately enough for the
+    /// fast path of [`super::run_case`].
+    pub modal: Option<ModalForm>,
     /// `Cy` and `Dy` row-major, for the stepping loop.
     pub(crate) c_rm: Vec<f64>,
     pub(crate) d_rm: Vec<f64>,
@@ -43,8 +47,15 @@ impl Plant {
         let static_loads = static_loads(&vehicle);
         let modes = modes(&state_space, matrices.n_dof());
         let (lambda, v) = crate::model::modes::eigen(&state_space);
-        let bound = ModalBound::new(lambda, v.as_ref(), outputs.c.as_ref());
+        let bound = ModalBound::new(lambda.clone(), v.as_ref(), outputs.c.as_ref());
         let disc = Discretized::new(state_space.a.as_ref(), state_space.b.as_ref(), dt);
+        let modal = ModalForm::new(
+            &lambda,
+            v.as_ref(),
+            outputs.c.as_ref(),
+            outputs.d.as_ref(),
+            &disc,
+        );
         let c_rm = row_major(&outputs.c);
         let d_rm = row_major(&outputs.d);
         Ok(Self {
@@ -56,6 +67,7 @@ impl Plant {
             modes,
             disc,
             bound,
+            modal,
             c_rm,
             d_rm,
         })

@@ -1,0 +1,612 @@
+//! The free motion in real modal form, for evaluating an input-free stretch at any sample without
+//! stepping to it.
+//!
+//! With the eigen-decomposition of `A`, a complex pair `λ = σ ± iω` with eigenvector `v_r ± i·v_i`
+//! spans the real plane `[v_r, v_i]`, on which `A` acts as `[[σ, ω], [-ω, σ]]`; a real eigenvalue
+//! `λ` with a real eigenvector acts as `λ`. So `x = T·ζ`, `ζ = S·x` with `S = T⁻¹`, and after `n`
+//! steps of `dt` each plane is scaled by `e^{σ·n·dt}` and turned by `ω·n·dt`:
+//! `ζ_n = R(n)·ζ_0`, `x_n = T·R(n)·S·x_0 = Φⁿ·x_0`, `y_n = G·ζ_n` with `G = Cy·T`.
+//!
+//! The same form bounds each output: a plane contributes at most `|G_plane|·|ζ_plane|·e^{σ·n·dt}`.
+//!
+//! The form is only used when it reproduces `Φ` to [`RECONSTRUCTION_TOL`]; a model whose
+//! eigenvectors are too ill-conditioned for that (a nearly defective `A`) is stepped instead.
+//!
+//! References: MODEL.md section 6; G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
+//! 2013, section 7.4.1 (the real Schur and block-diagonal forms).
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef, c64};
+
+use super::bound::{UNDAMPED_RTOL, Unsettled};
+use super::discretize::{Discretized, dot};
+use super::kernel::Cols;
+
+/// Largest relative difference between `T·R(1)·S` and `Φ` (and between `T·S` and `I`) for which
+/// the modal form is used.
+pub const RECONSTRUCTION_TOL: f64 = 1e-10;
+
+/// Powers `R(±2^k)` kept for jumps: up to `2^24` samples in 24 turns.
+const POW_BITS: usize = 24;
+
+/// An eigenvalue counts as real when `|Im λ| <= REAL_RTOL·|λ|`.
+const REAL_RTOL: f64 = 1e-12;
+
+/// One invariant subspace: a real mode or a plane of a complex pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Part {
+    /// `ζ[at]` scales by `e^{λ·dt}` per step.
+    Real { at: usize, lambda: f64 },
+    /// `(ζ[at], ζ[at + 1])` scales by `e^{σ·dt}` and turns by `ω·dt` per step.
+    Plane { at: usize, sigma: f64, omega: f64 },
+}
+
+impl Part {
+    /// Decay rate `Re λ`, 1/s, clamped to `<= 0` (round-off can leave an undamped mode with a
+    /// rate of 1e-15 of either sign).
+    pub(crate) fn rate(&self) -> f64 {
+        match *self {
+            Part::Real { lambda, .. } => lambda.min(0.0),
+            Part::Plane { sigma, .. } => sigma.min(0.0),
+        }
+    }
+}
+
+/// `(T, S, G)` and the parts of one plant.
+#[derive(Debug, Clone)]
+pub struct ModalForm {
+    n: usize,
+    ny: usize,
+    dt: f64,
+    pub(crate) parts: Vec<Part>,
+    /// `S`, row-major `n × n`.
+    s: Vec<f64>,
+    /// `T`, row-major `n × n`.
+    t: Vec<f64>,
+    /// `G = Cy·T`, row-major `ny × n_pad`, zero beyond column n.
+    g: Vec<f64>,
+    /// `n` rounded up to whole lanes of four: the length of every modal state.
+    pub(crate) n_pad: usize,
+    /// One step as `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}`, in lanes: forward and back.
+    fwd: Turn,
+    bwd: Turn,
+    /// `R(2^k)` and `R(-2^k)`, `k < POW_BITS`, for jumps of any length in a few turns.
+    pow_fwd: Vec<Turn>,
+    pow_bwd: Vec<Turn>,
+    /// `e^{Re λ·2^k·dt}` of each part (rates clamped to `<= 0`): how part norms shrink.
+    pow_norm: Vec<Vec<f64>>,
+    /// `|G_row,part|`, row-major `ny × parts`.
+    gain: Vec<f64>,
+    /// `|R_part(1) + R_part(-1) - 2·I|`: the largest second difference of a part's
+    /// coordinates, per unit of its norm.
+    curvature: Vec<f64>,
+    /// `S·Γ0` and `S·Γ1`: the first-order hold's input matrices in modal coordinates.
+    pub(crate) sg0: Cols,
+    pub(crate) sg1: Cols,
+    /// `G` and `Dy` in lanes, for all outputs at once.
+    pub(crate) g_cols: Cols,
+    pub(crate) d_cols: Cols,
+}
+
+/// The state of one input-free stretch in modal coordinates, with everything needed to bound and
+/// evaluate its outputs.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Stretch {
+    /// `ζ` at the stretch's base sample.
+    pub zeta: Vec<f64>,
+    /// `|ζ_part|` at the base sample.
+    pub norm: Vec<f64>,
+}
+
+impl ModalForm {
+    /// From the eigen-decomposition `(λ, V)` of `A`, the output map `(Cy, Dy)` and the
+    /// discretisation; `None` if the form does not reproduce `Φ` to [`RECONSTRUCTION_TOL`].
+    pub fn new(
+        lambda: &[c64],
+        v: MatRef<'_, c64>,
+        cy: MatRef<'_, f64>,
+        dy: MatRef<'_, f64>,
+        disc: &Discretized,
+    ) -> Option<Self> {
+        let dt = disc.dt;
+        let n = v.nrows();
+        let ny = cy.nrows();
+        // Pair the eigenvalues: (index, None) for a real one, (index of the member with ω > 0,
+        // Some(partner)) for a complex pair.
+        let mut used = vec![false; n];
+        let mut planes = Vec::new();
+        let mut reals = Vec::new();
+        for j in 0..n {
+            if used[j] {
+                continue;
+            }
+            let l = lambda[j];
+            used[j] = true;
+            if l.im.abs() <= REAL_RTOL * l.norm() {
+                reals.push(j);
+            } else {
+                // Its conjugate partner is the unused eigenvalue nearest to conj(λ).
+                let partner = (0..n).filter(|&k| !used[k]).min_by(|&a, &b| {
+                    (lambda[a] - l.conj())
+                        .norm()
+                        .total_cmp(&(lambda[b] - l.conj()).norm())
+                })?;
+                used[partner] = true;
+                planes.push(if l.im > 0.0 { j } else { partner });
+            }
+        }
+        if 2 * planes.len() + reals.len() != n {
+            return None;
+        }
+        // Planes first, so that each plane's two coordinates share a lane of four.
+        let mut t = Mat::<f64>::zeros(n, n);
+        let mut parts = Vec::with_capacity(n);
+        let mut at = 0;
+        for &k in &planes {
+            // A·(v_r + i·v_i) = (σ + iω)(v_r + i·v_i) with ω > 0.
+            for r in 0..n {
+                t[(r, at)] = v[(r, k)].re;
+                t[(r, at + 1)] = v[(r, k)].im;
+            }
+            parts.push(Part::Plane {
+                at,
+                sigma: lambda[k].re,
+                omega: lambda[k].im,
+            });
+            at += 2;
+        }
+        for &j in &reals {
+            // Rotate the eigenvector so that its largest entry is real, then keep the real part.
+            let big = (0..n)
+                .map(|r| v[(r, j)])
+                .max_by(|a, b| a.norm().total_cmp(&b.norm()))?;
+            let phase = big.conj() * (1.0 / big.norm());
+            for r in 0..n {
+                t[(r, at)] = (v[(r, j)] * phase).re;
+            }
+            parts.push(Part::Real {
+                at,
+                lambda: lambda[j].re,
+            });
+            at += 1;
+        }
+        let s = t.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+        let g = cy * &t;
+        let step: Vec<(f64, f64)> = parts
+            .iter()
+            .map(|p| match *p {
+                Part::Real { lambda, .. } => ((lambda * dt).exp(), 0.0),
+                Part::Plane { sigma, omega, .. } => {
+                    let e = (sigma * dt).exp();
+                    (e * (omega * dt).cos(), e * (omega * dt).sin())
+                }
+            })
+            .collect();
+        let back: Vec<(f64, f64)> = parts
+            .iter()
+            .map(|p| match *p {
+                Part::Real { lambda, .. } => ((-lambda * dt).exp(), 0.0),
+                Part::Plane { sigma, omega, .. } => {
+                    let e = (-sigma * dt).exp();
+                    (e * (omega * dt).cos(), e * (omega * dt).sin())
+                }
+            })
+            .collect();
+        let curvature = parts
+            .iter()
+            .map(|p| match *p {
+                Part::Real { lambda, .. } => {
+                    let e = (lambda * dt).exp();
+                    (e + 1.0 / e - 2.0).abs()
+                }
+                Part::Plane { sigma, omega, .. } => {
+                    let (e, f) = ((sigma * dt).exp(), (-sigma * dt).exp());
+                    let (sn, cs) = (omega * dt).sin_cos();
+                    ((e + f) * cs - 2.0).hypot((e - f) * sn)
+                }
+            })
+            .collect();
+        let gain = (0..ny)
+            .flat_map(|r| {
+                let g = &g;
+                parts.iter().map(move |p| match *p {
+                    Part::Real { at, .. } => g[(r, at)].abs(),
+                    Part::Plane { at, .. } => g[(r, at)].hypot(g[(r, at + 1)]),
+                })
+            })
+            .collect();
+        let n_pad = n.div_ceil(4) * 4;
+        let lanes = |steps: &[(f64, f64)]| lanes_of(&parts, steps, n_pad);
+        let back_rot: Vec<(f64, f64)> = back.iter().map(|&(c, s)| (c, -s)).collect();
+        let fwd = lanes(&step);
+        let bwd = lanes(&back_rot);
+        let mut pow_fwd = Vec::with_capacity(POW_BITS);
+        let mut pow_bwd = Vec::with_capacity(POW_BITS);
+        let mut pow_norm = Vec::with_capacity(POW_BITS);
+        for k in 0..POW_BITS {
+            let m = (1u64 << k) as f64;
+            pow_fwd.push(lanes(&steps_of(&parts, m, dt)));
+            pow_bwd.push(lanes(&steps_of(&parts, -m, dt)));
+            pow_norm.push(parts.iter().map(|p| (p.rate() * m * dt).exp()).collect());
+        }
+        let g_pad: Vec<f64> = (0..ny)
+            .flat_map(|r| {
+                let g = &g;
+                (0..n_pad).map(move |c| if c < n { g[(r, c)] } else { 0.0 })
+            })
+            .collect();
+        let nw = disc.n_inputs();
+        let in_modal = |gamma: &[f64]| {
+            Cols::from_fn(n, nw, |r, c| {
+                (0..n).map(|k| s[(r, k)] * gamma[k * nw + c]).sum()
+            })
+        };
+        let form = Self {
+            n,
+            ny,
+            dt,
+            parts,
+            sg0: in_modal(disc.gamma0()),
+            sg1: in_modal(disc.gamma1()),
+            g_cols: Cols::from_fn(ny, n, |r, c| g[(r, c)]),
+            d_cols: Cols::from_fn(ny, nw, |r, c| dy[(r, c)]),
+            s: row_major(s.as_ref()),
+            t: row_major(t.as_ref()),
+            g: g_pad,
+            n_pad,
+            fwd,
+            bwd,
+            pow_fwd,
+            pow_bwd,
+            pow_norm,
+            gain,
+            curvature,
+        };
+        form.reproduces(disc.phi()).then_some(form)
+    }
+
+    /// `T·S = I` and `T·R(1)·S = Φ`, each to [`RECONSTRUCTION_TOL`] of the larger of 1 and the
+    /// matrix's largest entry.
+    fn reproduces(&self, phi: &[f64]) -> bool {
+        let n = self.n;
+        let mut col = vec![0.0; n];
+        let mut zeta = vec![0.0; self.n_pad];
+        let scale = phi.iter().fold(1.0f64, |a, b| a.max(b.abs()));
+        for c in 0..n {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            self.to_modal(&e, &mut zeta);
+            self.to_state(&zeta, &mut col);
+            let identity_ok = (0..n).all(|r| {
+                let want = if r == c { 1.0 } else { 0.0 };
+                (col[r] - want).abs() <= RECONSTRUCTION_TOL
+            });
+            self.advance(&mut zeta, 1);
+            self.to_state(&zeta, &mut col);
+            let phi_ok =
+                (0..n).all(|r| (col[r] - phi[r * n + c]).abs() <= RECONSTRUCTION_TOL * scale);
+            if !identity_ok || !phi_ok {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// `ζ = S·x`.
+    #[inline(always)]
+    pub(crate) fn to_modal(&self, x: &[f64], zeta: &mut [f64]) {
+        let n = self.n;
+        for (r, z) in zeta[..n].iter_mut().enumerate() {
+            *z = dot(&self.s[r * n..(r + 1) * n], x);
+        }
+    }
+
+    /// `x = T·ζ`.
+    #[inline(always)]
+    pub(crate) fn to_state(&self, zeta: &[f64], x: &mut [f64]) {
+        let n = self.n;
+        for (r, v) in x[..n].iter_mut().enumerate() {
+            *v = dot(&self.t[r * n..(r + 1) * n], zeta);
+        }
+    }
+
+    /// `ζ ← R(m)·ζ`: `m` steps at once, as a product of the powers `R(2^k)`.
+    #[inline(always)]
+    pub(crate) fn advance(&self, zeta: &mut [f64], m: usize) {
+        jump(zeta, m, &self.pow_fwd);
+    }
+
+    /// `ζ ← R(-m)·ζ`: `m` steps back at once.
+    #[inline(always)]
+    pub(crate) fn retreat(&self, zeta: &mut [f64], m: usize) {
+        jump(zeta, m, &self.pow_bwd);
+    }
+
+    /// Part norms `m` steps after those in `norms`, in place.
+    #[inline(always)]
+    pub(crate) fn shrink(&self, norms: &mut [f64], m: usize) {
+        let mut m = m;
+        let mut k = 0;
+        while m > 0 {
+            let bit = if k + 1 < POW_BITS { m & 1 } else { m };
+            for _ in 0..bit {
+                for (n, f) in norms.iter_mut().zip(&self.pow_norm[k]) {
+                    *n *= f;
+                }
+            }
+            if k + 1 == POW_BITS {
+                break;
+            }
+            m >>= 1;
+            k += 1;
+        }
+    }
+
+    /// `ζ ← R(1)·ζ`: one step. `zeta` holds `n_pad` values.
+    #[inline(always)]
+    pub(crate) fn step(&self, zeta: &mut [f64]) {
+        turn(zeta, &self.fwd.0, &self.fwd.1);
+    }
+
+    /// `ζ ← R(-1)·ζ`: one step back. Each part is scaled and turned on its own, so stepping
+    /// back is as accurate as stepping forward: the relative error of every part grows by
+    /// about one rounding per step.
+    #[inline(always)]
+    pub(crate) fn step_back(&self, zeta: &mut [f64]) {
+        turn(zeta, &self.bwd.0, &self.bwd.1);
+    }
+
+    /// Output `row` of modal coordinates: `(G·ζ)_row`.
+    #[inline(always)]
+    pub(crate) fn output(&self, row: usize, zeta: &[f64]) -> f64 {
+        let n = self.n_pad;
+        let (g, _) = self.g[row * n..(row + 1) * n].as_chunks::<4>();
+        let (z, _) = zeta[..n].as_chunks::<4>();
+        let mut acc = [0.0; 4];
+        for (g, z) in g.iter().zip(z) {
+            for l in 0..4 {
+                acc[l] += g[l] * z[l];
+            }
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3])
+    }
+
+    /// Number of outputs.
+    pub(crate) fn n_outputs(&self) -> usize {
+        self.ny
+    }
+
+    /// A stretch whose base modal state is `zeta` (its first `n` entries).
+    #[inline(always)]
+    pub(crate) fn stretch_from_modal(&self, zeta: &[f64], out: &mut Stretch) {
+        out.zeta.clear();
+        out.zeta.extend_from_slice(&zeta[..self.n_pad]);
+        out.norm.clear();
+        out.norm.extend(self.parts.iter().map(|p| match *p {
+            Part::Real { at, .. } => zeta[at].abs(),
+            Part::Plane { at, .. } => zeta[at].hypot(zeta[at + 1]),
+        }));
+    }
+
+    /// Bound on `|y_row|` at `tau` seconds after the stretch's base sample.
+    pub(crate) fn bound(&self, row: usize, st: &Stretch, tau: f64) -> f64 {
+        let np = self.parts.len();
+        let gain = &self.gain[row * np..(row + 1) * np];
+        self.parts
+            .iter()
+            .zip(gain)
+            .zip(&st.norm)
+            .map(|((p, g), z)| g * z * (p.rate() * tau).exp())
+            .sum()
+    }
+
+    /// Bound on `|y_row(k - 1) - 2·y_row(k) + y_row(k + 1)|` for every sample `k` at or after
+    /// the one whose part norms are `norms`.
+    #[inline(always)]
+    pub(crate) fn curvature_bound(&self, row: usize, norms: &[f64]) -> f64 {
+        let np = self.parts.len();
+        self.gain[row * np..(row + 1) * np]
+            .iter()
+            .zip(norms)
+            .zip(&self.curvature)
+            .map(|((g, z), c)| g * z * c)
+            .sum()
+    }
+
+    /// `e^{Re λ·m·dt}` of each part: how part norms shrink over `m` steps.
+    pub(crate) fn part_decay(&self, m: usize) -> impl Iterator<Item = f64> + '_ {
+        let tau = m as f64 * self.dt;
+        self.parts.iter().map(move |p| (p.rate() * tau).exp())
+    }
+
+    /// The bound of output `row` from part norms `norms`.
+    #[inline(always)]
+    pub(crate) fn bound_from(&self, row: usize, norms: &[f64]) -> f64 {
+        let np = self.parts.len();
+        dot(&self.gain[row * np..(row + 1) * np], norms)
+    }
+
+    /// [`super::bound::ModalBound::settle_time`] for output `row` of a stretch: the smallest
+    /// `τ` in `[0, max_tau]` after the base sample with the bound at or below `threshold`, or
+    /// why there is none. The same decision in the same terms: a pair's plane carries both
+    /// conjugates' amplitudes.
+    pub(crate) fn settle_time(
+        &self,
+        row: usize,
+        st: &Stretch,
+        threshold: f64,
+        max_tau: f64,
+    ) -> Result<f64, Unsettled> {
+        let np = self.parts.len();
+        let gain = &self.gain[row * np..(row + 1) * np];
+        let mut undamped = 0.0;
+        let mut worst = (0.0, 0.0);
+        for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
+            let (re, modulus) = match *p {
+                Part::Real { lambda, .. } => (lambda, lambda.abs()),
+                Part::Plane { sigma, omega, .. } => (sigma, sigma.hypot(omega)),
+            };
+            let a = g * z;
+            if -re <= UNDAMPED_RTOL * modulus {
+                undamped += a;
+                if a > worst.0 {
+                    worst = (a, modulus / std::f64::consts::TAU);
+                }
+            }
+        }
+        if undamped >= threshold {
+            return Err(Unsettled::UndampedMode {
+                frequency_hz: worst.1,
+                amplitude: undamped,
+            });
+        }
+        let eval = |tau: f64| {
+            let (mut b, mut db) = (0.0, 0.0);
+            for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
+                let term = g * z * (p.rate() * tau).exp();
+                b += term;
+                db += p.rate() * term;
+            }
+            (b, db)
+        };
+        if eval(0.0).0 <= threshold {
+            return Ok(0.0);
+        }
+        if eval(max_tau).0 > threshold {
+            return Err(Unsettled::BeyondHorizon { horizon_s: max_tau });
+        }
+        Ok(newton_crossing(eval, threshold).map_or(max_tau, |t| t.min(max_tau)))
+    }
+
+    /// The first time after the base sample beyond which the bound on `|y_row|` stays at or
+    /// below `threshold`: `Some(0.0)` if it starts there, `None` if it never gets there (an
+    /// undamped part the output sees). Newton's method on `ln β(τ) = ln threshold`: `ln β` is a
+    /// log-sum-exp of lines in `τ`, convex and falling, so the iterates rise monotonically to
+    /// the root.
+    pub(crate) fn bound_time(&self, row: usize, st: &Stretch, threshold: f64) -> Option<f64> {
+        let np = self.parts.len();
+        let gain = &self.gain[row * np..(row + 1) * np];
+        let mut floor = 0.0;
+        for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
+            if p.rate() == 0.0 {
+                floor += g * z;
+            }
+        }
+        if floor > threshold {
+            return None;
+        }
+        let eval = |tau: f64| {
+            let (mut b, mut db) = (0.0, 0.0);
+            for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
+                let term = g * z * (p.rate() * tau).exp();
+                b += term;
+                db += p.rate() * term;
+            }
+            (b, db)
+        };
+        newton_crossing(eval, threshold)
+    }
+}
+
+/// The root of `ln β(τ) = ln threshold` for a convex falling `β` given with its derivative,
+/// starting from `τ = 0`; `Some(0.0)` when `β(0) <= threshold`, `None` when `β` levels off above it.
+pub(crate) fn newton_crossing(eval: impl Fn(f64) -> (f64, f64), threshold: f64) -> Option<f64> {
+    let mut tau = 0.0;
+    for _ in 0..200 {
+        let (b, db) = eval(tau);
+        if b <= threshold {
+            return Some(tau);
+        }
+        if db >= 0.0 {
+            return None;
+        }
+        // Newton on ln β: β/β' is the step in τ per unit of ln β.
+        let step = (b.ln() - threshold.ln()) * b / -db;
+        if !step.is_finite() {
+            return None;
+        }
+        tau += step;
+        if step <= 1e-12 * tau.max(1.0) {
+            return Some(tau);
+        }
+    }
+    Some(tau)
+}
+
+/// Applies `m` steps as a product of the power turns `pows[k] = R(±2^k)`; beyond the last
+/// power, the last one repeatedly.
+#[inline(always)]
+fn jump(zeta: &mut [f64], m: usize, pows: &[Turn]) {
+    let mut m = m;
+    let mut k = 0;
+    while m > 0 {
+        let times = if k + 1 < pows.len() { m & 1 } else { m };
+        for _ in 0..times {
+            turn(zeta, &pows[k].0, &pows[k].1);
+        }
+        if k + 1 == pows.len() {
+            break;
+        }
+        m >>= 1;
+        k += 1;
+    }
+}
+
+/// A step of every part, `(c, s)` per part, as lanes for [`turn`].
+fn lanes_of(parts: &[Part], steps: &[(f64, f64)], n_pad: usize) -> Turn {
+    let mut c = vec![[0.0; 4]; n_pad / 4];
+    let mut sn = vec![[0.0; 4]; n_pad / 4];
+    for (p, &(cp, sp)) in parts.iter().zip(steps) {
+        match *p {
+            Part::Real { at, .. } => c[at / 4][at % 4] = cp,
+            Part::Plane { at, .. } => {
+                // a' = c·a + s·b, b' = c·b - s·a.
+                c[at / 4][at % 4] = cp;
+                c[at / 4][at % 4 + 1] = cp;
+                sn[at / 4][at % 4] = sp;
+                sn[at / 4][at % 4 + 1] = -sp;
+            }
+        }
+    }
+    (c, sn)
+}
+
+/// `(c, s)` lanes of one linear map of the modal coordinates.
+type Turn = (Vec<[f64; 4]>, Vec<[f64; 4]>);
+
+/// `m` steps of every part, forward (`m > 0`) or back, from the exponentials:
+/// `(e^{σ·m·dt}·cos ωm·dt, e^{σ·m·dt}·sin ωm·dt)` or `(e^{λ·m·dt}, 0)`.
+fn steps_of(parts: &[Part], m: f64, dt: f64) -> Vec<(f64, f64)> {
+    parts
+        .iter()
+        .map(|p| match *p {
+            Part::Real { lambda, .. } => ((lambda * m * dt).exp(), 0.0),
+            Part::Plane { sigma, omega, .. } => {
+                let e = (sigma * m * dt).exp();
+                let (sn, cs) = (omega * m * dt).sin_cos();
+                (e * cs, e * sn)
+            }
+        })
+        .collect()
+}
+
+/// `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}` lane by lane: every plane scaled and turned at once.
+#[inline(always)]
+fn turn(zeta: &mut [f64], c: &[[f64; 4]], s: &[[f64; 4]]) {
+    let (z, _) = zeta.as_chunks_mut::<4>();
+    for ((z, c), s) in z.iter_mut().zip(c).zip(s) {
+        let w = *z;
+        *z = [
+            c[0] * w[0] + s[0] * w[1],
+            c[1] * w[1] + s[1] * w[0],
+            c[2] * w[2] + s[2] * w[3],
+            c[3] * w[3] + s[3] * w[2],
+        ];
+    }
+}
+
+fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
+    (0..a.nrows())
+        .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
+        .collect()
+}

@@ -1,0 +1,184 @@
+//! The shortcuts of `run_case` (input-free gaps jumped, the free phase evaluated only where a
+//! reported number can change, all in modal coordinates) against plain stepping of every
+//! sample: every reported number within 1e-9 relative, on every case of the shipped studies,
+//! other vehicles, contacts, criteria and bands.
+
+use std::path::Path;
+
+use speedbump::model::{Signal, Vehicle};
+use speedbump::road::RoadPath;
+use speedbump::samples::{sx3255dr434c, type_b};
+use speedbump::sim::{CaseResult, Plant, Settings, Workspace, run_case, run_case_stepped};
+use speedbump::study::{Study, load_study, load_vehicle};
+
+const TOL: f64 = 1e-9;
+
+fn close(a: f64, b: f64, scale: f64) -> bool {
+    (a - b).abs() <= TOL * scale.abs().max(b.abs()).max(1e-300)
+}
+
+/// Every reported field of two results of the same case, to `TOL`.
+fn compare(fast: &CaseResult, plain: &CaseResult) -> Result<(), String> {
+    let fail = |what: &str| Err(format!("{what}: fast {fast:#?}\nplain {plain:#?}"));
+    if fast.t_exit != plain.t_exit || fast.jumps != plain.jumps {
+        return fail("t_exit or jumps");
+    }
+    if fast.critical_speed != plain.critical_speed {
+        return fail("critical speed");
+    }
+    if !close(fast.t_end, plain.t_end, plain.t_end) {
+        return fail("t_end");
+    }
+    let weight = plain
+        .min_tyre_force
+        .iter()
+        .fold(0.0f64, |a, b| a.max(b.abs()));
+    for (a, b) in fast.min_tyre_force.iter().zip(&plain.min_tyre_force) {
+        if !close(*a, *b, weight) {
+            return fail("min tyre force");
+        }
+    }
+    match (&fast.lift_off, &plain.lift_off) {
+        (None, None) => {}
+        (Some(a), Some(b)) if a.axle == b.axle && close(a.time, b.time, 1.0) => {}
+        _ => return fail("lift-off"),
+    }
+    for (a, b) in fast.signals.iter().zip(&plain.signals) {
+        if a.signal != b.signal || !close(a.peak, b.peak, b.peak) {
+            return fail(&format!("peak of {}", b.signal.name()));
+        }
+        if !close(a.peak_time, b.peak_time, 1.0) {
+            return fail(&format!("peak time of {}", b.signal.name()));
+        }
+        match (&a.decay, &b.decay) {
+            (Ok(x), Ok(y)) if close(*x, *y, *y) => {}
+            (Err(x), Err(y)) if x == y => {}
+            _ => return fail(&format!("decay of {}", b.signal.name())),
+        }
+    }
+    match (&fast.required_distance, &plain.required_distance) {
+        (Ok(x), Ok(y)) if close(*x, *y, *y) => Ok(()),
+        (Err(x), Err(y)) if x == y => Ok(()),
+        _ => fail("required distance"),
+    }
+}
+
+fn check(plant: &Plant, paths: &[RoadPath], speed: f64, settings: &Settings, what: &str) {
+    assert!(plant.modal.is_some(), "{what}: the modal form is accurate");
+    let mut ws = Workspace::default();
+    let fast = run_case(plant, paths, speed, settings, &mut ws);
+    let plain = run_case_stepped(plant, paths, speed, settings, &mut ws);
+    if let Err(e) = compare(&fast, &plain) {
+        panic!("{what} at {:.3} km/h: {e}", speed * 3.6);
+    }
+}
+
+fn study(name: &str) -> Study {
+    load_study(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// Every `every`-th case of a shipped study, vibration only.
+fn check_study(name: &str, every: usize) {
+    let s = study(name);
+    let settings = Settings {
+        scale: None,
+        keep_series: false,
+        ..s.settings.clone()
+    };
+    let mut checked = 0;
+    for case in s.cases().iter().step_by(every) {
+        let v = &s.vehicles[case.vehicle];
+        let kg = s.loads[case.load].payload.kg(v);
+        let plant = Plant::new(v.with_payload(kg), settings.dt).unwrap();
+        let paths = s.bumps[case.bump].paths(v).unwrap();
+        let what = format!("{name} case {}", case.index);
+        check(&plant, &paths, case.speed_kmh / 3.6, &settings, &what);
+        checked += 1;
+    }
+    assert!(checked > 0);
+}
+
+#[test]
+fn paper_study_matches_plain_stepping() {
+    check_study("paper.toml", 1);
+}
+
+#[test]
+fn sweep_study_matches_plain_stepping() {
+    check_study("sweep.toml", 1);
+}
+
+#[test]
+fn grid_study_matches_plain_stepping() {
+    check_study("grid.toml", 11);
+}
+
+#[test]
+fn damping_and_bump_studies_match_plain_stepping() {
+    check_study("damping.toml", 1);
+    check_study("bumps.toml", 1);
+}
+
+#[test]
+fn other_vehicles_match_plain_stepping() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/vehicles");
+    for file in ["truck_4x2.toml", "truck_8x4.toml"] {
+        let v: Vehicle = load_vehicle(&dir.join(file)).unwrap();
+        for fraction in [0.0, 1.0] {
+            let kg = fraction * v.payload_bay.rated;
+            let plant = Plant::new(v.with_payload(kg), 1e-3).unwrap();
+            let paths = vec![type_b(); plant.vehicle.n_axles()];
+            for kmh in [1.8, 4.0, 7.0, 15.0] {
+                let what = format!("{file} payload {kg} kg");
+                check(&plant, &paths, kmh / 3.6, &Settings::default(), &what);
+            }
+        }
+    }
+}
+
+#[test]
+fn every_criterion_band_and_step_matches_plain_stepping() {
+    let v = sx3255dr434c().with_payload(12_500.0);
+    for dt in [2.5e-4, 1e-3, 4e-3] {
+        let plant = Plant::new(v.clone(), dt).unwrap();
+        let paths = vec![type_b(); 3];
+        for epsilon in [0.01, 0.05, 0.2] {
+            for criterion in [Signal::BodyAcc, Signal::PitchAcc, Signal::AxleAcc(0)] {
+                let s = Settings {
+                    dt,
+                    epsilon,
+                    criterion,
+                    ..Settings::default()
+                };
+                let what = format!("dt {dt}, ε {epsilon}, {}", criterion.name());
+                check(&plant, &paths, 7.0 / 3.6, &s, &what);
+            }
+        }
+    }
+}
+
+#[test]
+fn damped_tandem_matches_plain_stepping() {
+    // With tandem damping every mode decays, so every signal settles and every decay time goes
+    // through the backward search.
+    let mut v = sx3255dr434c().with_payload(12_500.0);
+    for s in &mut v.suspensions {
+        s.damping = s.damping.max(20e3);
+    }
+    let plant = Plant::new(v, 1e-3).unwrap();
+    let paths = vec![type_b(); 3];
+    for kmh in [1.0, 1.8, 3.6, 5.4, 7.0, 10.0, 20.0] {
+        check(
+            &plant,
+            &paths,
+            kmh / 3.6,
+            &Settings::default(),
+            "damped tandem",
+        );
+    }
+}
