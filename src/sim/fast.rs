@@ -731,3 +731,34 @@ fn value_at(form: &ModalForm, ws: &mut FastWorkspace, row: usize, k: usize) -> f
     }
     unreachable!("sample {k} lies in no segment")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::samples::{sx3255dr434c, type_b};
+
+    /// The AVX2 build of the path and the baseline build do the same operations in the same
+    /// order: the same bits, not merely the same numbers to a tolerance.
+    #[test]
+    fn vector_and_baseline_builds_agree_bit_for_bit() {
+        let plant = Plant::new(sx3255dr434c().with_payload(12_500.0), 1e-3).unwrap();
+        let form = plant.modal.as_ref().expect("an accurate modal form");
+        let paths = vec![type_b(); 3];
+        let settings = Settings::default();
+        let mut ws = FastWorkspace::default();
+        for kmh in [1.8, 5.4, 7.0] {
+            let base = run_any(&plant, form, &paths, kmh / 3.6, &settings, &mut ws);
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2.
+                let vector =
+                    unsafe { run_avx2(&plant, form, &paths, kmh / 3.6, &settings, &mut ws) };
+                assert_eq!(vector, base, "{kmh} km/h");
+            }
+            assert_eq!(
+                run(&plant, form, &paths, kmh / 3.6, &settings, &mut ws),
+                base
+            );
+        }
+    }
+}
