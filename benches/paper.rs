@@ -1,4 +1,5 @@
-//! Benchmarks of the seed study: building the discretisation, one case, the whole study.
+//! Benchmarks of the seed study: building the discretisation, one case (as `run_case` runs it,
+//! and by plain stepping for reference), the whole study.
 //!
 //! Run: `cargo bench --bench paper`.
 
@@ -7,7 +8,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use speedbump::samples::{sx3255dr434c, type_b};
-use speedbump::sim::{Plant, Settings, Workspace, run_case};
+use speedbump::sim::{Plant, Settings, Workspace, run_case, run_case_stepped};
 use speedbump::study::{Par, load_study, run_study};
 
 fn benches(c: &mut Criterion) {
@@ -22,6 +23,10 @@ fn benches(c: &mut Criterion) {
     c.bench_function("one case (laden, type B, 7.0 km/h, dt = 1 ms)", |b| {
         b.iter(|| run_case(&plant, black_box(&paths), 7.0 / 3.6, &settings, &mut ws))
     });
+    c.bench_function(
+        "one case, plain stepping of every sample (the reference)",
+        |b| b.iter(|| run_case_stepped(&plant, black_box(&paths), 7.0 / 3.6, &settings, &mut ws)),
+    );
     let study =
         load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.toml")).unwrap();
     c.bench_function("paper study (8 cases, 1 thread)", |b| {

@@ -75,6 +75,8 @@ pub struct FastWorkspace {
     stretches: Vec<Stretch>,
     n_stretches: usize,
     windows: Vec<(usize, usize)>,
+    own: Vec<(usize, usize)>,
+    supports: Vec<(f64, f64)>,
     decay: Vec<f64>,
     growth: Vec<f64>,
     far: Vec<f64>,
@@ -189,13 +191,18 @@ fn run_any(
 
     // Windows of samples with some axle on the bump, merged across short gaps.
     ws.windows.clear();
+    ws.supports.clear();
     for (x, p) in axle_x.iter().zip(paths) {
         let (s0, s1) = p.support();
         let lo = (((x + s0) / speed - t_start) / dt).floor() - EDGE;
         let hi = (((x + s1) / speed - t_start) / dt).ceil() + EDGE;
         ws.windows
             .push((lo.max(0.0) as usize, (hi.max(0.0) as usize).min(k_f)));
+        ws.supports.push((s0, s1));
     }
+    // Each axle's own window: outside it, its input is exactly zero.
+    ws.own.clear();
+    ws.own.extend_from_slice(&ws.windows);
     ws.windows.sort_unstable();
     let mut merged: Vec<(usize, usize)> = Vec::with_capacity(ws.windows.len());
     for &(lo, hi) in &ws.windows {
@@ -218,6 +225,7 @@ fn run_any(
     ws.y.clear();
     ws.y.resize(form.g_cols.nb, [0.0; 4]);
     ws.ys.clear();
+    ws.ys.reserve(ny * (k_f + merged.len()));
     ws.segments.clear();
     ws.n_stretches = 0;
     let mut k = 0usize;
@@ -246,7 +254,21 @@ fn run_any(
             offset,
         });
         while k < hi {
-            road_input(paths, &axle_x, speed, time(k + 1), &mut ws.w1);
+            // The road under each axle as `road_input` gives it, evaluated only for the axles
+            // whose own window holds the sample.
+            let t1 = time(k + 1);
+            for (i, path) in paths.iter().enumerate() {
+                let (lo, hi) = ws.own[i];
+                let (s0, s1) = ws.supports[i];
+                let s = speed * t1 - axle_x[i];
+                let (p, dp) = if (lo..=hi).contains(&(k + 1)) && s > s0 && s < s1 {
+                    path.eval(s)
+                } else {
+                    (0.0, 0.0)
+                };
+                ws.w1[i] = p;
+                ws.w1[na + i] = speed * dp;
+            }
             let zeta = ws.zeta.as_flattened_mut();
             form.step(zeta);
             for i in 0..nw {
