@@ -1,7 +1,7 @@
 //! The shortcuts of `run_case` (input-free gaps jumped, the free phase evaluated only where a
 //! reported number can change, all in modal coordinates) against plain stepping of every
-//! sample: every reported number within 1e-9 relative, on every case of the shipped studies,
-//! other vehicles, contacts, criteria and bands.
+//! sample: every reported number within 1e-9 relative, on every case of the shipped studies
+//! (with their scales where they have one), other vehicles, contacts, criteria and bands.
 
 use std::path::Path;
 
@@ -57,9 +57,39 @@ fn compare(fast: &CaseResult, plain: &CaseResult) -> Result<(), String> {
         }
     }
     match (&fast.required_distance, &plain.required_distance) {
-        (Ok(x), Ok(y)) if close(*x, *y, *y) => Ok(()),
-        (Err(x), Err(y)) if x == y => Ok(()),
-        _ => fail("required distance"),
+        (Ok(x), Ok(y)) if close(*x, *y, *y) => {}
+        (Err(x), Err(y)) if x == y => {}
+        _ => return fail("required distance"),
+    }
+    match (&fast.weighing, &plain.weighing) {
+        (None, None) => Ok(()),
+        (Some(a), Some(b)) => {
+            // Errors are fractions of the static loads: 1e-9 of them is 1e-9 relative of the
+            // weighed load. Distances are grid points or v·t_s.
+            let near = |x: f64, y: f64| (x - y).abs() <= TOL || (x.is_nan() && y.is_nan());
+            let same_d = |x: Option<f64>, y: Option<f64>| match (x, y) {
+                (Some(x), Some(y)) => close(x, y, y),
+                (None, None) => true,
+                _ => false,
+            };
+            let ok = a.class == b.class
+                && same_d(a.d_class, b.d_class)
+                && a.d_class_all.len() == b.d_class_all.len()
+                && a.d_class_all
+                    .iter()
+                    .zip(&b.d_class_all)
+                    .all(|(x, y)| same_d(*x, *y))
+                && same_d(a.planned, b.planned)
+                && near(a.error_vehicle, b.error_vehicle)
+                && a.error_axles
+                    .iter()
+                    .zip(&b.error_axles)
+                    .all(|(x, y)| near(*x, *y))
+                && near(a.error_at_decay_distance, b.error_at_decay_distance)
+                && a.dlc.iter().zip(&b.dlc).all(|(x, y)| near(*x, *y));
+            if ok { Ok(()) } else { fail("weighing") }
+        }
+        _ => fail("weighing present"),
     }
 }
 
@@ -82,11 +112,10 @@ fn study(name: &str) -> Study {
     .unwrap()
 }
 
-/// Every `every`-th case of a shipped study, vibration only.
+/// Every `every`-th case of a shipped study, with the study's own settings but no time series.
 fn check_study(name: &str, every: usize) {
     let s = study(name);
     let settings = Settings {
-        scale: None,
         keep_series: false,
         ..s.settings.clone()
     };
@@ -105,7 +134,35 @@ fn check_study(name: &str, every: usize) {
 
 #[test]
 fn paper_study_matches_plain_stepping() {
+    // With its scale: the weighing errors, d_class of every class and the DLCs too.
+    assert!(study("paper.toml").settings.scale.is_some());
     check_study("paper.toml", 1);
+}
+
+#[test]
+fn paper_study_without_scale_matches_plain_stepping() {
+    let s = study("paper.toml");
+    let settings = Settings {
+        scale: None,
+        keep_series: false,
+        ..s.settings.clone()
+    };
+    for case in s.cases() {
+        let v = &s.vehicles[case.vehicle];
+        let plant = Plant::new(
+            v.with_payload(s.loads[case.load].payload.kg(v)),
+            settings.dt,
+        )
+        .unwrap();
+        let paths = s.bumps[case.bump].paths(v).unwrap();
+        check(
+            &plant,
+            &paths,
+            case.speed_kmh / 3.6,
+            &settings,
+            "paper without scale",
+        );
+    }
 }
 
 #[test]

@@ -173,8 +173,9 @@ fn push_outputs(plant: &Plant, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
 /// every axle under point contact; under rolling contact each axle's own tyre radius).
 ///
 /// Evaluates only the samples that can change a reported number ([`super::fast`]) when no time
-/// series and no weighing are asked for and the plant's modal form is accurate; otherwise it
-/// steps every sample ([`run_case_stepped`]). Both give the same results to round-off.
+/// series is asked for and the plant's modal form is accurate (with a scale, the tyre forces the
+/// weighing needs are evaluated at every sample, in modal form); otherwise it steps every
+/// sample ([`run_case_stepped`]). Both give the same results to round-off.
 ///
 /// # Panics
 /// If `paths` does not hold one path per axle.
@@ -186,7 +187,7 @@ pub fn run_case(
     ws: &mut Workspace,
 ) -> CaseResult {
     match &plant.modal {
-        Some(form) if !settings.keep_series && settings.scale.is_none() => {
+        Some(form) if !settings.keep_series => {
             super::fast::run(plant, form, paths, speed, settings, &mut ws.fast)
         }
         _ => run_case_stepped(plant, paths, speed, settings, ws),
@@ -334,10 +335,20 @@ pub fn run_case_stepped(
             .map(|r| (0..n_samples).map(|j| ws.ys[j * ny + r]).collect())
             .collect(),
     });
-    let weighing = settings
-        .scale
-        .as_ref()
-        .map(|scale| weigh_case(plant, &ws.ys, t_start, speed, scale, &signals, settings));
+    let weighing = settings.scale.as_ref().map(|scale| {
+        let ny = plant.n_outputs();
+        let w = &plant.static_loads.tyre_force;
+        let force: Vec<Vec<f64>> = (0..na)
+            .map(|i| {
+                let r = plant
+                    .outputs
+                    .row(Signal::TyreForce(i))
+                    .expect("tyre force row");
+                (0..n_samples).map(|j| w[i] + ws.ys[j * ny + r]).collect()
+            })
+            .collect();
+        weigh_case(plant, &force, t_start, speed, scale, &signals, settings)
+    });
     CaseResult {
         speed,
         critical_speed,
@@ -372,9 +383,11 @@ pub fn axle_groups(v: &crate::model::Vehicle) -> Vec<(String, Vec<usize>)> {
         .collect()
 }
 
-fn weigh_case(
+/// The weighing of a case from the total tyre force of every axle, `force[i][k]` at
+/// `t_start + k·dt`, N.
+pub(super) fn weigh_case(
     plant: &Plant,
-    ys: &[f64],
+    force: &[Vec<f64>],
     t_start: f64,
     speed: f64,
     scale: &Scale,
@@ -382,22 +395,11 @@ fn weigh_case(
     settings: &Settings,
 ) -> WeighSummary {
     let dt = plant.disc.dt;
-    let ny = plant.n_outputs();
-    let n_samples = ys.len() / ny;
     let w = &plant.static_loads.tyre_force;
-    let force: Vec<Vec<f64>> = (0..plant.vehicle.n_axles())
-        .map(|i| {
-            let r = plant
-                .outputs
-                .row(Signal::TyreForce(i))
-                .expect("tyre force row");
-            (0..n_samples).map(|j| w[i] + ys[j * ny + r]).collect()
-        })
-        .collect();
     let x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
     let groups = axle_groups(&plant.vehicle);
     let forces = weigh::Forces {
-        force: &force,
+        force,
         t0: t_start,
         dt,
     };

@@ -24,6 +24,7 @@
 
 use super::case::{
     CaseResult, LiftOff, NotSettled, Settings, SignalResult, critical_speed, describe, road_input,
+    weigh_case,
 };
 use super::kernel::{Lane, axpy};
 use super::modal::{ModalForm, Stretch};
@@ -39,6 +40,8 @@ const CHECK_EVERY: usize = 8;
 const MIN_SKIP: usize = 16;
 /// Longest jump tried by the backward search.
 const MAX_SKIP: usize = 1024;
+/// Steps between flushes of decayed modal coordinates (see `ModalForm::flush_tiny`).
+const FLUSH_EVERY: usize = 256;
 /// Relative margin on the bound, against round-off in the modal coordinates.
 const MARGIN: f64 = 1e-9;
 /// Samples kept either side of an axle's time on the bump, so that every sample outside the
@@ -343,7 +346,12 @@ fn run_any(
         .iter()
         .filter_map(|s| s.as_ref().ok())
         .fold(0.0, |a: f64, b| a.max(*b));
-    let n_free = ((settings.horizon_safety * tau) / dt).ceil() as usize + 1;
+    let mut n_free = ((settings.horizon_safety * tau) / dt).ceil() as usize + 1;
+    if let Some(scale) = &settings.scale {
+        // As plain stepping: the last axle must have crossed the farthest platform of the search.
+        let t_need = (scale.d_max + scale.platform + plant.vehicle.wheelbase()) / speed + dt;
+        n_free = n_free.max(((t_need - time(k_f)) / dt).ceil().max(0.0) as usize + 1);
+    }
     let k_end = k_f + n_free;
     ws.segments.push(Segment::Free {
         first: k_f + 1,
@@ -388,6 +396,10 @@ fn run_any(
         });
     }
 
+    let weighing = settings.scale.as_ref().map(|scale| {
+        let force = tyre_forces(plant, form, ws, &tyre_rows, k_end);
+        weigh_case(plant, &force, t_start, speed, scale, &signals, settings)
+    });
     let critical_speed = critical_speed(paths);
     let criterion = signals
         .iter()
@@ -405,8 +417,60 @@ fn run_any(
         t_exit,
         t_end: time(k_end),
         series: None,
-        weighing: None,
+        weighing,
     }
+}
+
+/// The total force of every tyre at every sample `0..=k_end`, for the weighing: stored in the
+/// forced windows, and stepped in modal form (one turn and one product per tyre) elsewhere.
+#[inline(always)]
+fn tyre_forces(
+    plant: &Plant,
+    form: &ModalForm,
+    ws: &mut FastWorkspace,
+    tyre_rows: &[usize],
+    k_end: usize,
+) -> Vec<Vec<f64>> {
+    let ny = plant.n_outputs();
+    let w = &plant.static_loads.tyre_force;
+    let mut force: Vec<Vec<f64>> = (0..w.len())
+        .map(|_| Vec::with_capacity(k_end + 1))
+        .collect();
+    for s in 0..ws.segments.len() {
+        match ws.segments[s] {
+            Segment::Forced {
+                first,
+                last,
+                offset,
+            } => {
+                for k in first..=last {
+                    let y = &ws.ys[offset + (k - first) * ny..];
+                    for (i, f) in force.iter_mut().enumerate() {
+                        f.push(w[i] + y[tyre_rows[i]]);
+                    }
+                }
+            }
+            Segment::Free {
+                first,
+                last,
+                stretch,
+            } => {
+                ws.scan.clear();
+                ws.scan.extend_from_slice(&ws.stretches[stretch].zeta);
+                for k in first..=last {
+                    if k % FLUSH_EVERY == 0 {
+                        form.flush_tiny(&mut ws.scan);
+                    }
+                    form.step(&mut ws.scan);
+                    for (i, f) in force.iter_mut().enumerate() {
+                        f.push(w[i] + form.output(tyre_rows[i], &ws.scan));
+                    }
+                }
+            }
+        }
+    }
+    debug_assert!(force.iter().all(|f| f.len() == k_end + 1));
+    force
 }
 
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
@@ -483,6 +547,9 @@ fn scan(
         if ws.active.is_empty() {
             return;
         }
+        if j % FLUSH_EVERY < CHECK_EVERY {
+            form.flush_tiny(&mut ws.scan);
+        }
         let all = ws.active.len() > 3;
         for _ in 0..CHECK_EVERY.min(len - j) {
             form.step(&mut ws.scan);
@@ -552,6 +619,9 @@ fn first_lift_off(
                 ws.decay.clear();
                 ws.decay.extend_from_slice(&st.norm);
                 for j in 0..(last + 1).saturating_sub(first) {
+                    if j % FLUSH_EVERY == 0 {
+                        form.flush_tiny(&mut ws.scan);
+                    }
                     if j % CHECK_EVERY == 0 {
                         // Part norms at sample j + 1, the next to evaluate.
                         form.shrink(&mut ws.decay, if j == 0 { 1 } else { CHECK_EVERY });

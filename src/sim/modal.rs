@@ -342,6 +342,21 @@ impl ModalForm {
         }
     }
 
+    /// Sets to zero the coordinates of parts that have decayed below `1e-200` of the largest:
+    /// a fast mode followed for tens of seconds would otherwise sink into subnormal numbers,
+    /// which the processor handles a hundred times slower. The change is below any rounding of
+    /// a reported number. Call it every few hundred steps of a long stretch.
+    #[inline(always)]
+    pub(crate) fn flush_tiny(&self, zeta: &mut [f64]) {
+        let big = zeta.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        let tiny = big * 1e-200;
+        for z in zeta.iter_mut() {
+            if z.abs() < tiny {
+                *z = 0.0;
+            }
+        }
+    }
+
     /// `ζ ← R(1)·ζ`: one step. `zeta` holds `n_pad` values.
     #[inline(always)]
     pub(crate) fn step(&self, zeta: &mut [f64]) {
