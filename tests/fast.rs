@@ -176,9 +176,15 @@ fn grid_study_matches_plain_stepping() {
 }
 
 #[test]
-fn damping_and_bump_studies_match_plain_stepping() {
-    check_study("damping.toml", 1);
-    check_study("bumps.toml", 1);
+fn damping_bump_optimize_and_sensitivity_studies_match_plain_stepping() {
+    for name in [
+        "damping.toml",
+        "bumps.toml",
+        "optimize.toml",
+        "sensitivity.toml",
+    ] {
+        check_study(name, 1);
+    }
 }
 
 #[test]

@@ -79,12 +79,65 @@ pub struct FastWorkspace {
     n_stretches: usize,
     windows: Vec<(usize, usize)>,
     own: Vec<(usize, usize)>,
+    track: LaneExtremes,
     supports: Vec<(f64, f64)>,
     decay: Vec<f64>,
     growth: Vec<f64>,
     far: Vec<f64>,
     growth8: Vec<f64>,
     active: Vec<usize>,
+}
+
+/// Peaks, the samples they first occur at and largest negative excursions of the stepped
+/// windows, kept in lanes as the samples are made (in time order, so a strict comparison keeps
+/// the first sample of a peak).
+#[derive(Debug, Default)]
+struct LaneExtremes {
+    peak: Vec<Lane>,
+    at: Vec<Lane>,
+    neg: Vec<Lane>,
+}
+
+impl LaneExtremes {
+    fn reset(&mut self, nb: usize) {
+        for v in [&mut self.peak, &mut self.at, &mut self.neg] {
+            v.clear();
+            v.resize(nb, [0.0; 4]);
+        }
+    }
+
+    #[inline(always)]
+    fn see(&mut self, k: usize, y: &[Lane]) {
+        let kf = k as f64;
+        for (((y, p), a), n) in y
+            .iter()
+            .zip(&mut self.peak)
+            .zip(&mut self.at)
+            .zip(&mut self.neg)
+        {
+            for l in 0..4 {
+                let v = y[l].abs();
+                let up = v > p[l];
+                p[l] = if up { v } else { p[l] };
+                a[l] = if up { kf } else { a[l] };
+                n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
+            }
+        }
+    }
+
+    /// Into the per-output extremes.
+    fn copy_to(&self, ext: &mut Extremes) {
+        let (p, a, n) = (
+            self.peak.as_flattened(),
+            self.at.as_flattened(),
+            self.neg.as_flattened(),
+        );
+        for r in 0..ext.peak.len() {
+            ext.peak[r] = p[r];
+            ext.at[r] = a[r] as usize;
+            ext.neg[r] = n[r];
+        }
+    }
 }
 
 /// Peaks (with the first sample they occur at) and largest negative excursions seen so far.
@@ -227,6 +280,7 @@ fn run_any(
     ws.w1.resize(nw, 0.0);
     ws.y.clear();
     ws.y.resize(form.g_cols.nb, [0.0; 4]);
+    ws.track.reset(form.g_cols.nb);
     ws.ys.clear();
     ws.ys.reserve(ny * (k_f + merged.len()));
     ws.segments.clear();
@@ -249,6 +303,7 @@ fn run_any(
             let offset = ws.ys.len();
             outputs(form, ws.zeta.as_flattened(), &ws.w0, &mut ws.y);
             ws.ys.extend_from_slice(&ws.y.as_flattened()[..ny]);
+            ws.track.see(k, &ws.y);
             offset
         };
         ws.segments.push(Segment::Forced {
@@ -285,8 +340,9 @@ fn run_any(
             }
             outputs(form, ws.zeta.as_flattened(), &ws.w1, &mut ws.y);
             ws.ys.extend_from_slice(&ws.y.as_flattened()[..ny]);
-            std::mem::swap(&mut ws.w0, &mut ws.w1);
             k += 1;
+            ws.track.see(k, &ws.y);
+            std::mem::swap(&mut ws.w0, &mut ws.w1);
         }
     }
     debug_assert_eq!(k, k_f);
@@ -300,30 +356,7 @@ fn run_any(
         })
         .collect();
     let mut ext = Extremes::new(ny);
-    for seg in &ws.segments {
-        if let Segment::Forced {
-            first,
-            last,
-            offset,
-        } = *seg
-        {
-            // In time order, so the first sample of a peak wins by a strict comparison.
-            let (peak, at, neg) = (&mut ext.peak, &mut ext.at, &mut ext.neg);
-            for (j, y) in ws.ys[offset..offset + (last + 1 - first) * ny]
-                .chunks_exact(ny)
-                .enumerate()
-            {
-                for r in 0..ny {
-                    let (a, m) = (y[r].abs(), -y[r]);
-                    if a > peak[r] {
-                        peak[r] = a;
-                        at[r] = first + j;
-                    }
-                    neg[r] = if m > neg[r] { m } else { neg[r] };
-                }
-            }
-        }
-    }
+    ws.track.copy_to(&mut ext);
     for s in 0..ws.segments.len() {
         if let Segment::Free { .. } = ws.segments[s] {
             scan(form, ws, s, &mut ext, &tyre_rows);
