@@ -282,7 +282,8 @@ fn run_any(
     ws.y.resize(form.g_cols.nb, [0.0; 4]);
     ws.track.reset(form.g_cols.nb);
     ws.ys.clear();
-    ws.ys.reserve(ny * (k_f + merged.len()));
+    ws.ys
+        .reserve(ny * merged.iter().map(|(lo, hi)| hi + 1 - lo).sum::<usize>());
     ws.segments.clear();
     ws.n_stretches = 0;
     let mut k = 0usize;
