@@ -188,7 +188,14 @@ pub fn run_case(
 ) -> CaseResult {
     match &plant.modal {
         Some(form) if !settings.keep_series => {
-            super::fast::run(plant, form, paths, speed, settings, &mut ws.fast)
+            let job = super::fast::Job {
+                plant,
+                form,
+                paths,
+                speed,
+                settings,
+            };
+            super::fast::run(job, &mut ws.fast)
         }
         _ => run_case_stepped(plant, paths, speed, settings, ws),
     }
@@ -211,20 +218,11 @@ pub fn run_case_stepped(
     let nw = plant.disc.n_inputs();
     let ny = plant.n_outputs();
     let na = plant.vehicle.n_axles();
-    let axle_x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
-    assert_eq!(paths.len(), na, "one road path per axle");
-    let t_first = axle_x
-        .iter()
-        .zip(paths)
-        .map(|(x, p)| (x + p.support().0) / speed)
-        .fold(f64::INFINITY, f64::min);
-    let t_exit = axle_x
-        .iter()
-        .zip(paths)
-        .map(|(x, p)| (x + p.support().1) / speed)
-        .fold(f64::NEG_INFINITY, f64::max);
-    // Start one step before the first input, at rest in static equilibrium.
-    let t_start = t_first - dt;
+    let Timing {
+        axle_x,
+        t_exit,
+        t_start,
+    } = Timing::new(plant, paths, speed);
 
     ws.x.clear();
     ws.x.resize(nx, 0.0);
@@ -361,6 +359,40 @@ pub fn run_case_stepped(
         t_end,
         series,
         weighing,
+    }
+}
+
+/// When a crossing starts and ends.
+pub(super) struct Timing {
+    /// Each axle's distance behind the front axle, m.
+    pub axle_x: Vec<f64>,
+    /// The last tyre leaves the bump, s.
+    pub t_exit: f64,
+    /// The first sample: one step before the first input, at rest in static equilibrium, s.
+    pub t_start: f64,
+}
+
+impl Timing {
+    /// # Panics
+    /// If `paths` does not hold one path per axle.
+    pub(super) fn new(plant: &Plant, paths: &[RoadPath], speed: f64) -> Self {
+        let axle_x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
+        assert_eq!(paths.len(), axle_x.len(), "one road path per axle");
+        let t_first = axle_x
+            .iter()
+            .zip(paths)
+            .map(|(x, p)| (x + p.support().0) / speed)
+            .fold(f64::INFINITY, f64::min);
+        let t_exit = axle_x
+            .iter()
+            .zip(paths)
+            .map(|(x, p)| (x + p.support().1) / speed)
+            .fold(f64::NEG_INFINITY, f64::max);
+        Self {
+            axle_x,
+            t_exit,
+            t_start: t_first - plant.disc.dt,
+        }
     }
 }
 

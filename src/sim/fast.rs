@@ -23,8 +23,8 @@
 //! plant.
 
 use super::case::{
-    CaseResult, LiftOff, NotSettled, Settings, SignalResult, critical_speed, describe, road_input,
-    weigh_case,
+    CaseResult, LiftOff, NotSettled, Settings, SignalResult, Timing, critical_speed, describe,
+    road_input, weigh_case,
 };
 use super::kernel::{Lane, axpy};
 use super::modal::{ModalForm, Stretch};
@@ -173,66 +173,55 @@ impl Extremes {
 /// On an x86-64 processor with AVX2 the path runs as code compiled for it (the lanes of four
 /// become single vector operations); elsewhere as code for the baseline target. Both do the same
 /// floating-point operations in the same order, so they give the same bits.
-pub(super) fn run(
-    plant: &Plant,
-    form: &ModalForm,
-    paths: &[RoadPath],
-    speed: f64,
-    settings: &Settings,
-    ws: &mut FastWorkspace,
-) -> CaseResult {
+pub(super) fn run(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has the one feature `run_avx2` is compiled for.
-            return unsafe { run_avx2(plant, form, paths, speed, settings, ws) };
+            return unsafe { run_avx2(job, ws) };
         }
     }
-    run_any(plant, form, paths, speed, settings, ws)
+    run_any(job, ws)
+}
+
+/// One crossing for the fast path: what [`super::case::run_case`] was given, with the plant's
+/// modal form.
+#[derive(Clone, Copy)]
+pub(super) struct Job<'a> {
+    pub plant: &'a Plant,
+    pub form: &'a ModalForm,
+    pub paths: &'a [RoadPath],
+    pub speed: f64,
+    pub settings: &'a Settings,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2(
-    plant: &Plant,
-    form: &ModalForm,
-    paths: &[RoadPath],
-    speed: f64,
-    settings: &Settings,
-    ws: &mut FastWorkspace,
-) -> CaseResult {
-    run_any(plant, form, paths, speed, settings, ws)
+fn run_avx2(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
+    run_any(job, ws)
 }
 
 // Everything the path calls in its loops is inlined into it, so that it is compiled for the
 // caller's target features.
 #[inline(always)]
-fn run_any(
-    plant: &Plant,
-    form: &ModalForm,
-    paths: &[RoadPath],
-    speed: f64,
-    settings: &Settings,
-    ws: &mut FastWorkspace,
-) -> CaseResult {
+fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
+    let Job {
+        plant,
+        form,
+        paths,
+        speed,
+        settings,
+    } = job;
     let dt = plant.disc.dt;
     let n = plant.disc.n_states();
     let nw = plant.disc.n_inputs();
     let ny = plant.n_outputs();
     let na = plant.vehicle.n_axles();
-    let axle_x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
-    assert_eq!(paths.len(), na, "one road path per axle");
-    let t_first = axle_x
-        .iter()
-        .zip(paths)
-        .map(|(x, p)| (x + p.support().0) / speed)
-        .fold(f64::INFINITY, f64::min);
-    let t_exit = axle_x
-        .iter()
-        .zip(paths)
-        .map(|(x, p)| (x + p.support().1) / speed)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let t_start = t_first - dt;
+    let Timing {
+        axle_x,
+        t_exit,
+        t_start,
+    } = Timing::new(plant, paths, speed);
     let time = |k: usize| t_start + k as f64 * dt;
     // The last forced sample: the first at or after t_exit, as plain stepping finds it.
     let mut k_f = (((t_exit - t_start) / dt).floor() as usize)
@@ -873,18 +862,21 @@ mod tests {
         let settings = Settings::default();
         let mut ws = FastWorkspace::default();
         for kmh in [1.8, 5.4, 7.0] {
-            let base = run_any(&plant, form, &paths, kmh / 3.6, &settings, &mut ws);
+            let job = Job {
+                plant: &plant,
+                form,
+                paths: &paths,
+                speed: kmh / 3.6,
+                settings: &settings,
+            };
+            let base = run_any(job, &mut ws);
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the processor has AVX2.
-                let vector =
-                    unsafe { run_avx2(&plant, form, &paths, kmh / 3.6, &settings, &mut ws) };
+                let vector = unsafe { run_avx2(job, &mut ws) };
                 assert_eq!(vector, base, "{kmh} km/h");
             }
-            assert_eq!(
-                run(&plant, form, &paths, kmh / 3.6, &settings, &mut ws),
-                base
-            );
+            assert_eq!(run(job, &mut ws), base);
         }
     }
 }

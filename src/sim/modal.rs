@@ -441,6 +441,25 @@ impl ModalForm {
         dot(&self.gain[row * np..(row + 1) * np], norms)
     }
 
+    /// The bound on `|y_row|` at `τ` after the stretch's base sample and its derivative in `τ`.
+    fn bound_with_slope<'a>(
+        &'a self,
+        row: usize,
+        st: &'a Stretch,
+    ) -> impl Fn(f64) -> (f64, f64) + 'a {
+        let np = self.parts.len();
+        let gain = &self.gain[row * np..(row + 1) * np];
+        move |tau| {
+            let (mut b, mut db) = (0.0, 0.0);
+            for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
+                let term = g * z * (p.rate() * tau).exp();
+                b += term;
+                db += p.rate() * term;
+            }
+            (b, db)
+        }
+    }
+
     /// [`super::bound::ModalBound::settle_time`] for output `row` of a stretch: the smallest
     /// `τ` in `[0, max_tau]` after the base sample with the bound at or below `threshold`, or
     /// why there is none. The same decision in the same terms: a pair's plane carries both
@@ -475,15 +494,7 @@ impl ModalForm {
                 amplitude: undamped,
             });
         }
-        let eval = |tau: f64| {
-            let (mut b, mut db) = (0.0, 0.0);
-            for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
-                let term = g * z * (p.rate() * tau).exp();
-                b += term;
-                db += p.rate() * term;
-            }
-            (b, db)
-        };
+        let eval = self.bound_with_slope(row, st);
         if eval(0.0).0 <= threshold {
             return Ok(0.0);
         }
@@ -510,15 +521,7 @@ impl ModalForm {
         if floor > threshold {
             return None;
         }
-        let eval = |tau: f64| {
-            let (mut b, mut db) = (0.0, 0.0);
-            for ((p, g), z) in self.parts.iter().zip(gain).zip(&st.norm) {
-                let term = g * z * (p.rate() * tau).exp();
-                b += term;
-                db += p.rate() * term;
-            }
-            (b, db)
-        };
+        let eval = self.bound_with_slope(row, st);
         newton_crossing(eval, threshold)
     }
 }
