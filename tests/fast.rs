@@ -61,6 +61,27 @@ fn compare(fast: &CaseResult, plain: &CaseResult) -> Result<(), String> {
         (Err(x), Err(y)) if x == y => {}
         _ => return fail("required distance"),
     }
+    match (&fast.series, &plain.series) {
+        (None, None) => {}
+        (Some(a), Some(b)) => {
+            if a.time.len() != b.time.len() || a.time.iter().zip(&b.time).any(|(x, y)| x != y) {
+                return fail("series times");
+            }
+            for (x, y) in a.road.iter().zip(&b.road) {
+                if x != y {
+                    return fail("series road");
+                }
+            }
+            // Each output sample within 1e-9 of the output's peak.
+            for (r, (x, y)) in a.outputs.iter().zip(&b.outputs).enumerate() {
+                let peak = plain.signals[r].peak;
+                if x.len() != y.len() || x.iter().zip(y).any(|(u, v)| !close(*u, *v, peak)) {
+                    return fail(&format!("series of output {r}"));
+                }
+            }
+        }
+        _ => return fail("series present"),
+    }
     match (&fast.weighing, &plain.weighing) {
         (None, None) => Ok(()),
         (Some(a), Some(b)) => {
@@ -72,7 +93,20 @@ fn compare(fast: &CaseResult, plain: &CaseResult) -> Result<(), String> {
                 (None, None) => true,
                 _ => false,
             };
-            let ok = a.class == b.class
+            let curves = match (&a.curves, &b.curves) {
+                (None, None) => true,
+                (Some(x), Some(y)) => {
+                    x.d == y.d
+                        && x.vehicle.iter().zip(&y.vehicle).all(|(u, v)| near(*u, *v))
+                        && x.axle
+                            .iter()
+                            .zip(&y.axle)
+                            .all(|(p, q)| p.iter().zip(q).all(|(u, v)| near(*u, *v)))
+                }
+                _ => false,
+            };
+            let ok = curves
+                && a.class == b.class
                 && same_d(a.d_class, b.d_class)
                 && a.d_class_all.len() == b.d_class_all.len()
                 && a.d_class_all
@@ -112,11 +146,16 @@ fn study(name: &str) -> Study {
     .unwrap()
 }
 
-/// Every `every`-th case of a shipped study, with the study's own settings but no time series.
+/// Every `every`-th case of a shipped study, with the study's own settings.
 fn check_study(name: &str, every: usize) {
+    check_study_with(name, every, false);
+}
+
+/// The same, keeping every case's time series (and weighing curves) if `series`.
+fn check_study_with(name: &str, every: usize, series: bool) {
     let s = study(name);
     let settings = Settings {
-        keep_series: false,
+        keep_series: series,
         ..s.settings.clone()
     };
     let mut checked = 0;
@@ -137,6 +176,13 @@ fn paper_study_matches_plain_stepping() {
     // With its scale: the weighing errors, d_class of every class and the DLCs too.
     assert!(study("paper.toml").settings.scale.is_some());
     check_study("paper.toml", 1);
+}
+
+#[test]
+fn time_series_match_plain_stepping() {
+    // Every sample of every output and road input, and the weighing curves.
+    check_study_with("paper.toml", 1, true);
+    check_study_with("bumps.toml", 1, true);
 }
 
 #[test]

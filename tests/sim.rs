@@ -6,7 +6,9 @@
 use speedbump::model::{Matrices, Signal};
 use speedbump::road::RoadPath;
 use speedbump::samples::{sx3255dr434c, type_b};
-use speedbump::sim::{CaseResult, Discretized, Plant, Settings, Workspace, run_case};
+use speedbump::sim::{
+    CaseResult, Discretized, Plant, Settings, Workspace, run_case, run_case_stepped,
+};
 
 fn laden() -> speedbump::model::Vehicle {
     sx3255dr434c().with_payload(12_500.0)
@@ -197,7 +199,8 @@ fn response_is_linear_in_bump_height() {
 
 /// Time invariance: a later start only delays. The discretisation, started from rest 250
 /// samples earlier with zero input in between, then fed the same road samples, must give the
-/// case's body acceleration sample for sample.
+/// plainly stepped case's body acceleration sample for sample, to round-off. (The fast path is
+/// held to plain stepping in `tests/fast.rs`.)
 #[test]
 fn stepping_is_time_invariant() {
     let s = Settings {
@@ -207,7 +210,7 @@ fn stepping_is_time_invariant() {
     let plant = Plant::new(laden(), s.dt).unwrap();
     let path = type_b();
     let paths = vec![path.clone(); 3];
-    let r = run_case(&plant, &paths, 1.5, &s, &mut Workspace::default());
+    let r = run_case_stepped(&plant, &paths, 1.5, &s, &mut Workspace::default());
     let series = r.series.unwrap();
     // Step the discretisation by hand from a state of rest padded with 250 zero-input samples:
     // after the padding, the response must equal the case's, sample for sample.

@@ -172,10 +172,10 @@ fn push_outputs(plant: &Plant, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
 /// Simulates one crossing at `speed` (m/s, > 0); axle i follows `paths[i]` (the same path for
 /// every axle under point contact; under rolling contact each axle's own tyre radius).
 ///
-/// Evaluates only the samples that can change a reported number ([`super::fast`]) when no time
-/// series is asked for and the plant's modal form is accurate (with a scale, the tyre forces the
-/// weighing needs are evaluated at every sample, in modal form); otherwise it steps every
-/// sample ([`run_case_stepped`]). Both give the same results to round-off.
+/// Evaluates only the samples that can change a reported number ([`super::fast`]) when the
+/// plant's modal form is accurate (a weighing search or a kept time series then has its samples
+/// produced in modal form); otherwise it steps every sample ([`run_case_stepped`]). Both give
+/// the same results to round-off.
 ///
 /// # Panics
 /// If `paths` does not hold one path per axle.
@@ -187,7 +187,7 @@ pub fn run_case(
     ws: &mut Workspace,
 ) -> CaseResult {
     match &plant.modal {
-        Some(form) if !settings.keep_series => {
+        Some(form) => {
             let job = super::fast::Job {
                 plant,
                 form,

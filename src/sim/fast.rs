@@ -18,13 +18,13 @@
 //!   signal.
 //!
 //! Every reported number is the one plain stepping gives, up to round-off in the modal
-//! transformation (the tests hold them to 1e-9 relative). The path applies when no time series
-//! or weighing is asked for (both need every sample) and the modal form is accurate for the
-//! plant.
+//! transformation (the tests hold them to 1e-9 relative). The path applies whenever the modal
+//! form is accurate for the plant. A weighing search or a kept time series needs every sample:
+//! those samples are then produced in modal form too, one turn and one product per output.
 
 use super::case::{
-    CaseResult, LiftOff, NotSettled, Settings, SignalResult, Timing, critical_speed, describe,
-    road_input, weigh_case,
+    CaseResult, LiftOff, NotSettled, Series, Settings, SignalResult, Timing, critical_speed,
+    describe, road_input, weigh_case,
 };
 use super::kernel::{Lane, axpy};
 use super::modal::{ModalForm, Stretch};
@@ -423,6 +423,22 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
         let force = tyre_forces(plant, form, ws, &tyre_rows, k_end);
         weigh_case(plant, &force, t_start, speed, scale, &signals, settings)
     });
+    let series = settings.keep_series.then(|| {
+        // The road as plain stepping records it: zero at the first sample and after the last
+        // forced one, `road_input` in between.
+        let mut road = vec![vec![0.0; k_end + 1]; na];
+        for k in 1..=k_f {
+            road_input(paths, &axle_x, speed, time(k), &mut ws.w0);
+            for (i, r) in road.iter_mut().enumerate() {
+                r[k] = ws.w0[i];
+            }
+        }
+        Series {
+            time: (0..=k_end).map(time).collect(),
+            road,
+            outputs: all_outputs(form, ws, k_end),
+        }
+    });
     let critical_speed = critical_speed(paths);
     let criterion = signals
         .iter()
@@ -439,9 +455,53 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
         required_distance,
         t_exit,
         t_end: time(k_end),
-        series: None,
+        series,
         weighing,
     }
+}
+
+/// Every output at every sample `0..=k_end`, `y[r][k]`, for a case that keeps its time series:
+/// stored in the forced windows, stepped in modal form elsewhere.
+#[inline(always)]
+fn all_outputs(form: &ModalForm, ws: &mut FastWorkspace, k_end: usize) -> Vec<Vec<f64>> {
+    let ny = form.n_outputs();
+    let mut out: Vec<Vec<f64>> = (0..ny).map(|_| Vec::with_capacity(k_end + 1)).collect();
+    for s in 0..ws.segments.len() {
+        match ws.segments[s] {
+            Segment::Forced {
+                first,
+                last,
+                offset,
+            } => {
+                let n = last + 1 - first;
+                for y in ws.ys[offset..offset + n * ny].chunks_exact(ny) {
+                    for (o, v) in out.iter_mut().zip(y) {
+                        o.push(*v);
+                    }
+                }
+            }
+            Segment::Free {
+                first,
+                last,
+                stretch,
+            } => {
+                ws.scan.clear();
+                ws.scan.extend_from_slice(&ws.stretches[stretch].zeta);
+                for k in first..=last {
+                    if k % FLUSH_EVERY == 0 {
+                        form.flush_tiny(&mut ws.scan);
+                    }
+                    form.step(&mut ws.scan);
+                    form.g_cols.mul(&ws.scan, &mut ws.y);
+                    for (o, v) in out.iter_mut().zip(ws.y.as_flattened()) {
+                        o.push(*v);
+                    }
+                }
+            }
+        }
+    }
+    debug_assert!(out.iter().all(|o| o.len() == k_end + 1));
+    out
 }
 
 /// The total force of every tyre at every sample `0..=k_end`, for the weighing: stored in the
