@@ -13,7 +13,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, c64};
 
-use super::modal::newton_crossing;
+use super::modal::{left_start, newton_crossing};
 
 /// A mode counts as undamped when `-Re λ <= UNDAMPED_RTOL·|λ|` (ζ below 1e-9): eigen-solvers
 /// return such modes with `Re λ` of order 1e-15·|λ| and either sign.
@@ -110,7 +110,12 @@ impl ModalBound {
                     (b + term, db + rate * term)
                 })
         };
-        Ok(newton_crossing(with_slope, threshold).map_or(max_tau, |t| t.min(max_tau)))
+        let terms = amps
+            .iter()
+            .zip(&self.lambda)
+            .map(|(a, l)| (*a, l.re.min(0.0)));
+        let start = left_start(terms, threshold);
+        Ok(newton_crossing(with_slope, threshold, start).map_or(max_tau, |t| t.min(max_tau)))
     }
 }
 

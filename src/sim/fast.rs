@@ -9,13 +9,13 @@
 //!
 //! - steps, in modal coordinates, only the windows in which some axle is on the bump (plus two
 //!   samples either side), storing their outputs;
-//! - jumps across each gap between windows with the exact exponentials;
+//! - jumps across each gap between windows with powers of the modal step, `R(2^k)`;
 //! - scans an input-free stretch for peaks and tyre-force minima only while its bound says a
 //!   sample there could still beat what has been seen; the bound never rises, so the rest of
 //!   the stretch cannot;
 //! - finds each signal's last crossing of `ε·P` by searching backward from the instant its
-//!   bound falls below `ε·P` for good, one window of samples at a time, evaluating only that
-//!   signal.
+//!   bound falls below `ε·P` for good, evaluating only that signal and jumping where a bound on
+//!   its second difference shows it cannot reach the band.
 //!
 //! Every reported number is the one plain stepping gives, up to round-off in the modal
 //! transformation (the tests hold them to 1e-9 relative). The path applies whenever the modal
@@ -806,8 +806,7 @@ fn last_exceedance(
 /// Where the signal is well inside the band, a bound on its second difference says how far back
 /// it cannot leave it: with `d0 = y(j) - y(j + 1)`, every `|y(j - i)|`, `0 <= i <= m`, is at most
 /// `max(|y(j)|, |y(j) + m·d0|) + D2·m(m + 1)/2`, `D2` the bound on `|Δ²y|` at `j - m` (it grows
-/// going back). Those `m` samples are jumped with the exact exponentials.
-#[allow(clippy::too_many_arguments)]
+/// going back). Those `m` samples are jumped with powers of the modal step back.
 #[inline(always)]
 fn search_back(
     form: &ModalForm,

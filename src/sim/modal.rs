@@ -501,7 +501,8 @@ impl ModalForm {
         if eval(max_tau).0 > threshold {
             return Err(Unsettled::BeyondHorizon { horizon_s: max_tau });
         }
-        Ok(newton_crossing(eval, threshold).map_or(max_tau, |t| t.min(max_tau)))
+        let start = self.left_start(row, st, threshold);
+        Ok(newton_crossing(eval, threshold, start).map_or(max_tau, |t| t.min(max_tau)))
     }
 
     /// The first time after the base sample beyond which the bound on `|y_row|` stays at or
@@ -522,14 +523,32 @@ impl ModalForm {
             return None;
         }
         let eval = self.bound_with_slope(row, st);
-        newton_crossing(eval, threshold)
+        newton_crossing(eval, threshold, self.left_start(row, st, threshold))
+    }
+
+    /// [`left_start`] for output `row` of a stretch.
+    fn left_start(&self, row: usize, st: &Stretch, threshold: f64) -> f64 {
+        let np = self.parts.len();
+        let gain = &self.gain[row * np..(row + 1) * np];
+        let terms = self
+            .parts
+            .iter()
+            .zip(gain)
+            .zip(&st.norm)
+            .map(|((p, g), z)| (g * z, p.rate()));
+        left_start(terms, threshold)
     }
 }
 
 /// The root of `ln β(τ) = ln threshold` for a convex falling `β` given with its derivative,
-/// starting from `τ = 0`; `Some(0.0)` when `β(0) <= threshold`, `None` when `β` levels off above it.
-pub(crate) fn newton_crossing(eval: impl Fn(f64) -> (f64, f64), threshold: f64) -> Option<f64> {
-    let mut tau = 0.0;
+/// starting from `start`, which must lie at or before the root (see [`left_start`]);
+/// `Some(start)` when `β(start) <= threshold`, `None` when `β` levels off above it.
+pub(crate) fn newton_crossing(
+    eval: impl Fn(f64) -> (f64, f64),
+    threshold: f64,
+    start: f64,
+) -> Option<f64> {
+    let mut tau = start;
     for _ in 0..200 {
         let (b, db) = eval(tau);
         if b <= threshold {
@@ -606,6 +625,16 @@ fn steps_of(parts: &[Part], m: f64, dt: f64) -> Vec<(f64, f64)> {
             }
         })
         .collect()
+}
+
+/// A start for [`newton_crossing`] on `β(τ) = Σ a·e^{r·τ}` (terms `(a, r)`, `r <= 0`): the
+/// latest time at which a single term alone still exceeds `threshold`. `β` is at least each of
+/// its terms, so the root is at or after it, and Newton's iterates rise from there.
+pub(crate) fn left_start(terms: impl Iterator<Item = (f64, f64)>, threshold: f64) -> f64 {
+    terms
+        .filter(|&(a, r)| r < 0.0 && a > threshold)
+        .map(|(a, r)| (a / threshold).ln() / -r)
+        .fold(0.0, f64::max)
 }
 
 /// `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}` lane by lane: every plane scaled and turned at once.
