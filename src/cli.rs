@@ -1,4 +1,7 @@
-//! The command line: `speedbump study FILE`, `speedbump modes FILE`.
+//! The command line: `speedbump study`, `check`, `merge`, `calibrate`, `export` and `modes`.
+
+// The doc comments below are the commands' --help texts, where `<name>` means a placeholder.
+#![allow(rustdoc::invalid_html_tags)]
 
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,7 @@
 //! damper. [`Vehicle`] holds the elements as written in a vehicle file, [`Vehicle::with_payload`]
 //! applies a load state, and [`assembly`] builds `M`, `C`, `K`, the state-space pair `(A, B)` and
 //! the output maps. [`statics`] gives the static axle loads and the load transfer under a steady
-//! longitudinal acceleration; [`modes`] the natural frequencies and damping ratios.
+//! longitudinal acceleration; [`modes()`] the natural frequencies and damping ratios.
 //!
 //! References: the seed study (JIFS 2018, doi 10.3233/JIFS-169402), its 5-DOF model and
 //! eqs. 1-8; `MODEL.md` section 1.

@@ -20,9 +20,9 @@ pub enum ModelError {
 /// The sprung body of the curb vehicle (no payload).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
-    /// Sprung mass `m_b` [m2], kg; > 0.
+    /// Sprung mass `m_b` \[m2\], kg; > 0.
     pub mass: f64,
-    /// Pitch inertia `J` [J2x] about the body's centre of gravity, kg·m²; > 0.
+    /// Pitch inertia `J` \[J2x\] about the body's centre of gravity, kg·m²; > 0.
     pub pitch_inertia: f64,
     /// Distance `a` of the CoG behind the front axle, m; within the wheelbase.
     pub cog_x: f64,

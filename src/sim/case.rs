@@ -172,7 +172,7 @@ fn push_outputs(plant: &Plant, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
 /// Simulates one crossing at `speed` (m/s, > 0); axle i follows `paths[i]` (the same path for
 /// every axle under point contact; under rolling contact each axle's own tyre radius).
 ///
-/// Evaluates only the samples that can change a reported number ([`super::fast`]) when the
+/// Evaluates only the samples that can change a reported number (the fast path, `sim::fast`) when the
 /// plant's modal form is accurate (a weighing search or a kept time series then has its samples
 /// produced in modal form); otherwise it steps every sample ([`run_case_stepped`]). Both give
 /// the same results to round-off.
