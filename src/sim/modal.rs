@@ -657,3 +657,108 @@ fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
         .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn form_of(a: &Mat<f64>, dt: f64) -> Option<ModalForm> {
+        let n = a.nrows();
+        let b = Mat::<f64>::from_fn(n, 1, |r, _| if r + 1 == n { 1.0 } else { 0.0 });
+        let cy = Mat::<f64>::identity(n, n);
+        let dy = Mat::<f64>::zeros(n, 1);
+        let disc = Discretized::new(a.as_ref(), b.as_ref(), dt);
+        let evd = a.eigen().expect("eigen-decomposition");
+        let lambda: Vec<c64> = (0..n).map(|i| evd.S()[i]).collect();
+        ModalForm::new(&lambda, evd.U(), cy.as_ref(), dy.as_ref(), &disc)
+    }
+
+    /// A damped oscillator's free response in closed form (any vibrations text, e.g. Rao,
+    /// Mechanical Vibrations, 6th ed., section 2.6): with `ω_d = ω·sqrt(1 - ζ²)`,
+    /// `x(t) = e^{-ζωt}·(x0·cos ω_d t + (v0 + ζω·x0)/ω_d·sin ω_d t)`.
+    #[test]
+    fn jumps_and_steps_follow_the_closed_form_free_response() {
+        let (w, z) = (9.0f64, 0.07f64);
+        let a = faer::mat![[0.0, 1.0], [-w * w, -2.0 * z * w]];
+        let dt = 1e-3;
+        let form = form_of(&a, dt).expect("a well-separated pair is accurate");
+        let (x0, v0) = (0.02, -0.3);
+        let wd = w * (1.0 - z * z).sqrt();
+        let exact = |t: f64| {
+            let e = (-z * w * t).exp();
+            let (s, c) = (wd * t).sin_cos();
+            let x = e * (x0 * c + (v0 + z * w * x0) / wd * s);
+            let v = e * (v0 * c - (w * x0 + z * v0) * w / wd * s);
+            [x, v]
+        };
+        let mut zeta = vec![0.0; form.n_pad];
+        form.to_modal(&[x0, v0], &mut zeta);
+        let start = zeta.clone();
+        let mut stepped = zeta.clone();
+        let mut x = [0.0; 2];
+        for m in [1usize, 7, 64, 1000, 4097] {
+            let mut jumped = start.clone();
+            form.advance(&mut jumped, m);
+            form.to_state(&jumped, &mut x);
+            let want = exact(m as f64 * dt);
+            for r in 0..2 {
+                assert!(
+                    (x[r] - want[r]).abs() <= 1e-12 * 0.3,
+                    "m = {m}: {x:?} vs {want:?}"
+                );
+                // The outputs are the states here (Cy = I).
+                assert!((form.output(r, &jumped) - want[r]).abs() <= 1e-12 * 0.3);
+            }
+            // Back again to the start.
+            form.retreat(&mut jumped, m);
+            for (u, v) in jumped.iter().zip(&start) {
+                assert!((u - v).abs() <= 1e-12 * start.iter().fold(0.0f64, |a, b| a.max(b.abs())));
+            }
+        }
+        // 4097 single steps land where one jump does.
+        for _ in 0..4097 {
+            form.step(&mut stepped);
+        }
+        form.to_state(&stepped, &mut x);
+        let want = exact(4097.0 * dt);
+        assert!((x[0] - want[0]).abs() <= 1e-12 * 0.3 && (x[1] - want[1]).abs() <= 1e-12 * 0.3);
+    }
+
+    /// The bound holds at every sample, and its time is where it falls below the threshold.
+    #[test]
+    fn the_bound_holds_and_its_time_is_its_crossing() {
+        let (w, z) = (9.0f64, 0.07f64);
+        let a = faer::mat![[0.0, 1.0], [-w * w, -2.0 * z * w]];
+        let dt = 1e-3;
+        let form = form_of(&a, dt).unwrap();
+        let mut zeta = vec![0.0; form.n_pad];
+        form.to_modal(&[0.02, -0.3], &mut zeta);
+        let mut st = Stretch::default();
+        form.stretch_from_modal(&zeta, &mut st);
+        let mut z = st.zeta.clone();
+        for k in 0..5000 {
+            let tau = k as f64 * dt;
+            for r in 0..2 {
+                assert!(form.output(r, &z).abs() <= form.bound(r, &st, tau) * (1.0 + 1e-12));
+            }
+            form.step(&mut z);
+        }
+        let threshold = 0.01 * form.bound(0, &st, 0.0);
+        let t = form.bound_time(0, &st, threshold).unwrap();
+        assert!((form.bound(0, &st, t) - threshold).abs() <= 1e-9 * threshold);
+        // One undamped part that alone exceeds the threshold: never.
+        let undamped = faer::mat![[0.0, 1.0], [-w * w, 0.0]];
+        let form = form_of(&undamped, dt).unwrap();
+        form.to_modal(&[0.02, -0.3], &mut zeta);
+        form.stretch_from_modal(&zeta, &mut st);
+        assert_eq!(form.bound_time(0, &st, 1e-3), None);
+    }
+
+    /// A defective matrix (a Jordan block) has no basis of eigenvectors: the form is refused,
+    /// and the plant steps plainly.
+    #[test]
+    fn a_defective_matrix_is_refused() {
+        let a = faer::mat![[-2.0, 1.0], [0.0, -2.0]];
+        assert!(form_of(&a, 1e-3).is_none());
+    }
+}
