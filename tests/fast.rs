@@ -291,3 +291,62 @@ fn damped_tandem_matches_plain_stepping() {
         );
     }
 }
+
+proptest::proptest! {
+    // Fixed seed: CI sees the same vehicles on every run.
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 48,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x0fa5_7ba7),
+        ..proptest::prelude::ProptestConfig::default()
+    })]
+
+    /// Random vehicles (every mass, stiffness and damping of the 6x4 scaled by 0.3 to 3, and in
+    /// half of them all damping ten times heavier, so that some modes are overdamped and real),
+    /// random arcs
+    /// under point or rolling contact, speeds, steps and bands: the fast path stays within 1e-9
+    /// of plain stepping, or the modal form is refused and the case is stepped plainly.
+    #[test]
+    fn random_vehicles_and_bumps_match_plain_stepping(
+        scale in proptest::collection::vec(0.3f64..3.0, 12),
+        tyre_damping in 0.0f64..6e3,
+        heavy in proptest::bool::ANY,
+        height in 0.02f64..0.08,
+        width in 0.3f64..0.6,
+        rolling in proptest::bool::ANY,
+        kmh in 1.0f64..25.0,
+        dt in 2e-4f64..3e-3,
+        epsilon in 0.02f64..0.2,
+        payload in 0.0f64..1.0,
+    ) {
+        // Heavy damping makes some modes overdamped, with real eigenvalues.
+        let damping = if heavy { 10.0 } else { 1.0 };
+        let mut v = sx3255dr434c();
+        v.body.mass *= scale[0];
+        v.body.pitch_inertia *= scale[1];
+        for (i, a) in v.axles.iter_mut().enumerate() {
+            a.mass *= scale[2 + i];
+            a.tyre_stiffness *= scale[5 + i];
+            a.tyre_damping = tyre_damping * scale[8 + i % 2] * damping;
+        }
+        for (j, s) in v.suspensions.iter_mut().enumerate() {
+            s.stiffness *= scale[10 + j % 2];
+            s.damping = s.damping.max(2e3) * scale[2 + j] * damping;
+        }
+        let v = v.with_payload(payload * v.payload_bay.rated);
+        let contact = if rolling {
+            speedbump::road::Contact::Rolling { radius: 0.53 }
+        } else {
+            speedbump::road::Contact::Point
+        };
+        let path = RoadPath::new(speedbump::road::Profile::Arc { height, width }, contact).unwrap();
+        let settings = Settings { dt, epsilon, ..Settings::default() };
+        let plant = Plant::new(v, dt).unwrap();
+        let paths = vec![path; plant.vehicle.n_axles()];
+        let mut ws = Workspace::default();
+        let fast = run_case(&plant, &paths, kmh / 3.6, &settings, &mut ws);
+        let plain = run_case_stepped(&plant, &paths, kmh / 3.6, &settings, &mut ws);
+        if let Err(e) = compare(&fast, &plain) {
+            proptest::prop_assert!(false, "{kmh:.3} km/h, dt {dt}: {e}");
+        }
+    }
+}
