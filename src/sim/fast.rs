@@ -420,10 +420,11 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
     }
 
     let weighing = settings.scale.as_ref().map(|scale| {
-        let force = tyre_forces(plant, form, ws, &tyre_rows, k_end);
+        let force = sampled(form, ws, &tyre_rows, &plant.static_loads.tyre_force, k_end);
         weigh_case(plant, &force, t_start, speed, scale, &signals, settings)
     });
     let series = settings.keep_series.then(|| {
+        let all_rows: Vec<usize> = (0..ny).collect();
         // The road as plain stepping records it: zero at the first sample and after the last
         // forced one, `road_input` in between.
         let mut road = vec![vec![0.0; k_end + 1]; na];
@@ -436,7 +437,7 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
         Series {
             time: (0..=k_end).map(time).collect(),
             road,
-            outputs: all_outputs(form, ws, k_end),
+            outputs: sampled(form, ws, &all_rows, &vec![0.0; ny], k_end),
         }
     });
     let critical_speed = critical_speed(paths);
@@ -460,12 +461,19 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
     }
 }
 
-/// Every output at every sample `0..=k_end`, `y[r][k]`, for a case that keeps its time series:
-/// stored in the forced windows, stepped in modal form elsewhere.
+/// Outputs `rows` at every sample `0..=k_end`, each plus `add[i]`, for a weighing search or a
+/// kept time series: stored in the forced windows, stepped in modal form (one turn and one
+/// product per row and sample) elsewhere.
 #[inline(always)]
-fn all_outputs(form: &ModalForm, ws: &mut FastWorkspace, k_end: usize) -> Vec<Vec<f64>> {
+fn sampled(
+    form: &ModalForm,
+    ws: &mut FastWorkspace,
+    rows: &[usize],
+    add: &[f64],
+    k_end: usize,
+) -> Vec<Vec<f64>> {
     let ny = form.n_outputs();
-    let mut out: Vec<Vec<f64>> = (0..ny).map(|_| Vec::with_capacity(k_end + 1)).collect();
+    let mut out: Vec<Vec<f64>> = rows.iter().map(|_| Vec::with_capacity(k_end + 1)).collect();
     for s in 0..ws.segments.len() {
         match ws.segments[s] {
             Segment::Forced {
@@ -475,8 +483,8 @@ fn all_outputs(form: &ModalForm, ws: &mut FastWorkspace, k_end: usize) -> Vec<Ve
             } => {
                 let n = last + 1 - first;
                 for y in ws.ys[offset..offset + n * ny].chunks_exact(ny) {
-                    for (o, v) in out.iter_mut().zip(y) {
-                        o.push(*v);
+                    for ((o, r), a) in out.iter_mut().zip(rows).zip(add) {
+                        o.push(a + y[*r]);
                     }
                 }
             }
@@ -492,9 +500,8 @@ fn all_outputs(form: &ModalForm, ws: &mut FastWorkspace, k_end: usize) -> Vec<Ve
                         form.flush_tiny(&mut ws.scan);
                     }
                     form.step(&mut ws.scan);
-                    form.g_cols.mul(&ws.scan, &mut ws.y);
-                    for (o, v) in out.iter_mut().zip(ws.y.as_flattened()) {
-                        o.push(*v);
+                    for ((o, r), a) in out.iter_mut().zip(rows).zip(add) {
+                        o.push(a + form.output(*r, &ws.scan));
                     }
                 }
             }
@@ -502,58 +509,6 @@ fn all_outputs(form: &ModalForm, ws: &mut FastWorkspace, k_end: usize) -> Vec<Ve
     }
     debug_assert!(out.iter().all(|o| o.len() == k_end + 1));
     out
-}
-
-/// The total force of every tyre at every sample `0..=k_end`, for the weighing: stored in the
-/// forced windows, and stepped in modal form (one turn and one product per tyre) elsewhere.
-#[inline(always)]
-fn tyre_forces(
-    plant: &Plant,
-    form: &ModalForm,
-    ws: &mut FastWorkspace,
-    tyre_rows: &[usize],
-    k_end: usize,
-) -> Vec<Vec<f64>> {
-    let ny = plant.n_outputs();
-    let w = &plant.static_loads.tyre_force;
-    let mut force: Vec<Vec<f64>> = (0..w.len())
-        .map(|_| Vec::with_capacity(k_end + 1))
-        .collect();
-    for s in 0..ws.segments.len() {
-        match ws.segments[s] {
-            Segment::Forced {
-                first,
-                last,
-                offset,
-            } => {
-                for k in first..=last {
-                    let y = &ws.ys[offset + (k - first) * ny..];
-                    for (i, f) in force.iter_mut().enumerate() {
-                        f.push(w[i] + y[tyre_rows[i]]);
-                    }
-                }
-            }
-            Segment::Free {
-                first,
-                last,
-                stretch,
-            } => {
-                ws.scan.clear();
-                ws.scan.extend_from_slice(&ws.stretches[stretch].zeta);
-                for k in first..=last {
-                    if k % FLUSH_EVERY == 0 {
-                        form.flush_tiny(&mut ws.scan);
-                    }
-                    form.step(&mut ws.scan);
-                    for (i, f) in force.iter_mut().enumerate() {
-                        f.push(w[i] + form.output(tyre_rows[i], &ws.scan));
-                    }
-                }
-            }
-        }
-    }
-    debug_assert!(force.iter().all(|f| f.len() == k_end + 1));
-    force
 }
 
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
