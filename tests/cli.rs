@@ -1,34 +1,9 @@
 //! End-to-end: the binary on study files written into a temporary folder.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_speedbump"))
-}
-
-/// A temporary copy of `studies/`, so that results land in the temporary folder.
-fn workdir() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    copy_dir(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies"),
-        &dir.path().join("studies"),
-    );
-    dir
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &target);
-        } else {
-            std::fs::copy(e.path(), target).unwrap();
-        }
-    }
-}
 
 /// Parses a CSV with a header into (header, rows); no quoted commas in our tables' numbers.
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -45,21 +20,6 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    for ch in line.chars() {
-        match ch {
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(ch),
-        }
-    }
-    out.push(cur);
-    out
-}
-
 fn col<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
     let i = header
         .iter()
@@ -74,11 +34,7 @@ fn col<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
 #[test]
 fn paper_study_end_to_end() {
     let dir = workdir();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/paper.toml"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     // Exit 1: some cases are flagged (tandem lift-off at 5.4 and 7.0 km/h under point contact).
     assert_eq!(
@@ -167,11 +123,7 @@ fn assert_rejected(b: &Broken) {
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(b.from), "{} has no `{}`", b.file, b.from);
     std::fs::write(&path, text.replacen(b.from, b.to, 1)).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/paper.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{}: {err}", b.key);
     let file_name = Path::new(b.file).file_name().unwrap().to_string_lossy();
@@ -284,11 +236,7 @@ fn bad_inputs_are_rejected_with_file_line_key_and_range() {
 fn missing_vehicle_file_is_an_input_error() {
     let dir = workdir();
     std::fs::remove_file(dir.path().join("studies/vehicles/sx3255dr434c.toml")).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/paper.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
@@ -301,21 +249,13 @@ fn missing_vehicle_file_is_an_input_error() {
 #[test]
 fn modes_prints_frequencies_and_static_loads() {
     let dir = workdir();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["modes", "studies/vehicles/sx3255dr434c.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["modes", "studies/vehicles/sx3255dr434c.toml"]);
     assert_eq!(out.status.code(), Some(0));
     let s = String::from_utf8_lossy(&out.stdout);
     // The tandem's anti-phase mode: sqrt(3.5e6/1100)/2π = 8.978 Hz, undamped with ct = 0.
     assert!(s.contains("8.978") && s.contains("undamped"), "{s}");
     assert!(s.contains("7000.1 kg"), "{s}");
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["modes", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["modes", "studies/paper.toml"]);
     assert_eq!(out.status.code(), Some(0));
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.contains("unladen") && s.contains("laden"), "{s}");
@@ -338,11 +278,7 @@ fn every_command_has_help() {
 #[test]
 fn bump_kinds_study_runs_every_profile() {
     let dir = workdir();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/bumps.toml", "-q"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/bumps.toml", "-q"]);
     assert!(
         matches!(out.status.code(), Some(0 | 1)),
         "{}",
@@ -371,11 +307,7 @@ fn bad_polyline_point_names_the_csv_line() {
     let csv = dir.path().join("studies/bumps/measured_hump.csv");
     let text = std::fs::read_to_string(&csv).unwrap();
     std::fs::write(&csv, text.replacen("0.150,0.034", "0.090,0.034", 1)).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/bumps.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/bumps.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     // Line 5 of the file (header on line 1) holds the point that breaks the order of s.
@@ -462,17 +394,9 @@ fn check_counts_cases_and_force_lifts_the_limit() {
     let path = dir.path().join("studies/paper.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, text.replace("[1.8, 3.6, 5.4, 7.0]", "{ from = 1.0, to = 7.0, n = 100000 }\n[overrides]\nbody.mass = [9e3, 9.2e3, 9.4e3, 9.6e3, 9.8e3, 1e4]\n")).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["check", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["check", "studies/paper.toml"]);
     assert_eq!(out.status.code(), Some(2));
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["check", "--force", "studies/paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["check", "--force", "studies/paper.toml"]);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -488,11 +412,7 @@ fn check_counts_cases_and_force_lifts_the_limit() {
 fn missing_polyline_file_is_an_input_error() {
     let dir = workdir();
     std::fs::remove_file(dir.path().join("studies/bumps/measured_hump.csv")).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["study", "studies/bumps.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["study", "studies/bumps.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
@@ -507,11 +427,7 @@ fn missing_polyline_file_is_an_input_error() {
 #[test]
 fn calibrate_command_fits_and_rejects_bad_files() {
     let dir = workdir();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["calibrate", "studies/calibrate_paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["calibrate", "studies/calibrate_paper.toml"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         out.status.code(),
@@ -538,11 +454,7 @@ fn calibrate_command_fits_and_rejects_bad_files() {
     )
     .unwrap();
     std::fs::remove_dir_all(dir.path().join("results")).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["calibrate", "studies/calibrate_paper.toml"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["calibrate", "studies/calibrate_paper.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(

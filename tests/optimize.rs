@@ -1,5 +1,8 @@
 //! Issue 5: bump design optimisation and sensitivity.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
@@ -243,10 +246,6 @@ step = 0.05
     assert!(r.skipped.iter().any(|s| s.starts_with("front.x")));
 }
 
-fn bin() -> std::process::Command {
-    std::process::Command::new(env!("CARGO_BIN_EXE_speedbump"))
-}
-
 /// Bad `[optimize]` and `[sensitivity]` sections: exit code 2 with the key named.
 #[test]
 fn bad_sections_name_the_key() {
@@ -286,11 +285,7 @@ fn bad_sections_name_the_key() {
         assert!(text.contains(from));
         let text = text.replacen(from, to, 1);
         std::fs::write(dir.path().join("bad.toml"), &text).unwrap();
-        let out = bin()
-            .current_dir(dir.path())
-            .args(["study", "bad.toml"])
-            .output()
-            .unwrap();
+        let out = run_in(dir.path(), ["study", "bad.toml"]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{key}: {err}");
         assert!(

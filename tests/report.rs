@@ -1,13 +1,11 @@
 //! Issue 4: charts and the report.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use speedbump::report::charts::{self, Axes, HeatMap, Line, Marker, Panel};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_speedbump"))
-}
 
 fn manifest() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -225,20 +223,4 @@ fn committed_paper_results_are_fresh() {
             }
         }
     }
-}
-
-/// Splits a CSV line on commas outside double quotes.
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    for ch in line.chars() {
-        match ch {
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(ch),
-        }
-    }
-    out.push(cur);
-    out
 }

@@ -1,7 +1,9 @@
 //! Issue 3: study expansion, overrides, parallel runs, table formats, shards, interruption.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use polars::prelude::*;
 use speedbump::model::Signal;
@@ -208,10 +210,6 @@ width = 0.38
     assert!(rows[1].reason.contains("width/2"), "{}", rows[1].reason);
 }
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_speedbump"))
-}
-
 fn write_study(dir: &Path, name: &str, body: &str) -> PathBuf {
     let path = dir.join(format!("{name}.toml"));
     let vehicles = studies_dir().join("vehicles/sx3255dr434c.toml");
@@ -236,7 +234,7 @@ width = 0.38
 "#;
 
 fn run_ok(dir: &Path, args: &[&str]) {
-    let out = bin().current_dir(dir).args(args).output().unwrap();
+    let out = run_in(dir, args);
     assert!(
         matches!(out.status.code(), Some(0 | 1)),
         "{args:?}: {}",
@@ -289,11 +287,7 @@ fn merged_shards_equal_a_single_run() {
             &["study", s, "-q", "--out", "sharded", "--shard", &shard],
         );
     }
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["merge", "sharded"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["merge", "sharded"]);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -312,11 +306,7 @@ fn merged_shards_equal_a_single_run() {
     assert_eq!(csv("whole/summary.csv"), csv("sharded/summary.csv"));
     // A missing shard is refused, naming what is missing.
     std::fs::remove_file(dir.path().join("sharded/parts/part-1-of-3.parquet")).unwrap();
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["merge", "sharded"])
-        .output()
-        .unwrap();
+    let out = run_in(dir.path(), ["merge", "sharded"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
 }
