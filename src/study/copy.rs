@@ -26,14 +26,26 @@ fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
         .axles
         .iter()
         .map(|a| {
-            table(&[
+            let mut entries = vec![
                 ("name", Value::String(a.name.clone())),
                 ("x", Value::Float(a.x)),
                 ("mass", Value::Float(a.mass)),
                 ("tyre_stiffness", Value::Float(a.tyre_stiffness)),
                 ("tyre_damping", Value::Float(a.tyre_damping)),
                 ("tyre_radius", Value::Float(a.tyre_radius)),
-            ])
+            ];
+            if let Some(c) = a.cam {
+                let cam = [
+                    ("a_e", c.a_e),
+                    ("b_e", c.b_e),
+                    ("c_e", c.c_e),
+                    ("l_s", c.l_s),
+                ];
+                let cam: Vec<(&str, Value)> =
+                    cam.iter().map(|(k, x)| (*k, Value::Float(*x))).collect();
+                entries.push(("cam", table(&cam)));
+            }
+            table(&entries)
         })
         .collect();
     let suspensions = v
@@ -59,7 +71,7 @@ fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
             ])
         })
         .collect();
-    table(&[
+    let mut entries = vec![
         ("name", Value::String(v.name.clone())),
         ("overrides", Value::Table(overrides)),
         (
@@ -82,7 +94,11 @@ fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
                 ("cog_height", Value::Float(v.payload_bay.cog_height)),
             ]),
         ),
-    ])
+    ];
+    if let Some(seat) = v.seat {
+        entries.push(("seat", table(&[("x", Value::Float(seat.x))])));
+    }
+    table(&entries)
 }
 
 fn bump_table(b: &super::Bump) -> Value {
