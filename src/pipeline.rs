@@ -19,10 +19,12 @@
 //! References: the seed study (JIFS 2018, doi 10.3233/JIFS-169402) for what a case computes;
 //! `optimize::design` and `optimize::sensitivity` for the decisions.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::optimize::OptimizeError;
 use crate::optimize::design::{DesignResult, optimize};
 use crate::optimize::sensitivity::{Sensitivity, screen};
-use crate::study::{CaseOutcome, CaseRow, Par, RunError, Shard, Study, run_cases};
+use crate::study::{CaseOutcome, CaseRow, Par, RunError, Shard, Study, run_cases_until};
 
 /// What a study gave.
 #[derive(Debug, Clone)]
@@ -83,18 +85,45 @@ pub fn run_with<'s>(
     par: Par,
     done: &(dyn Fn() + Sync),
 ) -> Result<Run<'s>, PipelineError> {
+    run_until(study, shard, par, done, &AtomicBool::new(false))
+}
+
+/// As [`run_with`], stopping once `stop` is set (by another thread, or by `done`): no case
+/// starts after it (`study::run_cases_until`), nor the optimisation or the screening, and the
+/// run ends with [`RunError::Stopped`]. An optimisation or a screening already under way runs
+/// to its end first. A run that is not stopped gives what [`run_with`] gives.
+pub fn run_until<'s>(
+    study: &'s Study,
+    shard: Option<Shard>,
+    par: Par,
+    done: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+) -> Result<Run<'s>, PipelineError> {
     let cases = match shard {
         Some(s) => s.cases(study),
         None => study.cases(),
     };
-    let rows = run_cases(study, &cases, par, done)?;
+    let stopped = || -> Result<(), PipelineError> {
+        if stop.load(Ordering::Relaxed) {
+            Err(RunError::Stopped.into())
+        } else {
+            Ok(())
+        }
+    };
+    let rows = run_cases_until(study, &cases, par, done, stop)?;
     let whole = shard.is_none();
     let design = match (&study.optimize, whole) {
-        (Some(spec), true) => Some(optimize(study, spec, par).map_err(PipelineError::Optimize)?),
+        (Some(spec), true) => {
+            stopped()?;
+            Some(optimize(study, spec, par).map_err(PipelineError::Optimize)?)
+        }
         _ => None,
     };
     let sensitivity = match (&study.sensitivity, whole) {
-        (Some(spec), true) => Some(screen(study, spec, par).map_err(PipelineError::Sensitivity)?),
+        (Some(spec), true) => {
+            stopped()?;
+            Some(screen(study, spec, par).map_err(PipelineError::Sensitivity)?)
+        }
         _ => None,
     };
     Ok(Run {

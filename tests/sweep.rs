@@ -353,3 +353,46 @@ fn par_runs_where_it_says() {
         .unwrap();
     assert_eq!(pool, (true, 3));
 }
+
+/// A stop flag set part-way ends the run between cases with `RunError::Stopped`: under
+/// `Par::Seq` no case starts after the one whose `done` set it, on a pool at most the cases
+/// already running finish; a flag that is never set changes no row.
+#[test]
+fn a_stopped_run_ends_between_cases() {
+    use speedbump::pipeline::{self, PipelineError};
+    use speedbump::study::RunError;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let s = study(&format!(
+        r#"{HEAD}
+speeds_kmh = {{ from = 1.8, to = 7.0, n = 8 }}
+{LADEN_TYPE_B}
+"#
+    ));
+    let n = s.n_cases();
+    for (par, most) in [(Par::Seq, 3), (Par::Threads(2), 3 + 2)] {
+        let stop = AtomicBool::new(false);
+        let count = AtomicUsize::new(0);
+        let done = || {
+            if count.fetch_add(1, Ordering::SeqCst) + 1 == 3 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        };
+        let r = pipeline::run_until(&s, None, par, &done, &stop);
+        assert!(
+            matches!(r, Err(PipelineError::Cases(RunError::Stopped))),
+            "{par:?}: {r:?}"
+        );
+        let ran = count.load(Ordering::SeqCst);
+        assert!(
+            (3..=most).contains(&ran) && ran < n,
+            "{par:?}: {ran} of {n} cases ran"
+        );
+    }
+    let never = AtomicBool::new(false);
+    let until = pipeline::run_until(&s, None, Par::Threads(2), &|| {}, &never).unwrap();
+    let plain = pipeline::run(&s, Par::Seq).unwrap();
+    assert_eq!(until.rows.len(), n);
+    for (a, b) in until.rows.iter().zip(&plain.rows) {
+        assert_eq!((a.case, &a.result), (b.case, &b.result));
+    }
+}

@@ -41,7 +41,9 @@ use std::path::PathBuf;
 
 pub use calibration::{load_calibration, resolve_calibration};
 pub use resolve::{MAX_CASES, load_study, load_study_with, resolve_study};
-pub use runner::{CaseOutcome, CaseRow, Par, RunError, Shard, run_cases, run_study};
+pub use runner::{
+    CaseOutcome, CaseRow, Par, RunError, Shard, run_cases, run_cases_until, run_study,
+};
 pub use settings::MAX_SAMPLES_PER_CASE;
 pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;

@@ -5,7 +5,10 @@
 //! a road path once per (vehicle, model, bump); both are shared read-only by every case. One bad case never
 //! stops the run: it becomes an outcome with a reason, the text of the model's or the profile's
 //! error. Rows are identical for every thread count: each case is computed alone, and the rows
-//! are collected in case order.
+//! are collected in case order. A run can be stopped between cases ([`run_cases_until`]), for
+//! callers that must answer an interrupt without waiting for the whole study.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
@@ -73,11 +76,14 @@ pub enum RunError {
         #[source]
         source: rayon::ThreadPoolBuildError,
     },
+    /// The caller's stop flag was set before every case had run ([`run_cases_until`]).
+    #[error("stopped before every case had run")]
+    Stopped,
 }
 
 impl RunError {
     /// Whether the user's input caused the error (never: a run of a resolved study fails only
-    /// for want of threads).
+    /// for want of threads, or because its caller stopped it).
     pub fn is_input(&self) -> bool {
         false
     }
@@ -175,12 +181,29 @@ pub fn run_cases(
     par: Par,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<CaseRow>, RunError> {
-    par.install(|parallel| {
+    run_cases_until(study, cases, par, done, &AtomicBool::new(false))
+}
+
+/// As [`run_cases`], but a case that starts after `stop` is set is skipped, and the run then
+/// ends with [`RunError::Stopped`] once the cases already running have finished: a caller
+/// answering an interrupt sets the flag from another thread (or from `done`). The rows of a
+/// run that is not stopped are those of [`run_cases`].
+pub fn run_cases_until(
+    study: &Study,
+    cases: &[Case],
+    par: Par,
+    done: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+) -> Result<Vec<CaseRow>, RunError> {
+    let rows: Vec<Option<CaseRow>> = par.install(|parallel| {
         let shared = Shared::new(study, parallel);
         let run = |ws: &mut Workspace, case: &Case| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
             let row = shared.run(study, ws, case);
             done();
-            row
+            Some(row)
         };
         if parallel {
             cases.par_iter().map_init(Workspace::default, run).collect()
@@ -188,7 +211,10 @@ pub fn run_cases(
             let mut ws = Workspace::default();
             cases.iter().map(|c| run(&mut ws, c)).collect()
         }
-    })
+    })?;
+    rows.into_iter()
+        .collect::<Option<_>>()
+        .ok_or(RunError::Stopped)
 }
 
 /// What the cases of a study share, built once: the plant of every (vehicle, load, model), the
