@@ -264,6 +264,18 @@ fn missing_vehicle_file_is_an_input_error() {
     assert!(!dir.path().join("results").exists());
 }
 
+/// A study file that does not exist: exit 2, the file named, the system's reason said once.
+#[test]
+fn missing_study_file_names_the_file_and_its_reason_once() {
+    let dir = workdir();
+    let out = run_in(dir.path(), ["study", "studies/nope.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot read studies/nope.toml"), "{err}");
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+    assert!(!dir.path().join("results").exists());
+}
+
 /// The README's main command exits 0 on the paper study, whose four flagged cases are data (in
 /// the table and the summary line), so `cargo run` does not report a failure; `--strict` gives
 /// scripts exit 1 for them, with the same results written.

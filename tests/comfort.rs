@@ -324,3 +324,37 @@ fn seat_filter_rides_along_the_unilateral_path() {
         }
     }
 }
+
+/// A comfort study's time series carry the seat's two signals, `seat` and `seat_weighted`, by
+/// name and sample for sample, beside the mechanical ones; the weighted one's peak is the
+/// summary's `seat_aw_peak_ms2`.
+#[test]
+fn comfort_series_carry_the_seat_signals() {
+    let text = format!(
+        "{HEAD}speeds_kmh = [5.4]\n{LADEN_TYPE_B}\n[settings]\ncomfort = true\n\
+         [output]\nseries_cases = [0]\n"
+    );
+    let s = study(&text);
+    let run = speedbump::pipeline::run(&s, Par::Seq).unwrap();
+    let df = speedbump::report::summary::series_frame(&run.rows).unwrap();
+    let c = run.rows[0].result.as_ref().unwrap();
+    let series = c.series.as_ref().unwrap();
+    let signal = df.column("signal").unwrap().str().unwrap();
+    let value = df.column("value").unwrap().f64().unwrap();
+    let samples = |name: &str| -> Vec<f64> {
+        signal
+            .iter()
+            .zip(value.iter())
+            .filter(|(s, _)| *s == Some(name))
+            .map(|(_, v)| v.unwrap())
+            .collect()
+    };
+    for (sig, name) in [(Signal::SeatAcc, "seat"), (Signal::SeatWeighted, "seat_weighted")] {
+        let row = c.signals.iter().position(|r| r.signal == sig).unwrap();
+        assert_eq!(samples(name), series.outputs[row], "{name}");
+    }
+    let aw = samples("seat_weighted");
+    let peak = aw.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    assert_eq!(peak, c.comfort.as_ref().unwrap().aw_peak);
+    assert_eq!(samples("body").len(), series.time.len());
+}

@@ -12,8 +12,7 @@ use std::path::{Path, PathBuf};
 use super::output::{self, WriteError};
 use super::{ReportError, figures, markdown, optimization, summary, table_error};
 use crate::pipeline::Run;
-use crate::sim::Plant;
-use crate::study::{self, CaseRow, Shard};
+use crate::study::{self, Shard};
 
 /// What [`write_results`] wrote.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -74,10 +73,8 @@ fn write_folder(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
         ),
     ];
     if !study.series_cases.is_empty() {
-        let signal_names =
-            |r: &CaseRow| -> Vec<String> { Plant::signal_names(&study.vehicles[r.case.vehicle]) };
-        let mut series = summary::series_frame(&run.rows, signal_names)
-            .map_err(table_error("the time series"))?;
+        let mut series =
+            summary::series_frame(&run.rows).map_err(table_error("the time series"))?;
         files.push((
             "series.parquet".to_string(),
             summary::to_parquet(&mut series).map_err(table_error("series.parquet"))?,

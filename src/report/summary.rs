@@ -363,27 +363,32 @@ pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
 }
 
 /// Time series of the cases that kept them, in long format: `case`, `t_s`, `signal`, `value`.
-/// Signals are `road_axle{i}` (the road input, m) and every output signal by its name
-/// (`body`, `pitch`, `axle{i}`, `tyre_force_axle{i}`, `deflection{s}`), in SI units.
-pub fn series_frame(
-    rows: &[CaseRow],
-    signal_names: impl Fn(&CaseRow) -> Vec<String>,
-) -> PolarsResult<DataFrame> {
+/// Signals are `road_axle{i}` (the road input, m) and every output signal of the case's plant by
+/// its name (`body`, `pitch`, `axle{i}`, `tyre_force_axle{i}`, `deflection{s}`, and on a comfort
+/// plant `seat` and `seat_weighted`), in SI units.
+pub fn series_frame(rows: &[CaseRow]) -> PolarsResult<DataFrame> {
     let mut case = Vec::new();
     let mut t = Vec::new();
     let mut signal = Vec::new();
     let mut value = Vec::new();
     for r in rows {
-        let Some(series) = r.result.as_ref().and_then(|c| c.series.as_ref()) else {
+        let Some((c, series)) = r
+            .result
+            .as_ref()
+            .and_then(|c| c.series.as_ref().map(|s| (c, s)))
+        else {
             continue;
         };
-        let names = signal_names(r);
         let road = series
             .road
             .iter()
             .enumerate()
             .map(|(i, y)| (format!("road_axle{}", i + 1), y));
-        let outputs = names.into_iter().zip(series.outputs.iter());
+        let outputs = c
+            .signals
+            .iter()
+            .map(|s| s.signal.name())
+            .zip(series.outputs.iter());
         for (name, y) in road.chain(outputs) {
             for (k, v) in y.iter().enumerate() {
                 case.push(r.case.index as u64);

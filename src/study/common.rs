@@ -25,7 +25,7 @@ pub fn read_vehicle(
     let vsrc = Source::read(&path).map_err(|e| {
         src.error(
             key,
-            format!("cannot read vehicle file {}: {}", path.display(), e.source),
+            format!("cannot read vehicle file {}: {}", path.display(), e.io),
         )
     })?;
     Ok((vehicle_from_source(&vsrc)?, path))

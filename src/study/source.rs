@@ -24,13 +24,13 @@ pub struct InputError {
     pub message: String,
 }
 
-/// A file that cannot be read at all.
+/// A file that cannot be read at all. The message carries the system's reason, so the error
+/// has no source of its own: a chain printed with its causes says the reason once.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot read {}: {source}", file.display())]
+#[error("cannot read {}: {io}", file.display())]
 pub struct ReadError {
     pub file: PathBuf,
-    #[source]
-    pub source: std::io::Error,
+    pub io: std::io::Error,
 }
 
 /// A TOML document kept with its text, for locating keys.
@@ -43,9 +43,9 @@ pub struct Source {
 impl Source {
     /// Reads a file. The path is kept as given, for messages.
     pub fn read(path: &Path) -> Result<Self, ReadError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ReadError {
+        let text = std::fs::read_to_string(path).map_err(|io| ReadError {
             file: path.to_owned(),
-            source,
+            io,
         })?;
         Ok(Self {
             path: path.to_owned(),
