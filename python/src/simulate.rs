@@ -1,0 +1,340 @@
+//! `simulate`: one case without a study file. The call's arguments are written as a study of
+//! one case (the vehicle file, one load, one bump, the model's keys when given, `[settings]`,
+//! `[scale]`, its time series kept) and read by the engine's own study reader, so every check
+//! and every message is the command line's; the case runs as a study's case does.
+//!
+//! A message about the study written in memory names the argument, not the study's key:
+//! `simulate(): key `bump.height`: ...` for `bump[0].height`, `speed_kmh` for `speeds_kmh`,
+//! `payload_kg` for `load[0].payload`, `contact`, `tyre` and `tyre_damping` for the model's
+//! keys. A polyline's `points` are written to a temporary CSV file for the reader; a bad point
+//! is reported as `bump.points[i]`.
+//!
+//! References: `studies/README.md` (the study keys), `src/study/resolve.rs` (`resolve_study`).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use speedbump::keypath::{KeyPath, Seg};
+use speedbump::pipeline;
+use speedbump::report::summary;
+use speedbump::study::{self, CaseOutcome, InputError, Par, Source, Study};
+
+use crate::convert::{NotToml, dict_to_toml, f64_bytes, row_dict, to_toml};
+use crate::errors::{self, detached, input_error, input_message};
+
+/// The name messages give the study written in memory.
+const CALL: &str = "simulate()";
+
+/// Runs one case and returns `(summary row, t, [(signal, samples)])`, the samples as the bytes
+/// of `float64` arrays: the road input under each axle (`road_axle{i}`), then every output
+/// signal in the plant's order.
+#[pyfunction]
+#[pyo3(signature = (
+    vehicle, *, speed_kmh, bump, payload_kg=None, contact=None, tyre=None, tyre_damping=None,
+    settings=None, scale=None
+))]
+#[allow(clippy::too_many_arguments)] // the Python signature: keyword arguments, each optional
+pub fn simulate<'py>(
+    py: Python<'py>,
+    vehicle: PathBuf,
+    speed_kmh: Bound<'py, PyAny>,
+    bump: Bound<'py, PyDict>,
+    payload_kg: Option<Bound<'py, PyAny>>,
+    contact: Option<Bound<'py, PyAny>>,
+    tyre: Option<Bound<'py, PyAny>>,
+    tyre_damping: Option<Bound<'py, PyAny>>,
+    settings: Option<Bound<'py, PyDict>>,
+    scale: Option<Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let points = PointsFile::from_bump(py, &bump)?;
+    let args = Args {
+        vehicle: &vehicle,
+        speed_kmh: &speed_kmh,
+        bump: &bump,
+        payload_kg: payload_kg.as_ref(),
+        model: [
+            ("contact", &contact),
+            ("tyre", &tyre),
+            ("tyre_damping", &tyre_damping),
+        ],
+        settings: settings.as_ref(),
+        scale: scale.as_ref(),
+    };
+    let text = study_text(&args, points.as_ref().map(|p| p.path.as_path()))
+        .map_err(|(key, e)| not_toml_error(py, &key, &e))?;
+    let src = Source::from_text(CALL, text);
+    let resolved = detached(py, || study::resolve_study(&src, Path::new(""), false))?;
+    let study = resolved.map_err(|e| input_error(py, &called(e, points.as_ref())))?;
+    drop(points);
+    one_case(py, &study)?;
+    let run = detached(py, || pipeline::run(&study, Par::Seq))?
+        .map_err(|e| errors::pipeline_error(py, &e))?;
+    let row = &run.rows[0];
+    if row.outcome == CaseOutcome::Invalid {
+        return Err(input_message(
+            py,
+            format!("{CALL}: the case cannot be simulated: {}", row.reason),
+        ));
+    }
+    let df = summary::summary_frame(&study, &run.rows)
+        .map_err(|e| errors::internal("building the summary row", &e))?;
+    let summary_row = row_dict(py, &df, 0)?;
+    let result = row.result.as_ref();
+    let series = result
+        .and_then(|r| r.series.as_ref())
+        .ok_or_else(|| pyo3::exceptions::PyRuntimeError::new_err("the case kept no time series"))?;
+    // Named from the case's own plant: a comfort plant adds `seat` and `seat_weighted`.
+    let names: Vec<String> = result
+        .map(|r| r.signals.iter().map(|s| s.signal.name()).collect())
+        .unwrap_or_default();
+    let signals = PyList::empty(py);
+    for (i, y) in series.road.iter().enumerate() {
+        signals.append((format!("road_axle{}", i + 1), f64_bytes(py, y)))?;
+    }
+    for (name, y) in names.iter().zip(&series.outputs) {
+        signals.append((name.as_str(), f64_bytes(py, y)))?;
+    }
+    PyTuple::new(
+        py,
+        [
+            summary_row.into_any(),
+            f64_bytes(py, &series.time).into_any(),
+            signals.into_any(),
+        ],
+    )
+}
+
+/// The arguments that become the study's keys.
+struct Args<'a, 'py> {
+    vehicle: &'a Path,
+    speed_kmh: &'a Bound<'py, PyAny>,
+    bump: &'a Bound<'py, PyDict>,
+    payload_kg: Option<&'a Bound<'py, PyAny>>,
+    model: [(&'static str, &'a Option<Bound<'py, PyAny>>); 3],
+    settings: Option<&'a Bound<'py, PyDict>>,
+    scale: Option<&'a Bound<'py, PyDict>>,
+}
+
+/// The study of one case the arguments describe, as TOML text; a value TOML cannot hold is
+/// returned with the argument's name.
+fn study_text(args: &Args<'_, '_>, points: Option<&Path>) -> Result<String, (String, NotToml)> {
+    let at = |key: &str| {
+        let key = key.to_owned();
+        move |e: NotToml| (key, e)
+    };
+    let mut doc = toml::Table::new();
+    doc.insert("name".into(), "simulate".into());
+    doc.insert(
+        "vehicles".into(),
+        toml::Value::Array(vec![args.vehicle.to_string_lossy().into_owned().into()]),
+    );
+    doc.insert(
+        "speeds_kmh".into(),
+        to_toml(args.speed_kmh).map_err(at("speed_kmh"))?,
+    );
+    let mut load = toml::Table::new();
+    load.insert("name".into(), "payload".into());
+    let payload = match args.payload_kg {
+        Some(p) => to_toml(p).map_err(at("payload_kg"))?,
+        None => toml::Value::Float(0.0),
+    };
+    load.insert("payload".into(), payload);
+    doc.insert("load".into(), toml::Value::Array(vec![load.into()]));
+    let mut bump = dict_to_toml(args.bump).map_err(at("bump"))?;
+    if let Some(file) = points {
+        bump.remove("points");
+        bump.insert("file".into(), file.to_string_lossy().into_owned().into());
+    }
+    if !bump.contains_key("name") {
+        let kind = bump
+            .get("kind")
+            .and_then(toml::Value::as_str)
+            .unwrap_or("bump");
+        bump.insert("name".into(), kind.to_owned().into());
+    }
+    doc.insert("bump".into(), toml::Value::Array(vec![bump.into()]));
+    let mut model = toml::Table::new();
+    for (key, value) in args.model {
+        if let Some(v) = value {
+            model.insert(key.into(), to_toml(v).map_err(at(key))?);
+        }
+    }
+    if !model.is_empty() {
+        model.insert("name".into(), "simulate".into());
+        doc.insert("model".into(), toml::Value::Array(vec![model.into()]));
+    }
+    for (key, table) in [("settings", args.settings), ("scale", args.scale)] {
+        if let Some(t) = table {
+            doc.insert(key.into(), dict_to_toml(t).map_err(at(key))?.into());
+        }
+    }
+    let mut output = toml::Table::new();
+    output.insert("series_cases".into(), toml::Value::Array(vec![0.into()]));
+    doc.insert("output".into(), output.into());
+    Ok(toml::to_string(&doc).expect("a table of TOML values is written"))
+}
+
+/// The `InputError` for an argument TOML cannot hold.
+fn not_toml_error(py: Python<'_>, key: &str, e: &NotToml) -> PyErr {
+    input_error(
+        py,
+        &InputError {
+            file: CALL.into(),
+            line: None,
+            key: KeyPath::root().key(&format!("{key}{}", e.inner)),
+            message: format!(
+                "a `{}` cannot be given here: expected a number, a string, a list or a dict",
+                e.type_name
+            ),
+        },
+    )
+}
+
+/// One case, or an input error naming the argument that sweeps.
+fn one_case(py: Python<'_>, study: &Study) -> PyResult<()> {
+    let counts = [
+        ("speed_kmh", study.speeds_kmh.len()),
+        ("payload_kg", study.loads.len()),
+        ("bump", study.bumps.len()),
+    ];
+    match counts.iter().find(|(_, n)| *n != 1) {
+        None => Ok(()),
+        Some((key, n)) => Err(input_error(
+            py,
+            &InputError {
+                file: CALL.into(),
+                line: None,
+                key: KeyPath::root().key(key),
+                message: format!(
+                    "{n} values: simulate() runs one case (a list or range sweeps; \
+                     run_study runs sweeps)"
+                ),
+            },
+        )),
+    }
+}
+
+/// `e` as the caller wrote it: an error in the study written in memory names the argument and
+/// no line; one in the points' CSV names the point.
+fn called(e: InputError, points: Option<&PointsFile>) -> InputError {
+    if let Some(p) = points
+        && e.file == p.path
+    {
+        let key = KeyPath::root().key("bump").key("points");
+        return InputError {
+            file: CALL.into(),
+            line: None,
+            // Line 1 is the header; point i is on line i + 2.
+            key: match e.line {
+                Some(line) if line >= 2 => key.index(line - 2),
+                _ => key,
+            },
+            message: e.message,
+        };
+    }
+    if e.file != Path::new(CALL) {
+        return e;
+    }
+    InputError {
+        file: e.file,
+        line: None,
+        key: argument_key(&e.key),
+        message: e
+            .message
+            .replace("`bump[0].", "`bump.")
+            .replace("`model[0].", "`"),
+    }
+}
+
+/// The argument a key of the study written in memory came from.
+fn argument_key(key: &KeyPath) -> KeyPath {
+    let segs = &key.0;
+    let first = match segs.first() {
+        Some(Seg::Key(k)) => k.as_str(),
+        _ => return key.clone(),
+    };
+    let rest = |from: usize| KeyPath(segs.get(from..).unwrap_or_default().to_vec());
+    match first {
+        "vehicles" => KeyPath::root().key("vehicle"),
+        "speeds_kmh" => KeyPath::root().key("speed_kmh").join(&rest(1)),
+        "load" => KeyPath::root().key("payload_kg"),
+        // `bump[0].height` is the bump dict's `height`.
+        "bump" => KeyPath::root().key("bump").join(&rest(2)),
+        // `model[0].tyre` is the `tyre` argument.
+        "model" => rest(2),
+        _ => key.clone(),
+    }
+}
+
+/// A polyline's `points`, written as the CSV file the study reader takes, removed when dropped.
+struct PointsFile {
+    path: PathBuf,
+}
+
+impl PointsFile {
+    /// The CSV of `bump["points"]` (a sequence of `(s_m, h_m)` pairs), when the bump has them.
+    fn from_bump(py: Python<'_>, bump: &Bound<'_, PyDict>) -> PyResult<Option<Self>> {
+        let Some(points) = bump.get_item("points")? else {
+            return Ok(None);
+        };
+        let bad = |i: Option<usize>, message: &str| {
+            let key = KeyPath::root().key("bump").key("points");
+            input_error(
+                py,
+                &InputError {
+                    file: CALL.into(),
+                    line: None,
+                    key: i.map_or(key.clone(), |i| key.index(i)),
+                    message: message.to_owned(),
+                },
+            )
+        };
+        if bump.contains("file")? {
+            return Err(bad(None, "give `points` or `file`, not both"));
+        }
+        let pairs: Vec<Bound<'_, PyAny>> = points
+            .try_iter()
+            .and_then(|it| it.collect())
+            .map_err(|_| bad(None, "expected a sequence of (s_m, h_m) pairs"))?;
+        let mut csv = String::from("s_m,h_m\n");
+        for (i, pair) in pairs.iter().enumerate() {
+            let (s, h): (f64, f64) = pair
+                .extract()
+                .map_err(|_| bad(Some(i), "expected a pair (s_m, h_m) of numbers, m"))?;
+            csv.push_str(&format!("{s},{h}\n"));
+        }
+        let path = temp_path();
+        let written =
+            std::fs::File::create_new(&path).and_then(|mut f| f.write_all(csv.as_bytes()));
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&path);
+            return Err(pyo3::exceptions::PyOSError::new_err(format!(
+                "writing the polyline's points to {}: {e}",
+                path.display()
+            )));
+        }
+        Ok(Some(Self { path }))
+    }
+}
+
+impl Drop for PointsFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// A file name in the temporary folder no other call of this process or another uses.
+fn temp_path() -> PathBuf {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    std::env::temp_dir().join(format!(
+        "speedbump-points-{}-{n}-{nanos}.csv",
+        std::process::id()
+    ))
+}

@@ -1,0 +1,372 @@
+"""The Python package against independent references: the command line's own files and
+outputs (a second way into the engine), closed forms for the modes and static loads, and
+measurements of the interpreter lock and of Ctrl-C."""
+
+from __future__ import annotations
+
+import _thread
+import json
+import math
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+import speedbump
+
+VEHICLE = "studies/vehicles/sx3255dr434c.toml"
+TYPE_B = {"name": "type-B", "kind": "arc", "height": 0.05, "width": 0.38}
+# The paper study's [settings] and [scale] (studies/paper.toml).
+PAPER_SETTINGS = {"dt": 0.001, "epsilon": 0.05, "criterion": "body", "decay": "crossing"}
+PAPER_SCALE = {"platform_length": 3.0, "search_to": 40.0, "search_step": 0.05, "class": "1"}
+LADEN_KG = 12500.0
+# Columns that name a case in its study rather than describe it.
+IDENTITY = {"case", "load", "model"}
+
+
+def assert_frames_identical(got: pl.DataFrame, want: pl.DataFrame) -> None:
+    """Column by column: numbers to the last bit (NaN where NaN, null where null), text and
+    booleans exactly."""
+    assert got.columns == want.columns
+    assert got.height == want.height
+    for name in want.columns:
+        g, w = got[name], want[name]
+        assert g.null_count() == w.null_count(), name
+        assert (g.is_null() == w.is_null()).all(), name
+        if w.dtype.is_numeric() or g.dtype.is_numeric():
+            gv = g.cast(pl.Float64).to_numpy()
+            wv = w.cast(pl.Float64).to_numpy()
+            same = (gv == wv) | (np.isnan(gv) & np.isnan(wv))
+            assert same.all(), f"{name}: {gv[~same]} != {wv[~same]}"
+        else:
+            assert g.cast(pl.String).to_list() == w.cast(pl.String).to_list(), name
+
+
+# --- run_study ---------------------------------------------------------------------------
+
+
+def test_summary_equals_the_command_lines_csv() -> None:
+    run = speedbump.run_study("studies/paper.toml")
+    assert len(run) == 16 and run.name == "paper"
+    # The four cases the paper's model flags lift_off (the CLI's summary line says so too).
+    assert run.flagged == 4
+    csv = pl.read_csv("results/paper/summary.csv", infer_schema_length=None)
+    assert_frames_identical(run.summary, csv)
+    # And the Parquet file, with its types.
+    assert run.summary.equals(pl.read_parquet("results/paper/summary.parquet"))
+
+
+def test_write_gives_the_command_lines_folder(tmp_path: Path) -> None:
+    run = speedbump.run_study("studies/paper.toml")
+    out = run.write(tmp_path / "paper")
+    assert out == tmp_path / "paper"
+    for name in ["summary.csv", "study.toml", "report.md"]:
+        assert (out / name).read_bytes() == Path("results/paper", name).read_bytes(), name
+    assert sorted(p.name for p in (out / "plots").iterdir()) == sorted(
+        p.name for p in Path("results/paper/plots").iterdir()
+    )
+    series = pl.read_parquet(out / "series.parquet")
+    assert series.equals(run.series)
+    assert series.equals(pl.read_parquet("results/paper/series.parquet"))
+
+
+def test_series_are_long_and_hold_the_kept_cases() -> None:
+    run = speedbump.run_study("studies/paper.toml")
+    s = run.series
+    assert s is not None and s.columns == ["case", "t_s", "signal", "value"]
+    kept = sorted(s["case"].unique().to_list())
+    # `series_where = { speed_kmh = 5.4 }`: one case per load and model at 5.4 km/h.
+    assert kept == sorted(run.summary.filter(pl.col("speed_kmh") == 5.4)["case"].to_list())
+
+
+def test_threads_do_not_change_the_results() -> None:
+    one = speedbump.run_study("studies/sweep.toml", threads=1)
+    two = speedbump.run_study("studies/sweep.toml", threads=2)
+    assert one.summary.height == 210
+    assert one.summary.equals(two.summary)
+
+
+def test_to_pandas_goes_through_polars() -> None:
+    pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    df = speedbump.run_study("studies/paper.toml").summary.to_pandas()
+    assert list(df.columns)[:5] == ["case", "vehicle", "load", "payload_kg", "speed_kmh"]
+    assert len(df) == 16
+
+
+def test_progress_counts_every_case() -> None:
+    seen: list[tuple[int, int]] = []
+    speedbump.run_study("studies/paper.toml", progress=lambda d, n: seen.append((d, n)))
+    assert seen[-1] == (16, 16)
+    assert all(n == 16 for _, n in seen)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+
+
+# --- bad input ----------------------------------------------------------------------------
+
+
+def test_missing_study_file(tmp_path: Path) -> None:
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.run_study(tmp_path / "nope.toml")
+    assert "cannot read" in str(e.value) and "nope.toml" in str(e.value)
+    assert isinstance(e.value, ValueError)
+    assert e.value.file == str(tmp_path / "nope.toml")
+
+
+def test_broken_toml_names_the_line(tmp_path: Path) -> None:
+    study = Path("studies/paper.toml").read_text().replace('kind = "arc"', 'kind = "arc')
+    bad = tmp_path / "broken.toml"
+    bad.write_text(study)
+    line = next(i for i, s in enumerate(study.splitlines(), 1) if s.startswith('kind = "arc'))
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.run_study(bad)
+    assert str(e.value).startswith(f"{bad}:{line}:"), str(e.value)
+    assert e.value.line == line
+
+
+def test_value_out_of_range_names_key_and_range(tmp_path: Path, cli: Path) -> None:
+    study = Path("studies/paper.toml").read_text().replace("epsilon = 0.05", "epsilon = 1.5")
+    bad = Path("studies") / f"out_of_range_{tmp_path.name}.toml"
+    bad.write_text(study)
+    try:
+        with pytest.raises(speedbump.InputError) as e:
+            speedbump.run_study(bad)
+        cli_run = subprocess.run([cli, "study", bad], capture_output=True, text=True)
+    finally:
+        bad.unlink()
+    assert e.value.key == "settings.epsilon"
+    assert "`settings.epsilon`" in str(e.value) and "0" in str(e.value)
+    # The command line's message, word for word, and its exit code.
+    assert cli_run.returncode == 2
+    assert cli_run.stderr.strip() == f"error: {e.value}"
+    assert not Path("results", "out_of_range").exists()
+
+
+def test_unknown_bump_kind_in_simulate() -> None:
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(
+            VEHICLE, speed_kmh=7.0, bump={"kind": "speed-table", "height": 0.05, "width": 0.38}
+        )
+    assert e.value.key == "bump.kind"
+    assert "`bump.kind`" in str(e.value) and "arc" in str(e.value)
+
+
+def test_simulate_arguments_are_named_in_errors() -> None:
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=-1.0, bump=TYPE_B)
+    assert e.value.key == "speed_kmh", str(e.value)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump={**TYPE_B, "height": -0.05})
+    assert e.value.key == "bump.height", str(e.value)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=[3.0, 7.0], bump=TYPE_B)
+    assert "runs one case" in str(e.value)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B, tyre="rigid")
+    assert e.value.key == "tyre", str(e.value)
+    with pytest.raises(speedbump.InputError):
+        speedbump.simulate("studies/vehicles/nope.toml", speed_kmh=7.0, bump=TYPE_B)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.modes(VEHICLE, payload_kg=-1.0)
+    assert e.value.key == "payload_kg"
+
+
+# --- simulate -----------------------------------------------------------------------------
+
+
+def paper_case(scale: bool = True, **model: object) -> speedbump.Case:
+    """The paper study's laden 7.0 km/h case; with its `[scale]` the run extends over the
+    weighing search (40 m), without it the run ends when the vibration has died down."""
+    return speedbump.simulate(
+        VEHICLE,
+        speed_kmh=7.0,
+        bump=TYPE_B,
+        payload_kg=LADEN_KG,
+        settings=PAPER_SETTINGS,
+        scale=PAPER_SCALE if scale else None,
+        **model,
+    )
+
+
+def assert_row_matches(case: speedbump.Case, row: dict) -> None:
+    assert set(case.summary) == set(row)
+    for name, want in row.items():
+        if name in IDENTITY:
+            continue
+        got = case.summary[name]
+        if isinstance(want, float) and math.isnan(want):
+            assert isinstance(got, float) and math.isnan(got), name
+        else:
+            assert got == want, f"{name}: {got!r} != {want!r}"
+
+
+@pytest.mark.parametrize(
+    "model, case_number",
+    [
+        # Case 11: laden, the paper's model (point contact, linear tyres, ct = 0), 7.0 km/h.
+        ({"contact": "point", "tyre": "linear", "tyre_damping": 0.0}, 11),
+        # Case 15: laden, the realistic model (the defaults: envelope, unilateral), 7.0 km/h.
+        ({}, 15),
+    ],
+)
+def test_simulate_matches_the_studys_row(model: dict, case_number: int) -> None:
+    case = paper_case(**model)
+    row = pl.read_parquet("results/paper/summary.parquet").row(case_number, named=True)
+    assert row["speed_kmh"] == 7.0 and row["load"] == "laden"
+    assert_row_matches(case, row)
+
+
+def test_simulate_accelerations_match_export(tmp_path: Path, cli: Path) -> None:
+    """`speedbump export` writes the engine's accelerations of a study's case to JSON; the same
+    case through simulate gives the same samples to 1e-12 of each signal's peak."""
+    out = tmp_path / "case11.json"
+    subprocess.run(
+        [cli, "export", "studies/paper.toml", "--case", "11", "--out", out, "--repeats", "1"],
+        check=True,
+        capture_output=True,
+    )
+    exported = json.loads(out.read_text())
+    # Export runs the case to its decay, without the weighing search.
+    case = paper_case(scale=False, contact="point", tyre="linear", tyre_damping=0.0)
+    t = np.asarray(exported["t"])
+    y = np.asarray(exported["y"])
+    assert case.t.shape == t.shape
+    np.testing.assert_allclose(case.t, t, rtol=0, atol=1e-12)
+    for j, name in enumerate(exported["outputs"]):
+        peak = np.abs(y[:, j]).max()
+        assert peak > 0, name
+        err = np.abs(case[name] - y[:, j]).max()
+        assert err <= 1e-12 * peak, f"{name}: {err} > 1e-12 x {peak}"
+
+
+def test_simulate_series_hold_every_signal() -> None:
+    case = speedbump.simulate(
+        VEHICLE, speed_kmh=5.4, bump=TYPE_B, payload_kg=LADEN_KG, settings={"comfort": True}
+    )
+    names = set(case.signals)
+    for i in (1, 2, 3):
+        assert {f"road_axle{i}", f"axle{i}", f"tyre_force_axle{i}"} <= names
+    assert {"body", "pitch", "seat", "seat_weighted"} <= names
+    n = case.t.size
+    assert all(a.shape == (n,) and a.dtype == np.float64 for a in case.signals.values())
+    # The peaks in the summary row are the peaks of the arrays.
+    assert np.abs(case["body"]).max() == pytest.approx(case.summary["peak_acc_body_ms2"], rel=1e-12)
+    assert np.abs(case["seat_weighted"]).max() == pytest.approx(
+        case.summary["seat_aw_peak_ms2"], rel=1e-12
+    )
+    # The road under the front axle is the effective road: zero before and after, peak at most
+    # the bump's height.
+    road = case["road_axle1"]
+    assert road[0] == 0.0 and road[-1] == 0.0 and 0.0 < road.max() <= 0.05
+    assert case.frame().columns[0] == "t_s"
+
+
+def test_simulate_polyline_points() -> None:
+    # An arc's chord points as a polyline: the same bump, near enough the same answer.
+    r = (0.05**2 + 0.19**2) / (2 * 0.05)
+    s = np.linspace(0.0, 0.38, 201)
+    h = np.sqrt(np.maximum(r**2 - (s - 0.19) ** 2, 0.0)) - (r - 0.05)
+    h[0] = h[-1] = 0.0
+    poly = speedbump.simulate(
+        VEHICLE,
+        speed_kmh=3.6,
+        bump={"kind": "polyline", "points": list(zip(s, h))},
+        contact="point",
+    )
+    arc = speedbump.simulate(VEHICLE, speed_kmh=3.6, bump=TYPE_B, contact="point")
+    assert poly.summary["required_distance_m"] == pytest.approx(
+        arc.summary["required_distance_m"], rel=0.02
+    )
+
+
+# --- modes --------------------------------------------------------------------------------
+
+
+def test_modes_against_closed_forms() -> None:
+    vehicle = speedbump.modes(VEHICLE, payload_kg=LADEN_KG)
+    assert vehicle.axles == ["front", "middle", "rear"]
+    # Static equilibrium: the tyres carry the whole weight (g = 9.81 m/s², docs/physics.md
+    # section 1).
+    assert vehicle.static_load_n.sum() == pytest.approx(vehicle.total_mass_kg * 9.81, rel=1e-12)
+    np.testing.assert_allclose(vehicle.static_load_kg, vehicle.static_load_n / 9.81, rtol=1e-12)
+    # The walking beam's anti-phase mode moves the two tandem axles against each other on their
+    # tyres alone: omega = sqrt(k_t / m), zeta = c_t / (2 sqrt(k_t m)), k_t = 3.5 MN/m,
+    # m = 1100 kg, c_t = 3000 N·s/m (the vehicle file), whatever the payload.
+    k_t, m, c_t = 3.5e6, 1100.0, 3000.0
+    anti = [i for i, shape in enumerate(vehicle.shapes) if abs(shape[3] + shape[4]) < 1e-6]
+    assert len(anti) == 1
+    i = anti[0]
+    assert vehicle.frequency_hz[i] == pytest.approx(math.sqrt(k_t / m) / (2 * math.pi), rel=1e-9)
+    assert vehicle.damping_ratio[i] == pytest.approx(c_t / (2 * math.sqrt(k_t * m)), rel=1e-9)
+    assert np.all(np.diff(vehicle.frequency_hz) > 0)
+    assert vehicle.shapes.shape == (5, 5) and len(vehicle.dofs) == 5
+
+
+def test_modes_match_the_command_line(cli: Path) -> None:
+    printed = subprocess.run(
+        [cli, "modes", VEHICLE], check=True, capture_output=True, text=True
+    ).stdout
+    rated = printed.split("rated payload")[1]
+    rows = [ln.split() for ln in rated.splitlines() if ln.strip()[:1].isdigit()]
+    f_n = [float(r[0]) for r in rows]
+    zeta = [float(r[1]) for r in rows]
+    vehicle = speedbump.modes(VEHICLE, payload_kg=LADEN_KG)
+    np.testing.assert_allclose(vehicle.frequency_hz, f_n, atol=5e-4)
+    np.testing.assert_allclose(vehicle.damping_ratio, zeta, atol=5e-5)
+
+
+# --- the interpreter lock and Ctrl-C -------------------------------------------------------
+
+
+def count_while(work) -> tuple[int, float]:
+    """Runs `work()` while a Python thread counts; returns the count and work's duration."""
+    stop = threading.Event()
+    count = [0]
+
+    def counter() -> None:
+        while not stop.is_set():
+            count[0] += 1
+
+    t = threading.Thread(target=counter)
+    t.start()
+    start = time.perf_counter()
+    try:
+        work()
+    finally:
+        elapsed = time.perf_counter() - start
+        stop.set()
+        t.join()
+    return count[0], elapsed
+
+
+def test_the_interpreter_lock_is_released_while_a_study_runs() -> None:
+    """A Python thread counting while the grid runs on one worker counts at a fair share of its
+    rate on its own (measured here, both sides). Held, the lock would stop it for the run."""
+    alone, alone_s = count_while(lambda: time.sleep(0.3))
+    during, run_s = count_while(lambda: speedbump.run_study("studies/grid.toml", threads=1))
+    rate_alone, rate_during = alone / alone_s, during / run_s
+    assert run_s > 0.2, "the study must take long enough to measure"
+    assert rate_during > 0.25 * rate_alone, (rate_during, rate_alone)
+
+
+def test_interrupt_stops_a_study_between_cases(tmp_path: Path) -> None:
+    """Ctrl-C (the interrupt `_thread.interrupt_main` raises) during a study: KeyboardInterrupt,
+    the run stopped before its last case, and no results folder."""
+    seen = []
+
+    def progress(done: int, total: int) -> None:
+        seen.append(done)
+        if len(seen) == 1:
+            _thread.interrupt_main()
+
+    before = sorted(Path("results").iterdir())
+    with pytest.raises(KeyboardInterrupt):
+        speedbump.run_study("studies/grid.toml", threads=1, progress=progress)
+    assert seen and max(seen) < 2420
+    assert sorted(Path("results").iterdir()) == before
+    # The engine is usable afterwards.
+    assert len(speedbump.run_study("studies/paper.toml")) == 16
