@@ -349,7 +349,10 @@ fn comfort_series_carry_the_seat_signals() {
             .map(|(_, v)| v.unwrap())
             .collect()
     };
-    for (sig, name) in [(Signal::SeatAcc, "seat"), (Signal::SeatWeighted, "seat_weighted")] {
+    for (sig, name) in [
+        (Signal::SeatAcc, "seat"),
+        (Signal::SeatWeighted, "seat_weighted"),
+    ] {
         let row = c.signals.iter().position(|r| r.signal == sig).unwrap();
         assert_eq!(samples(name), series.outputs[row], "{name}");
     }

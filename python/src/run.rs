@@ -12,6 +12,7 @@
 //! guide, "Signal handling".
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
@@ -36,8 +37,9 @@ pub struct StudyRun {
     rows: Vec<CaseRow>,
     design: Option<DesignResult>,
     sensitivity: Option<Sensitivity>,
-    /// The summary table as Parquet, the bytes `summary.parquet` holds.
-    summary: Vec<u8>,
+    /// The summary table as Parquet, the bytes `summary.parquet` holds: built on first use, so
+    /// a run that is only written pays for it once.
+    summary: OnceLock<Vec<u8>>,
 }
 
 #[pymethods]
@@ -66,8 +68,17 @@ impl StudyRun {
     }
 
     /// The summary table as Parquet bytes (`summary.parquet`).
-    fn summary_parquet<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.summary)
+    fn summary_parquet<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        if self.summary.get().is_none() {
+            let bytes = detached(py, || {
+                summary::summary_frame(&self.study, &self.rows)
+                    .and_then(|mut df| summary::to_parquet(&mut df))
+            })?
+            .map_err(|e| errors::internal("building the summary table", &e))?;
+            // Another thread may have built it meanwhile: the same bytes either way.
+            let _ = self.summary.set(bytes);
+        }
+        Ok(PyBytes::new(py, self.summary.get().expect("set above")))
     }
 
     /// The time series in long format as Parquet bytes (`series.parquet`), or None when the
@@ -117,12 +128,7 @@ impl StudyRun {
 }
 
 /// What the worker thread hands back.
-type Outcome = (
-    Vec<CaseRow>,
-    Option<DesignResult>,
-    Option<Sensitivity>,
-    Result<Vec<u8>, polars::prelude::PolarsError>,
-);
+type Outcome = (Vec<CaseRow>, Option<DesignResult>, Option<Sensitivity>);
 
 /// Runs the study file `path` on `threads` worker threads (0: one per core), calling
 /// `progress(done, total)` while it runs when given.
@@ -149,20 +155,17 @@ pub fn run_study(
             done.fetch_add(1, Ordering::Relaxed);
         };
         let run = pipeline::run_until(&study, None, par, &count, stop)?;
-        let table = summary::summary_frame(&study, &run.rows)
-            .and_then(|mut df| summary::to_parquet(&mut df));
-        Ok((run.rows, run.design, run.sensitivity, table))
+        Ok((run.rows, run.design, run.sensitivity))
     };
-    let (rows, design, sensitivity, table) =
+    let (rows, design, sensitivity) =
         interruptible(py, work, tick)?.map_err(|e| errors::pipeline_error(py, &e))?;
     guarded(|| tick(total))?;
-    let summary = table.map_err(|e| errors::internal("building the summary table", &e))?;
     Ok(StudyRun {
         study,
         rows,
         design,
         sensitivity,
-        summary,
+        summary: OnceLock::new(),
     })
 }
 
