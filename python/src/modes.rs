@@ -8,7 +8,7 @@
 //! References: docs/physics.md sections 1 (static loads) and 5 (modes); `src/cli.rs`
 //! (`describe_modes`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,7 +17,7 @@ use speedbump::sim::Plant;
 use speedbump::study::check::Range;
 use speedbump::study::{self, InputError, Source};
 
-use crate::errors::{self, detached, input_error};
+use crate::errors::{self, detached, guarded, input_error};
 
 /// The time step the model is built at, s: the command's default.
 const DT: f64 = 1e-3;
@@ -34,13 +34,17 @@ pub fn modes<'py>(
     vehicle: PathBuf,
     payload_kg: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| modes_of(py, &vehicle, payload_kg))
+}
+
+fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<Bound<'py, PyDict>> {
     let call = Source::from_text("modes()", "");
     let kg = Range::at_least(0.0)
         .unit("kg")
         .check(&call, KeyPath::root().key("payload_kg"), payload_kg)
         .map_err(|e| input_error(py, &InputError { line: None, ..e }))?;
     let v =
-        detached(py, || study::load_vehicle(&vehicle))?.map_err(|e| errors::study_error(py, &e))?;
+        detached(py, || study::load_vehicle(vehicle))?.map_err(|e| errors::study_error(py, &e))?;
     let laden = v.with_payload(kg);
     let plant = detached(py, || Plant::new(laden, DT))?
         .map_err(|e| errors::input_message(py, format!("{}: {e}", vehicle.display())))?;

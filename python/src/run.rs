@@ -140,11 +140,20 @@ pub fn run_study(
     threads: usize,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<StudyRun> {
+    guarded(|| run_file(py, &path, threads, progress.as_ref()))
+}
+
+fn run_file(
+    py: Python<'_>,
+    path: &Path,
+    threads: usize,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<StudyRun> {
     let study =
-        detached(py, || study::load_study(&path))?.map_err(|e| errors::study_error(py, &e))?;
+        detached(py, || study::load_study(path))?.map_err(|e| errors::study_error(py, &e))?;
     let total = study.n_cases();
     let tick = |done: usize| -> PyResult<()> {
-        match &progress {
+        match progress {
             Some(f) => f.call1((done, total)).map(|_| ()),
             None => Ok(()),
         }
@@ -159,7 +168,7 @@ pub fn run_study(
     };
     let (rows, design, sensitivity) =
         interruptible(py, work, tick)?.map_err(|e| errors::pipeline_error(py, &e))?;
-    guarded(|| tick(total))?;
+    tick(total)?;
     Ok(StudyRun {
         study,
         rows,

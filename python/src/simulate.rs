@@ -49,7 +49,6 @@ pub fn simulate<'py>(
     settings: Option<Bound<'py, PyDict>>,
     scale: Option<Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let points = PointsFile::from_bump(py, &bump)?;
     let args = Args {
         vehicle: &vehicle,
         speed_kmh: &speed_kmh,
@@ -63,7 +62,12 @@ pub fn simulate<'py>(
         settings: settings.as_ref(),
         scale: scale.as_ref(),
     };
-    let text = study_text(&args, points.as_ref().map(|p| p.path.as_path()))
+    errors::guarded(|| simulate_case(py, &args))
+}
+
+fn simulate_case<'py>(py: Python<'py>, args: &Args<'_, 'py>) -> PyResult<Bound<'py, PyTuple>> {
+    let points = PointsFile::from_bump(py, args.bump)?;
+    let text = study_text(args, points.as_ref().map(|p| p.path.as_path()))
         .map_err(|(key, e)| not_toml_error(py, &key, &e))?;
     let src = Source::from_text(CALL, text);
     let resolved = detached(py, || study::resolve_study(&src, Path::new(""), false))?;

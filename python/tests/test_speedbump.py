@@ -7,6 +7,7 @@ from __future__ import annotations
 import _thread
 import json
 import math
+import signal
 import subprocess
 import threading
 import time
@@ -364,8 +365,14 @@ def test_interrupt_stops_a_study_between_cases(tmp_path: Path) -> None:
             _thread.interrupt_main()
 
     before = sorted(Path("results").iterdir())
-    with pytest.raises(KeyboardInterrupt):
-        speedbump.run_study("studies/grid.toml", threads=1, progress=progress)
+    # Python's own Ctrl-C handler, as in a terminal or a notebook: a process started in the
+    # background by a shell inherits SIGINT ignored, and then Python installs none.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            speedbump.run_study("studies/grid.toml", threads=1, progress=progress)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert seen and max(seen) < 2420
     assert sorted(Path("results").iterdir()) == before
     # The engine is usable afterwards.
