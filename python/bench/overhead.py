@@ -2,7 +2,7 @@
 
 1. The 2 420-case grid (studies/grid.toml), run and written: `speedbump study` as a process
    against `run_study(...).write(...)` in this interpreter (the import of the package, paid once
-   per session, is timed apart). The two alternate, in turns of both orders, and the ratio is
+   per interpreter, is timed apart). The two alternate, in turns of both orders, and the ratio is
    taken pair by pair.
 2. 1 000 calls of `simulate` (laden, type B, 7.0 km/h, the default model) against the same
    1 000 crossings as one study run by the command line on one thread.
