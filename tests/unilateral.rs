@@ -467,3 +467,67 @@ fn a_hopping_case_converges_with_dt() {
         assert!((x - y).abs() <= 1e-3 * y.max(1e-3), "{x} vs {y}");
     }
 }
+
+/// With `ct = 0` the tandem's undamped anti-phase mode keeps hopping after the paper's laden
+/// 7.0 km/h crossing under point contact (docs/physics.md section 10): an independent
+/// event-located integrator counts 494 lift-offs and landings in the 14 s after it, and so does
+/// this file's own (`reference`). The engine finds the same 494 on its fast path and by plain
+/// stepping; a study ends the case at `max_horizon` with outcome `not_settled` and the reason.
+#[test]
+fn undamped_tandem_hops_until_the_horizon_and_says_so() {
+    let mut v = speedbump::samples::sx3255dr434c().with_payload(12_500.0);
+    for a in &mut v.axles {
+        a.tyre_damping = 0.0;
+    }
+    let plant = Plant::new(v, 1e-3).unwrap();
+    let b = Profile::Arc {
+        height: 0.05,
+        width: 0.38,
+    };
+    let paths = vec![RoadPath::new(b, Contact::Point).unwrap(); 3];
+    let speed = 7.0 / 3.6;
+    let s = Settings {
+        max_horizon: 14.0,
+        ..unilateral()
+    };
+    let r = run_case(&plant, &paths, speed, &s, &mut Workspace::default());
+    assert_eq!(r.switches, 494);
+    let plain = run_case_stepped(&plant, &paths, speed, &s, &mut Workspace::default());
+    assert_eq!(plain.switches, 494);
+    let series = r.series.as_ref().unwrap();
+    let reference = reference(
+        &plant,
+        &paths,
+        speed,
+        series.time[0],
+        plant.disc.dt,
+        series.time.len(),
+    );
+    assert_eq!(reference.switches.len(), 494);
+
+    let text = format!(
+        "{}speeds_kmh = [7.0]\n{}\n[[model]]\nname = \"hop\"\n\
+         contact = \"point\"\ntyre = \"unilateral\"\ntyre_damping = 0.0\n\
+         [settings]\nmax_horizon = 14.0\n",
+        common::HEAD,
+        common::LADEN_TYPE_B
+    );
+    let hop = common::study(&text);
+    let run = speedbump::pipeline::run(&hop, speedbump::study::Par::Seq).unwrap();
+    let row = &run.rows[0];
+    assert_eq!(row.outcome, speedbump::study::CaseOutcome::NotSettled);
+    assert!(
+        row.reason
+            .contains("14 s after the last tyre leaves the bump")
+            && row.reason.contains("settings.max_horizon"),
+        "{}",
+        row.reason
+    );
+    let c = row.result.as_ref().unwrap();
+    assert_eq!(c.switches, 494);
+    assert!(
+        c.airborne[1] > 1.0 && c.airborne[2] > 1.0,
+        "{:?}",
+        c.airborne
+    );
+}
