@@ -197,37 +197,87 @@ fn empty_and_one_point_series_do_not_panic() {
     }
 }
 
-/// The committed results of the paper study are what a fresh run gives (so they never go
-/// stale): same rows, same text cells, numbers within 1e-9 relative (last-bit differences
-/// between processors' SIMD paths are allowed, nothing more).
-#[test]
-fn committed_paper_results_are_fresh() {
-    let committed = manifest().join("results/paper/summary.csv");
-    let (_dir, out) = run_shipped("paper.toml");
-    let a = std::fs::read_to_string(&committed).expect("results/paper/summary.csv is committed");
+/// The committed summary of shipped study `name` is what a fresh run gives (so results never
+/// go stale): same columns and rows, same text cells, numbers within 1e-9 relative (last-bit
+/// differences between processors' SIMD paths are allowed, nothing more).
+fn assert_committed_results_are_fresh(name: &str) {
+    let rerun = format!(
+        "rerun `cargo run --release -- study studies/{name}.toml` and commit results/{name}"
+    );
+    let committed = manifest().join("results").join(name).join("summary.csv");
+    let (_dir, out) = run_shipped(&format!("{name}.toml"));
+    let a = std::fs::read_to_string(&committed)
+        .unwrap_or_else(|e| panic!("results/{name}/summary.csv is committed: {e}"));
     let b = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let ((ha, ra), (hb, rb)) = (parse_csv(&a), parse_csv(&b));
-    assert_eq!(
-        ha, hb,
-        "columns differ: rerun the paper study and commit results/paper"
-    );
-    assert_eq!(
-        ra.len(),
-        rb.len(),
-        "row count differs: rerun `cargo run --release -- study studies/paper.toml`"
-    );
+    assert_eq!(ha, hb, "{name}: columns differ: {rerun}");
+    assert_eq!(ra.len(), rb.len(), "{name}: row count differs: {rerun}");
     for (ca, cb) in ra.iter().zip(&rb) {
         assert_eq!(ca.len(), cb.len());
         for (x, y) in ca.iter().zip(cb) {
             match (x.parse::<f64>(), y.parse::<f64>()) {
                 (Ok(p), Ok(q)) => assert!(
                     (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1e-300),
-                    "{p} vs {q}: rerun the paper study and commit results/paper"
+                    "{name}: {p} vs {q}: {rerun}"
                 ),
-                _ => assert_eq!(x, y, "rerun the paper study and commit results/paper"),
+                _ => assert_eq!(x, y, "{name}: {rerun}"),
             }
         }
     }
+}
+
+/// One freshness test per shipped study, so that they run side by side.
+macro_rules! committed_results_are_fresh {
+    ($($test:ident: $name:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                assert_committed_results_are_fresh($name);
+            }
+        )*
+    };
+}
+
+committed_results_are_fresh! {
+    committed_paper_results_are_fresh: "paper",
+    committed_sweep_results_are_fresh: "sweep",
+    committed_grid_results_are_fresh: "grid",
+    committed_bumps_results_are_fresh: "bumps",
+    committed_damping_results_are_fresh: "damping",
+    committed_sensitivity_results_are_fresh: "sensitivity",
+    committed_staircase_results_are_fresh: "staircase",
+    committed_comfort_results_are_fresh: "comfort",
+    committed_optimize_comfort_results_are_fresh: "optimize_comfort",
+    committed_optimize_results_are_fresh: "optimize",
+}
+
+/// Every study in `studies/` has its freshness test above (a new study needs its line).
+#[test]
+fn every_shipped_study_is_checked_for_freshness() {
+    let checked = [
+        "paper",
+        "sweep",
+        "grid",
+        "bumps",
+        "damping",
+        "sensitivity",
+        "staircase",
+        "comfort",
+        "optimize_comfort",
+        "optimize",
+    ];
+    let mut shipped: Vec<String> = std::fs::read_dir(manifest().join("studies"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            let stem = p.file_stem()?.to_str()?.to_owned();
+            (p.extension()? == "toml" && !stem.starts_with("calibrate")).then_some(stem)
+        })
+        .collect();
+    shipped.sort();
+    let mut checked: Vec<String> = checked.iter().map(|s| s.to_string()).collect();
+    checked.sort();
+    assert_eq!(shipped, checked);
 }
 
 /// The library's pipeline writes what `speedbump study` writes: `study::load_study`,
