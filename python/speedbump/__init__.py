@@ -60,6 +60,7 @@ class StudyRun:
         self._native = native
         self._summary: Optional[pl.DataFrame] = None
         self._series: Optional[pl.DataFrame] = None
+        self._tables: Optional[Dict[str, pl.DataFrame]] = None
 
     @property
     def name(self) -> str:
@@ -97,6 +98,19 @@ class StudyRun:
             self._series = pl.read_parquet(io.BytesIO(data))
         return self._series
 
+    @property
+    def tables(self) -> Dict[str, pl.DataFrame]:
+        """The decision tables beside the summary, by name: ``optimize_history`` and
+        ``optimum`` (the optimum's summary rows) for a study with ``[optimize]``,
+        ``sensitivity`` and ``morris`` for one with ``[sensitivity]``; empty for a plain sweep.
+        The results folder holds each as ``<name>.csv``."""
+        if self._tables is None:
+            self._tables = {
+                name: pl.read_parquet(io.BytesIO(data))
+                for name, data in self._native.tables_parquet()
+            }
+        return self._tables
+
     def write(self, dir: Optional[PathLike] = None) -> Path:
         """Writes the results folder as ``speedbump study`` does (summary, report, charts,
         series, decision files) and returns it.
@@ -126,7 +140,7 @@ def run_study(
             is called as ``progress(done, total)`` about 20 times a second.
 
     Returns:
-        The run, with ``.summary``, ``.series`` and ``.write()``.
+        The run, with ``.summary``, ``.series``, ``.tables`` and ``.write()``.
 
     Raises:
         InputError: the study (or a file it names) cannot be read or is out of range.

@@ -94,6 +94,31 @@ impl StudyRun {
         Ok(Some(PyBytes::new(py, &bytes)))
     }
 
+    /// The decision tables beside the summary, as `(name, Parquet bytes)`: `optimize_history`
+    /// and `optimum` for a study with `[optimize]`, `sensitivity` and `morris` for one with
+    /// `[sensitivity]`; the results folder holds each as `<name>.csv`.
+    fn tables_parquet<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
+        let encoded = detached(py, || -> Result<Vec<(String, Vec<u8>)>, String> {
+            let tables = report::optimization::decision_tables(&self.run())
+                .map_err(|e| errors::chain(&e))?;
+            tables
+                .into_iter()
+                .map(|(name, mut df)| {
+                    summary::to_parquet(&mut df)
+                        .map(|bytes| (name.to_owned(), bytes))
+                        .map_err(|e| errors::chain(&e))
+                })
+                .collect()
+        })?
+        .map_err(|e| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!("building the tables: {e}"))
+        })?;
+        Ok(encoded
+            .into_iter()
+            .map(|(name, bytes)| (name, PyBytes::new(py, &bytes)))
+            .collect())
+    }
+
     /// Writes the results folder `dir` (default `results/<name>`, from the working directory)
     /// as `speedbump study` does, replacing it whole; returns the folder.
     #[pyo3(signature = (dir=None))]

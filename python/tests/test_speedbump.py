@@ -84,6 +84,17 @@ def test_series_are_long_and_hold_the_kept_cases() -> None:
     assert kept == sorted(run.summary.filter(pl.col("speed_kmh") == 5.4)["case"].to_list())
 
 
+def test_decision_tables_are_the_folders_csv_files(tmp_path: Path) -> None:
+    """The sensitivity study's tables equal its committed CSV files (the elasticities and the
+    Morris screening); a plain sweep has none."""
+    run = speedbump.run_study("studies/sensitivity.toml")
+    assert sorted(run.tables) == ["morris", "sensitivity"]
+    for name, table in run.tables.items():
+        csv = pl.read_csv(f"results/sensitivity/{name}.csv", infer_schema_length=None)
+        assert_frames_identical(table, csv)
+    assert speedbump.run_study("studies/paper.toml").tables == {}
+
+
 def test_threads_do_not_change_the_results() -> None:
     one = speedbump.run_study("studies/sweep.toml", threads=1)
     two = speedbump.run_study("studies/sweep.toml", threads=2)

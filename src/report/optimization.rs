@@ -12,6 +12,7 @@ use super::output::WriteError;
 use super::{ReportError, summary, table_error};
 use crate::optimize::design::{DesignResult, Evaluation};
 use crate::optimize::sensitivity::{Elasticity, Sensitivity};
+use crate::pipeline::Run;
 use crate::study::Study;
 use crate::study::spec::{DesignSpec, Objective};
 
@@ -89,6 +90,52 @@ fn describe(spec: &DesignSpec, e: &Evaluation) -> String {
     )
 }
 
+/// The optimisation's tables, each named by its file without `.csv`: `optimize_history` (the
+/// convergence) and `optimum` (the optimum's full summary rows, when it was re-run).
+pub fn design_tables(
+    spec: &DesignSpec,
+    r: &DesignResult,
+) -> Result<Vec<(&'static str, DataFrame)>, ReportError> {
+    let mut tables = vec![("optimize_history", history_frame(spec, r)?)];
+    if let Some(at) = &r.optimum_rows {
+        let df = summary::summary_frame(&at.study, &at.rows)
+            .map_err(table_error("the optimum's summary"))?;
+        tables.push(("optimum", df));
+    }
+    Ok(tables)
+}
+
+/// The screening's tables, each named by its file without `.csv`: `sensitivity` (the
+/// elasticities) and `morris` (when the study asks for Morris screening).
+pub fn sensitivity_tables(r: &Sensitivity) -> Result<Vec<(&'static str, DataFrame)>, ReportError> {
+    let mut tables = vec![("sensitivity", elasticity_frame(r)?)];
+    if !r.morris.is_empty() {
+        tables.push(("morris", morris_frame(r)?));
+    }
+    Ok(tables)
+}
+
+/// Every decision table of a run, as [`design_tables`] and [`sensitivity_tables`] give them:
+/// what its results folder holds beside the summary, as `<name>.csv`.
+pub fn decision_tables(run: &Run<'_>) -> Result<Vec<(&'static str, DataFrame)>, ReportError> {
+    let mut tables = Vec::new();
+    if let (Some(spec), Some(r)) = (&run.study.optimize, &run.design) {
+        tables.extend(design_tables(spec, r)?);
+    }
+    if let Some(r) = &run.sensitivity {
+        tables.extend(sensitivity_tables(r)?);
+    }
+    Ok(tables)
+}
+
+/// Writes `tables` into `dir` as `<name>.csv`.
+fn write_tables(dir: &Path, tables: Vec<(&'static str, DataFrame)>) -> Result<(), ReportError> {
+    for (name, df) in tables {
+        write_csv(&dir.join(format!("{name}.csv")), df)?;
+    }
+    Ok(())
+}
+
 /// Writes `optimize_history.csv`, `optimum.csv` (the optimum's full summary rows) and
 /// `plots/optimize_convergence.png` into `dir`; returns the report section.
 pub fn design_outputs(
@@ -97,12 +144,7 @@ pub fn design_outputs(
     spec: &DesignSpec,
     r: &DesignResult,
 ) -> Result<String, ReportError> {
-    write_csv(&dir.join("optimize_history.csv"), history_frame(spec, r)?)?;
-    if let Some(at) = &r.optimum_rows {
-        let df = summary::summary_frame(&at.study, &at.rows)
-            .map_err(table_error("the optimum's summary"))?;
-        write_csv(&dir.join("optimum.csv"), df)?;
-    }
+    write_tables(dir, design_tables(spec, r)?)?;
     convergence_chart(dir, study, r)?;
     Ok(design_section(spec, r))
 }
@@ -310,10 +352,7 @@ pub fn sensitivity_outputs(
     case: usize,
     r: &Sensitivity,
 ) -> Result<String, ReportError> {
-    write_csv(&dir.join("sensitivity.csv"), elasticity_frame(r)?)?;
-    if !r.morris.is_empty() {
-        write_csv(&dir.join("morris.csv"), morris_frame(r)?)?;
-    }
+    write_tables(dir, sensitivity_tables(r)?)?;
     tornado(dir, study, step, case, r)?;
     let mut s = elasticity_section(step, case, r);
     if !r.morris.is_empty() {
