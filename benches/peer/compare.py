@@ -2,7 +2,7 @@
 """Peer comparison: speedbump against scipy.signal.lsim (first-order hold) and python-control's
 forced_response, on exactly the same case, input samples and time step.
 
-    python3 benches/peer/compare.py [--study studies/paper.toml] [--case 7] [--repeats 5]
+    python3 benches/peer/compare.py [--study studies/paper.toml] [--case 11] [--repeats 5]
                                     [--seconds 15]
 
 It installs its own dependencies (numpy, scipy, control) into benches/peer/.venv on first use,
@@ -65,7 +65,7 @@ def timed(fn, repeats):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--study", default="studies/paper.toml")
-    ap.add_argument("--case", type=int, default=7, help="case number (paper study: 7 = laden, 7.0 km/h)")
+    ap.add_argument("--case", type=int, default=11, help="case number (paper study: 11 = laden, 7.0 km/h, the paper's model)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=15.0,
                     help="also time the peers on a record this long, the input padded with zeros: the "
