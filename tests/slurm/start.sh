@@ -42,31 +42,9 @@ install_packages() {
         fail "apt-get install slurm-wlm munge failed"
 }
 
-# The PIDs of the daemons named $1 started for this folder: their command lines name it, so a
-# PID file that is stale, lost or overwritten does not matter.
-our_pids() {
-    local p
-    for p in /proc/[0-9]*; do
-        [ "$(cat "$p/comm" 2>/dev/null)" = "$1" ] || continue
-        tr '\0' ' ' <"$p/cmdline" 2>/dev/null | grep -qF "$dir/" && echo "${p#/proc/}"
-    done
-    return 0
-}
-
-# Stops the daemons named $1 of this folder, if any run, and removes PID file $2.
-stop_daemon() {
-    local pid
-    for pid in $(our_pids "$1"); do
-        log "stopping $1 ($pid)"
-        kill -TERM "$pid" 2>/dev/null || true
-        for _ in $(seq 50); do
-            [ -d "/proc/$pid" ] || break
-            sleep 0.2
-        done
-        [ -d "/proc/$pid" ] && kill -KILL "$pid" 2>/dev/null || true
-    done
-    rm -f "$2"
-}
+# our_pids and stop_daemon: the daemons of this folder, found by their command lines.
+# shellcheck source=tests/slurm/daemons.sh
+source "$(dirname "$0")/daemons.sh"
 
 # sinfo and scontrol ask a controller that is down again and again for seconds (and, without a
 # slurm.conf, look for one in DNS first): ping only a controller that has a configuration.
