@@ -54,6 +54,42 @@ fn bad_polyline_rows_name_the_file_and_line() {
     assert!(e.file.ends_with("hump.csv") && e.line == Some(6), "{e}");
 }
 
+/// A polyline given inline (`points`) is the profile its CSV gives; a bad inline point names
+/// `points[i]` in the study file; `points` and `file` together, or `points` on an arc, are
+/// refused at their key.
+#[test]
+fn inline_polyline_points_are_the_csvs_profile() {
+    let (dir, src) = polyline_study("s_m,h_m\n0.0,0.0\n0.1,0.05\n0.2,0.0\n");
+    let from_csv = resolve_study(&src, dir.path(), false).unwrap_or_else(|e| panic!("{e}"));
+    let inline = |points: &str, extra: &str| {
+        let text = src.text.replace(
+            "file = \"hump.csv\"\n",
+            &format!("points = {points}\n{extra}"),
+        );
+        resolve_study(&Source::from_text("p.toml", text), dir.path(), false)
+    };
+    let s = inline("[[0.0, 0.0], [0.1, 0.05], [0.2, 0.0]]", "").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.bumps[0].profile, from_csv.bumps[0].profile);
+
+    let e = inline("[[0.0, 0.0], [0.1, 0.05], [0.05, 0.0], [0.2, 0.0]]", "").unwrap_err();
+    assert_eq!(e.key.to_string(), "bump[0].points[2].s", "{e}");
+    assert!(
+        e.file == std::path::Path::new("p.toml") && e.line.is_some(),
+        "{e}"
+    );
+
+    let e = inline(
+        "[[0.0, 0.0], [0.1, 0.05], [0.2, 0.0]]",
+        "file = \"hump.csv\"\n",
+    )
+    .unwrap_err();
+    assert_eq!(e.key.to_string(), "bump[0].points", "{e}");
+
+    let arc = format!("{HEAD}speeds_kmh = 3.6\n{LADEN_TYPE_B}points = [[0.0, 0.0], [0.1, 0.0]]\n");
+    let e = resolve_study(&Source::from_text("t.toml", arc), &studies_dir(), false).unwrap_err();
+    assert_eq!(e.key.to_string(), "bump[0].points", "{e}");
+}
+
 /// Numbers in range messages are compact: `1e308`, not its 309 digits.
 #[test]
 fn out_of_range_messages_write_numbers_compactly() {

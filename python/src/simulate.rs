@@ -6,14 +6,12 @@
 //! A message about the study written in memory names the argument, not the study's key:
 //! `simulate(): key `bump.height`: ...` for `bump[0].height`, `speed_kmh` for `speeds_kmh`,
 //! `payload_kg` for `load[0].payload`, `contact`, `tyre` and `tyre_damping` for the model's
-//! keys. A polyline's `points` are written to a temporary CSV file for the reader; a bad point
-//! is reported as `bump.points[i]`.
+//! keys; a polyline's inline `points` are the study's `bump.points`, a bad one reported as
+//! `bump.points[i]`.
 //!
 //! References: `studies/README.md` (the study keys), `src/study/resolve.rs` (`resolve_study`).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -66,13 +64,10 @@ pub fn simulate<'py>(
 }
 
 fn simulate_case<'py>(py: Python<'py>, args: &Args<'_, 'py>) -> PyResult<Bound<'py, PyTuple>> {
-    let points = PointsFile::from_bump(py, args.bump)?;
-    let text = study_text(args, points.as_ref().map(|p| p.path.as_path()))
-        .map_err(|(key, e)| not_toml_error(py, &key, &e))?;
+    let text = study_text(args).map_err(|(key, e)| not_toml_error(py, &key, &e))?;
     let src = Source::from_text(CALL, text);
     let resolved = detached(py, || study::resolve_study(&src, Path::new(""), false))?;
-    let study = resolved.map_err(|e| input_error(py, &called(e, points.as_ref())))?;
-    drop(points);
+    let study = resolved.map_err(|e| input_error(py, &called(e)))?;
     one_case(py, &study)?;
     let run = detached(py, || pipeline::run(&study, Par::Seq))?
         .map_err(|e| errors::pipeline_error(py, &e))?;
@@ -124,7 +119,7 @@ struct Args<'a, 'py> {
 
 /// The study of one case the arguments describe, as TOML text; a value TOML cannot hold is
 /// returned with the argument's name.
-fn study_text(args: &Args<'_, '_>, points: Option<&Path>) -> Result<String, (String, NotToml)> {
+fn study_text(args: &Args<'_, '_>) -> Result<String, (String, NotToml)> {
     let at = |key: &str| {
         let key = key.to_owned();
         move |e: NotToml| (key, e)
@@ -148,10 +143,6 @@ fn study_text(args: &Args<'_, '_>, points: Option<&Path>) -> Result<String, (Str
     load.insert("payload".into(), payload);
     doc.insert("load".into(), toml::Value::Array(vec![load.into()]));
     let mut bump = dict_to_toml(args.bump).map_err(at("bump"))?;
-    if let Some(file) = points {
-        bump.remove("points");
-        bump.insert("file".into(), file.to_string_lossy().into_owned().into());
-    }
     if !bump.contains_key("name") {
         let kind = bump
             .get("kind")
@@ -222,23 +213,8 @@ fn one_case(py: Python<'_>, study: &Study) -> PyResult<()> {
 }
 
 /// `e` as the caller wrote it: an error in the study written in memory names the argument and
-/// no line; one in the points' CSV names the point.
-fn called(e: InputError, points: Option<&PointsFile>) -> InputError {
-    if let Some(p) = points
-        && e.file == p.path
-    {
-        let key = KeyPath::root().key("bump").key("points");
-        return InputError {
-            file: CALL.into(),
-            line: None,
-            // Line 1 is the header; point i is on line i + 2.
-            key: match e.line {
-                Some(line) if line >= 2 => key.index(line - 2),
-                _ => key,
-            },
-            message: e.message,
-        };
-    }
+/// no line.
+fn called(e: InputError) -> InputError {
     if e.file != Path::new(CALL) {
         return e;
     }
@@ -271,74 +247,4 @@ fn argument_key(key: &KeyPath) -> KeyPath {
         "model" => rest(2),
         _ => key.clone(),
     }
-}
-
-/// A polyline's `points`, written as the CSV file the study reader takes, removed when dropped.
-struct PointsFile {
-    path: PathBuf,
-}
-
-impl PointsFile {
-    /// The CSV of `bump["points"]` (a sequence of `(s_m, h_m)` pairs), when the bump has them.
-    fn from_bump(py: Python<'_>, bump: &Bound<'_, PyDict>) -> PyResult<Option<Self>> {
-        let Some(points) = bump.get_item("points")? else {
-            return Ok(None);
-        };
-        let bad = |i: Option<usize>, message: &str| {
-            let key = KeyPath::root().key("bump").key("points");
-            input_error(
-                py,
-                &InputError {
-                    file: CALL.into(),
-                    line: None,
-                    key: i.map_or(key.clone(), |i| key.index(i)),
-                    message: message.to_owned(),
-                },
-            )
-        };
-        if bump.contains("file")? {
-            return Err(bad(None, "give `points` or `file`, not both"));
-        }
-        let pairs: Vec<Bound<'_, PyAny>> = points
-            .try_iter()
-            .and_then(|it| it.collect())
-            .map_err(|_| bad(None, "expected a sequence of (s_m, h_m) pairs"))?;
-        let mut csv = String::from("s_m,h_m\n");
-        for (i, pair) in pairs.iter().enumerate() {
-            let (s, h): (f64, f64) = pair
-                .extract()
-                .map_err(|_| bad(Some(i), "expected a pair (s_m, h_m) of numbers, m"))?;
-            csv.push_str(&format!("{s},{h}\n"));
-        }
-        let path = temp_path();
-        let written =
-            std::fs::File::create_new(&path).and_then(|mut f| f.write_all(csv.as_bytes()));
-        if let Err(e) = written {
-            let _ = std::fs::remove_file(&path);
-            return Err(pyo3::exceptions::PyOSError::new_err(format!(
-                "writing the polyline's points to {}: {e}",
-                path.display()
-            )));
-        }
-        Ok(Some(Self { path }))
-    }
-}
-
-impl Drop for PointsFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// A file name in the temporary folder no other call of this process or another uses.
-fn temp_path() -> PathBuf {
-    static NEXT: AtomicUsize = AtomicUsize::new(0);
-    let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.subsec_nanos());
-    std::env::temp_dir().join(format!(
-        "speedbump-points-{}-{n}-{nanos}.csv",
-        std::process::id()
-    ))
 }

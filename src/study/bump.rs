@@ -29,6 +29,7 @@ pub fn resolve_bump(
         return polyline_bump(src, dir, key, b).map(|bump| vec![bump]);
     };
     forbid(src, key, b.kind, "file", b.file.is_some())?;
+    forbid(src, key, b.kind, "points", b.points.is_some())?;
     if shape.dimensions().len() == 2 {
         forbid(src, key, b.kind, "ramp", b.ramp.is_some())?;
     }
@@ -110,8 +111,8 @@ fn dimension(
     Ok(expanded)
 }
 
-/// A polyline bump: its CSV read and the profile checked (a bad point is reported against the
-/// CSV file and line).
+/// A polyline bump: its points, inline or read from its CSV, and the profile checked (a bad
+/// point is reported against the CSV file and line, or against `points[i]`).
 fn polyline_bump(src: &Source, dir: &Path, key: &KeyPath, b: &RawBump) -> Result<Bump, InputError> {
     for (name, present) in [
         ("height", b.height.is_some()),
@@ -121,26 +122,32 @@ fn polyline_bump(src: &Source, dir: &Path, key: &KeyPath, b: &RawBump) -> Result
     ] {
         forbid(src, key, b.kind, name, present)?;
     }
-    let file = b.file.as_deref().ok_or_else(|| {
-        src.error(
-            key.key("file"),
-            "missing: a `polyline` bump needs `file` (CSV)",
-        )
-    })?;
-    let path = dir.join(file);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        src.error(
-            key.key("file"),
-            format!("cannot read polyline file {}: {e}", path.display()),
-        )
-    })?;
-    let read = read_polyline(&text, &path, &key.key("file"))?;
-    let profile = Profile::Polyline {
-        points: read.points,
+    let (points, path, lines) = match (&b.points, b.file.as_deref()) {
+        (Some(_), Some(_)) => {
+            return Err(src.error(key.key("points"), "give `points` or `file`, not both"));
+        }
+        (Some(points), None) => (points.clone(), None, Vec::new()),
+        (None, Some(file)) => {
+            let path = dir.join(file);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                src.error(
+                    key.key("file"),
+                    format!("cannot read polyline file {}: {e}", path.display()),
+                )
+            })?;
+            let read = read_polyline(&text, &path, &key.key("file"))?;
+            (read.points, Some(path), read.lines)
+        }
+        (None, None) => {
+            return Err(src.error(
+                key.key("file"),
+                "missing: a `polyline` bump needs `file` (CSV) or `points`",
+            ));
+        }
     };
-    let csv = (path.as_path(), read.lines.as_slice());
-    RoadPath::new(profile.clone(), Contact::Point)
-        .map_err(|e| profile_error(src, key, Some(csv), &e))?;
+    let profile = Profile::Polyline { points };
+    let csv = path.as_deref().map(|p| (p, lines.as_slice()));
+    RoadPath::new(profile.clone(), Contact::Point).map_err(|e| profile_error(src, key, csv, &e))?;
     Ok(bump(b, profile))
 }
 

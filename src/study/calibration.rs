@@ -253,6 +253,7 @@ impl RawOneBump {
             ramp: self.ramp.map(RawValues::One),
             zip: Vec::new(),
             file: self.file.clone(),
+            points: None,
             contact: Some(self.contact),
         }
     }

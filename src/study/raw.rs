@@ -349,6 +349,8 @@ pub struct RawBump {
     pub zip: Vec<String>,
     /// CSV file of a polyline (columns `s_m,h_m`), relative to the study file.
     pub file: Option<String>,
+    /// A polyline's points given inline, `[[s_m, h_m], ...]`, instead of `file`.
+    pub points: Option<Vec<(f64, f64)>>,
     /// `point` (the seed study), `rolling` (a rigid wheel of each axle's tyre radius) or
     /// `envelope` (each axle's flexible tyre, its cam: the default).
     pub contact: Option<RawContact>,
