@@ -226,7 +226,8 @@ fn assert_committed_results_are_fresh(name: &str) {
     }
 }
 
-/// One freshness test per shipped study, so that they run side by side.
+/// One freshness test per shipped study, so that they run side by side, and the list of the
+/// studies they check.
 macro_rules! committed_results_are_fresh {
     ($($test:ident: $name:literal),* $(,)?) => {
         $(
@@ -235,6 +236,7 @@ macro_rules! committed_results_are_fresh {
                 assert_committed_results_are_fresh($name);
             }
         )*
+        const FRESHNESS_CHECKED: &[&str] = &[$($name),*];
     };
 }
 
@@ -254,18 +256,6 @@ committed_results_are_fresh! {
 /// Every study in `studies/` has its freshness test above (a new study needs its line).
 #[test]
 fn every_shipped_study_is_checked_for_freshness() {
-    let checked = [
-        "paper",
-        "sweep",
-        "grid",
-        "bumps",
-        "damping",
-        "sensitivity",
-        "staircase",
-        "comfort",
-        "optimize_comfort",
-        "optimize",
-    ];
     let mut shipped: Vec<String> = std::fs::read_dir(manifest().join("studies"))
         .unwrap()
         .filter_map(|e| {
@@ -275,7 +265,7 @@ fn every_shipped_study_is_checked_for_freshness() {
         })
         .collect();
     shipped.sort();
-    let mut checked: Vec<String> = checked.iter().map(|s| s.to_string()).collect();
+    let mut checked: Vec<String> = FRESHNESS_CHECKED.iter().map(|s| s.to_string()).collect();
     checked.sort();
     assert_eq!(shipped, checked);
 }
