@@ -43,11 +43,13 @@ pub struct Run<'s> {
 impl Run<'_> {
     /// Cases whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
     pub fn flagged(&self) -> usize {
-        self.rows
-            .iter()
-            .filter(|r| r.outcome != CaseOutcome::Ok)
-            .count()
+        flagged(&self.rows)
     }
+}
+
+/// Rows whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
+pub fn flagged(rows: &[CaseRow]) -> usize {
+    rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count()
 }
 
 /// Why a study could not be run.

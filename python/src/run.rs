@@ -64,7 +64,7 @@ impl StudyRun {
     /// Cases whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
     #[getter]
     fn flagged(&self) -> usize {
-        self.run().flagged()
+        pipeline::flagged(&self.rows)
     }
 
     /// The summary table as Parquet bytes (`summary.parquet`).
@@ -135,7 +135,7 @@ impl StudyRun {
             "<StudyRun {}: {} cases, {} flagged>",
             self.study.name,
             self.rows.len(),
-            self.run().flagged()
+            pipeline::flagged(&self.rows)
         )
     }
 }
