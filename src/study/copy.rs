@@ -35,15 +35,13 @@ fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
                 ("tyre_radius", Value::Float(a.tyre_radius)),
             ];
             if let Some(c) = a.cam {
-                let cam = [
-                    ("a_e", c.a_e),
-                    ("b_e", c.b_e),
-                    ("c_e", c.c_e),
-                    ("l_s", c.l_s),
-                ];
-                let cam: Vec<(&str, Value)> =
-                    cam.iter().map(|(k, x)| (*k, Value::Float(*x))).collect();
-                entries.push(("cam", table(&cam)));
+                let cam = table(&[
+                    ("a_e", Value::Float(c.a_e)),
+                    ("b_e", Value::Float(c.b_e)),
+                    ("c_e", Value::Float(c.c_e)),
+                    ("l_s", Value::Float(c.l_s)),
+                ]);
+                entries.push(("cam", cam));
             }
             table(&entries)
         })
