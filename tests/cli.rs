@@ -140,15 +140,26 @@ fn line_of(text: &str, needle: &str) -> usize {
     text.lines().position(|l| l.contains(needle)).unwrap() + 1
 }
 
+/// Runs `args` in `dir`, which must be refused as an input error: exit code 2 and no results
+/// folder. Returns the error output for the caller's own checks.
+fn refused<const N: usize>(dir: &Path, args: [&str; N]) -> String {
+    let out = run_in(dir, args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        !dir.join("results").exists(),
+        "results written despite the error: {err}"
+    );
+    err
+}
+
 fn assert_rejected(b: &Broken) {
     let dir = workdir();
     let path: PathBuf = dir.path().join(b.file);
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(b.from), "{} has no `{}`", b.file, b.from);
     std::fs::write(&path, text.replacen(b.from, b.to, 1)).unwrap();
-    let out = run_in(dir.path(), ["study", "studies/paper.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{}: {err}", b.key);
+    let err = refused(dir.path(), ["study", "studies/paper.toml"]);
     let file_name = Path::new(b.file).file_name().unwrap().to_string_lossy();
     let loc = format!("{file_name}:{}:", b.line);
     assert!(err.contains(&loc), "expected `{loc}` in: {err}");
@@ -158,10 +169,6 @@ fn assert_rejected(b: &Broken) {
         b.key
     );
     assert!(err.contains(b.hint), "expected `{}` in: {err}", b.hint);
-    assert!(
-        !dir.path().join("results").exists(),
-        "results written despite the error"
-    );
 }
 
 /// Issue 2, bad input: each gives exit code 2, names file, line and key and the valid range,
@@ -254,26 +261,20 @@ fn bad_inputs_are_rejected_with_file_line_key_and_range() {
 fn missing_vehicle_file_is_an_input_error() {
     let dir = workdir();
     std::fs::remove_file(dir.path().join("studies/vehicles/sx3255dr434c.toml")).unwrap();
-    let out = run_in(dir.path(), ["study", "studies/paper.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["study", "studies/paper.toml"]);
     assert!(
         err.contains("paper.toml:") && err.contains("`vehicles[0]`"),
         "{err}"
     );
-    assert!(!dir.path().join("results").exists());
 }
 
 /// A study file that does not exist: exit 2, the file named, the system's reason said once.
 #[test]
 fn missing_study_file_names_the_file_and_its_reason_once() {
     let dir = workdir();
-    let out = run_in(dir.path(), ["study", "studies/nope.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["study", "studies/nope.toml"]);
     assert!(err.contains("cannot read studies/nope.toml"), "{err}");
     assert_eq!(err.matches("os error 2").count(), 1, "{err}");
-    assert!(!dir.path().join("results").exists());
 }
 
 /// The README's main command exits 0 on the paper study, whose four flagged cases are data (in
@@ -427,13 +428,10 @@ fn bad_polyline_point_names_the_csv_line() {
     let csv = dir.path().join("studies/bumps/measured_hump.csv");
     let text = std::fs::read_to_string(&csv).unwrap();
     std::fs::write(&csv, text.replacen("0.150,0.034", "0.090,0.034", 1)).unwrap();
-    let out = run_in(dir.path(), ["study", "studies/bumps.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["study", "studies/bumps.toml"]);
     // Line 5 of the file (header on line 1) holds the point that breaks the order of s.
     assert!(err.contains("measured_hump.csv:5:"), "{err}");
     assert!(err.contains("`bump[3].file`"), "{err}");
-    assert!(!dir.path().join("results").exists());
 }
 
 /// Issue 3, bad input in sweeps: exit code 2, file, line and key, no results folder.
@@ -531,14 +529,11 @@ fn check_counts_cases_and_force_lifts_the_limit() {
 fn missing_polyline_file_is_an_input_error() {
     let dir = workdir();
     std::fs::remove_file(dir.path().join("studies/bumps/measured_hump.csv")).unwrap();
-    let out = run_in(dir.path(), ["study", "studies/bumps.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["study", "studies/bumps.toml"]);
     assert!(
         err.contains("bumps.toml:") && err.contains("`bump[3].file`"),
         "{err}"
     );
-    assert!(!dir.path().join("results").exists());
 }
 
 /// Issue 5: `speedbump calibrate` on the shipped file meets the paper's 11.30 m, and a bad
@@ -573,14 +568,11 @@ fn calibrate_command_fits_and_rejects_bad_files() {
     )
     .unwrap();
     std::fs::remove_dir_all(dir.path().join("results")).unwrap();
-    let out = run_in(dir.path(), ["calibrate", "studies/calibrate_paper.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["calibrate", "studies/calibrate_paper.toml"]);
     assert!(
         err.contains("calibrate_paper.toml:") && err.contains("parameter[0].path"),
         "{err}"
     );
-    assert!(!dir.path().join("results").exists());
 }
 
 /// `speedbump export` writes the case as plain data: consistent shapes, and the engine's own
@@ -647,9 +639,7 @@ fn time_step_too_small_for_memory_is_an_input_error() {
         preset_file().display()
     );
     std::fs::write(dir.path().join("tiny.toml"), text).unwrap();
-    let out = run_in(dir.path(), ["study", "tiny.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(dir.path(), ["study", "tiny.toml"]);
     assert!(
         err.contains("tiny.toml:") && err.contains("`settings.dt`"),
         "{err}"
@@ -658,7 +648,6 @@ fn time_step_too_small_for_memory_is_an_input_error() {
         err.contains("1e-9 s is out of range") && err.contains("limit of 1e7"),
         "{err}"
     );
-    assert!(!dir.path().join("results").exists());
 }
 
 /// Results that cannot be written (the results folder would sit under a plain file) exit 3,
