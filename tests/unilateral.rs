@@ -13,7 +13,7 @@
 
 mod common;
 
-use speedbump::model::Matrices;
+use speedbump::model::{Matrices, Vehicle};
 use speedbump::road::{Cam, Contact, Profile, RoadPath};
 use speedbump::sim::{
     CaseResult, Plant, Settings, TyreLaw, Workspace, road_input, run_case, run_case_stepped,
@@ -301,6 +301,14 @@ fn compare(plant: &Plant, paths: &[RoadPath], speed: f64, r: &CaseResult, tol: f
     );
 }
 
+/// `v` with every tyre's damping set to `ct`, N·s/m.
+fn with_tyre_damping(mut v: Vehicle, ct: f64) -> Vehicle {
+    for a in &mut v.axles {
+        a.tyre_damping = ct;
+    }
+    v
+}
+
 fn unilateral() -> Settings {
     Settings {
         tyre: TyreLaw::Unilateral,
@@ -314,12 +322,11 @@ fn unilateral() -> Settings {
 /// each corner.
 #[test]
 fn truck_launched_off_a_ramp_matches_the_reference() {
-    let mut v =
+    let v = with_tyre_damping(
         speedbump::study::load_vehicle(&common::studies_dir().join("vehicles/truck_4x2.toml"))
-            .unwrap();
-    for a in &mut v.axles {
-        a.tyre_damping = 3e3;
-    }
+            .unwrap(),
+        3e3,
+    );
     let plant = Plant::new(v, 1e-3).unwrap();
     let ramp = Profile::Trapezoid {
         height: 0.06,
@@ -341,25 +348,9 @@ fn truck_launched_off_a_ramp_matches_the_reference() {
 /// (its cam of docs/physics.md section 10): it hops over the crest.
 #[test]
 fn preset_at_1_3_critical_speed_matches_the_reference() {
-    let mut v = speedbump::samples::sx3255dr434c();
-    for a in &mut v.axles {
-        a.tyre_damping = 3e3;
-    }
+    let v = with_tyre_damping(speedbump::samples::sx3255dr434c(), 3e3);
     let plant = Plant::new(v, 1e-3).unwrap();
-    let cam = |l_s: f64| Cam {
-        a_e: 0.6506,
-        b_e: 0.6423,
-        c_e: 1.7359,
-        l_s,
-    };
-    let b = Profile::Arc {
-        height: 0.05,
-        width: 0.38,
-    };
-    let paths: Vec<RoadPath> = [0.33, 0.267, 0.267]
-        .iter()
-        .map(|l| RoadPath::new(b.clone(), Contact::Envelope { cam: cam(*l) }).unwrap())
-        .collect();
+    let paths = type_b_envelope();
     let vc = paths
         .iter()
         .map(RoadPath::critical_speed)
@@ -417,10 +408,10 @@ fn type_b_envelope() -> Vec<RoadPath> {
 /// bit (only the law it names differs).
 #[test]
 fn while_no_tyre_leaves_the_road_unilateral_is_linear_bit_for_bit() {
-    let mut v = speedbump::samples::sx3255dr434c().with_payload(12_500.0);
-    for a in &mut v.axles {
-        a.tyre_damping = 3e3;
-    }
+    let v = with_tyre_damping(
+        speedbump::samples::sx3255dr434c().with_payload(12_500.0),
+        3e3,
+    );
     let plant = Plant::new(v, 1e-3).unwrap();
     let paths = type_b_envelope();
     let mut ws = Workspace::default();
@@ -442,10 +433,7 @@ fn while_no_tyre_leaves_the_road_unilateral_is_linear_bit_for_bit() {
 /// (dt/4 within 0.1 %), and every figure of it is finite.
 #[test]
 fn a_hopping_case_converges_with_dt() {
-    let mut v = speedbump::samples::sx3255dr434c();
-    for a in &mut v.axles {
-        a.tyre_damping = 3e3;
-    }
+    let v = with_tyre_damping(speedbump::samples::sx3255dr434c(), 3e3);
     let paths = type_b_envelope();
     let vc = paths
         .iter()
@@ -475,10 +463,10 @@ fn a_hopping_case_converges_with_dt() {
 /// stepping; a study ends the case at `max_horizon` with outcome `not_settled` and the reason.
 #[test]
 fn undamped_tandem_hops_until_the_horizon_and_says_so() {
-    let mut v = speedbump::samples::sx3255dr434c().with_payload(12_500.0);
-    for a in &mut v.axles {
-        a.tyre_damping = 0.0;
-    }
+    let v = with_tyre_damping(
+        speedbump::samples::sx3255dr434c().with_payload(12_500.0),
+        0.0,
+    );
     let plant = Plant::new(v, 1e-3).unwrap();
     let b = Profile::Arc {
         height: 0.05,
