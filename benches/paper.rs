@@ -12,11 +12,12 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use speedbump::run::{Par, run_study};
 use speedbump::samples::{Oscillator, QuarterCar, paper_tyres, sx3255dr434c, type_b};
 use speedbump::sim::{
     DecayCriterion, Discretized, Plant, Settings, TyreLaw, Workspace, run_case, run_case_stepped,
 };
-use speedbump::study::{Bump, ContactKind, Par, load_study, run_study};
+use speedbump::study::{Bump, ContactKind, load_study};
 
 fn benches(c: &mut Criterion) {
     let laden = sx3255dr434c().with_payload(12_500.0);

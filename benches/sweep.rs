@@ -9,8 +9,9 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use speedbump::report::{figures, summary};
+use speedbump::run::{Par, run_study};
 use speedbump::sim::{DecayCriterion, TyreLaw};
-use speedbump::study::{ContactKind, Model, Par, load_study, run_study};
+use speedbump::study::{ContactKind, Model, load_study};
 
 fn benches(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/grid.toml");

@@ -18,8 +18,9 @@ use crate::optimize::{self, OptimizeError};
 use crate::pipeline::{self, PipelineError, Run};
 use crate::report::{self, output, summary, table};
 use crate::road::ProfileError;
+use crate::run::{self, CaseOutcome, Par, Shard};
 use crate::sim::Plant;
-use crate::study::{self, CaseOutcome, InputError, Par, Shard, StudyError};
+use crate::study::{self, InputError, StudyError};
 
 /// The exit statuses, for the --help of `speedbump` and of `speedbump study`.
 const EXIT_STATUS: &str = "Exit status: 0 when the command has done its work (a study's flagged \
@@ -319,7 +320,7 @@ fn print_decisions(run: &Run<'_>) {
 const MAX_PRINTED_CASES: usize = 200;
 
 /// One line: the cases, how many are flagged and why, and the valid cases' range of distances.
-fn print_short_summary(study: &study::Study, rows: &[study::CaseRow]) {
+fn print_short_summary(study: &study::Study, rows: &[run::CaseRow]) {
     let flagged = rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count();
     let mut by_outcome: Vec<(CaseOutcome, usize)> = Vec::new();
     for r in rows.iter().filter(|r| r.outcome != CaseOutcome::Ok) {
@@ -494,11 +495,11 @@ fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
     let states: Vec<(Vehicle, String)> = if is_study {
         let s = study::load_study(file)?;
         let mut out = Vec::new();
-        for v in &s.vehicles {
+        for vi in 0..s.vehicles.len() {
             // Each model's tyres once: models whose tyres are alike share a block.
             let mut tyred: Vec<(Vec<&str>, Vehicle)> = Vec::new();
-            for m in &s.models {
-                let with = m.vehicle(v);
+            for (mi, m) in s.models.iter().enumerate() {
+                let with = run::setup::tyred_vehicle(&s, vi, mi);
                 match tyred.iter_mut().find(|(_, o)| *o == with) {
                     Some((names, _)) => names.push(&m.name),
                     None => tyred.push((vec![&m.name], with)),

@@ -6,16 +6,18 @@
 //!
 //! The peer tools simulate one linear system, so the case is exported under the linear tyre law
 //! whatever its model says (under the unilateral law the two agree only while every tyre stays
-//! on the road, docs/physics.md section 10); its contact and tyre damping are its model's.
+//! on the road, docs/physics.md section 10); its contact and tyre damping are its model's, and
+//! it is set up as the runner sets it up (`run::setup`), the seat's filter states included when
+//! the study measures comfort.
 
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::model::{ModelError, Signal};
-use crate::road::ProfileError;
+use crate::model::Signal;
+use crate::run::{SetupError, case_setup};
 use crate::sim::road_input;
-use crate::sim::{Plant, Settings, TyreLaw, Workspace, run_case};
+use crate::sim::{Settings, TyreLaw, Workspace, run_case};
 use crate::study::{Case, Study};
 
 /// Why a case cannot be exported: each is the input's fault (exit code 2).
@@ -24,9 +26,7 @@ pub enum ExportError {
     #[error("case {case} is out of range: the study has {cases} cases")]
     CaseOutOfRange { case: usize, cases: usize },
     #[error(transparent)]
-    Model(#[from] ModelError),
-    #[error(transparent)]
-    Profile(#[from] ProfileError),
+    Setup(#[from] SetupError),
 }
 
 impl ExportError {
@@ -76,23 +76,21 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         case: index,
         cases: cases.len(),
     })?;
-    let v = study.vehicle(&case);
-    let kg = study.loads[case.load].payload.kg(&v);
-    let plant = Plant::new(v.with_payload(kg), study.settings.dt)?;
+    let setup = case_setup(study, &case)?;
     let bump = &study.bumps[case.bump];
-    let paths = study.paths(&case)?;
-    let speed = case.speed_kmh / 3.6;
+    let speed = setup.speed();
+    let (plant, paths) = (&setup.plant, &setup.paths);
     let base = Settings {
         scale: None,
         keep_series: false,
         tyre: TyreLaw::Linear,
-        ..study.settings.clone()
+        ..setup.settings.clone()
     };
     let mut ws = Workspace::default();
     let mut times = Vec::with_capacity(repeats.max(1));
     for _ in 0..repeats.max(1) {
         let start = Instant::now();
-        std::hint::black_box(run_case(&plant, &paths, speed, &base, &mut ws));
+        std::hint::black_box(run_case(plant, paths, speed, &base, &mut ws));
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);
@@ -101,7 +99,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         keep_series: true,
         ..base
     };
-    let r = run_case(&plant, &paths, speed, &with_series, &mut ws);
+    let r = run_case(plant, paths, speed, &with_series, &mut ws);
     let series = r.series.expect("the series was asked for");
     let n = plant.vehicle.n_axles();
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
@@ -116,7 +114,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         .time
         .iter()
         .map(|&t| {
-            road_input(&paths, &x, speed, t, &mut w);
+            road_input(paths, &x, speed, t, &mut w);
             w.clone()
         })
         .collect();
@@ -129,7 +127,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         case: index,
         description: format!(
             "{}, {}, model `{}` ({} contact, linear tyres), bump `{}`, {} km/h",
-            v.name,
+            plant.vehicle.name,
             study.loads[case.load].name,
             study.models[case.model].name,
             study.contact(&case).name(),

@@ -17,6 +17,7 @@ pub mod optimize;
 pub mod pipeline;
 pub mod report;
 pub mod road;
+pub mod run;
 pub mod samples;
 pub mod sim;
 pub mod study;

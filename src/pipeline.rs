@@ -8,9 +8,9 @@
 //! written here: a run that fails part-way leaves the disk as it was.
 //!
 //! ```no_run
-//! use speedbump::{pipeline, report, study};
+//! use speedbump::{pipeline, report, run, study};
 //! let s = study::load_study("studies/paper.toml".as_ref())?;
-//! let run = pipeline::run(&s, study::Par::Threads(0))?;
+//! let run = pipeline::run(&s, run::Par::Threads(0))?;
 //! let written = report::write_results("results/paper".as_ref(), &run)?;
 //! println!("{} cases, {} flagged; wrote {}", run.rows.len(), run.flagged(), written.path.display());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -24,7 +24,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::optimize::OptimizeError;
 use crate::optimize::design::{DesignResult, optimize};
 use crate::optimize::sensitivity::{Sensitivity, screen};
-use crate::study::{CaseOutcome, CaseRow, Par, RunError, Shard, Study, run_cases_until};
+use crate::run::{CaseOutcome, CaseRow, Par, RunError, Shard, run_cases_until};
+use crate::study::Study;
 
 /// What a study gave.
 #[derive(Debug, Clone)]
@@ -91,7 +92,7 @@ pub fn run_with<'s>(
 }
 
 /// As [`run_with`], stopping once `stop` is set (by another thread, or by `done`): no case
-/// starts after it (`study::run_cases_until`), nor the optimisation or the screening, and the
+/// starts after it (`run::run_cases_until`), nor the optimisation or the screening, and the
 /// run ends with [`RunError::Stopped`]. An optimisation or a screening already under way runs
 /// to its end first. A run that is not stopped gives what [`run_with`] gives.
 pub fn run_until<'s>(

@@ -16,8 +16,9 @@ use speedbump::optimize::calibrate::{
 use speedbump::report::calibration::summary;
 use speedbump::report::write_calibration;
 use speedbump::road::{Contact, Profile, RoadPath};
+use speedbump::run::Par;
 use speedbump::sim::{Plant, Settings, Workspace, run_case};
-use speedbump::study::{Par, StudyError, load_vehicle};
+use speedbump::study::{StudyError, load_vehicle};
 
 /// Test time step: half the default is enough for a fit against data made at the same step,
 /// and keeps the tests fast.

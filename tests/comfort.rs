@@ -12,10 +12,10 @@ use speedbump::model::Signal;
 use speedbump::model::comfort::{WK_TABLE, append_seat, band_centre, wk_magnitude};
 use speedbump::optimize::design::optimize;
 use speedbump::road::{Contact, Profile, RoadPath};
+use speedbump::run::Par;
 use speedbump::samples::sx3255dr434c;
 use speedbump::sim::metrics::{mtvv, vdv};
 use speedbump::sim::{Discretized, Plant, Settings, Workspace, run_case, run_case_stepped};
-use speedbump::study::Par;
 
 /// A stand-in for the vehicle whose body acceleration is its first input and whose pitch is
 /// still: two degrees of freedom, `A = 0`, `B` putting input 0 on `z̈_b`. Appended to it, the

@@ -152,7 +152,7 @@ fn envelope_is_never_earlier_and_the_signal_stays_in_the_band_after_it() {
 fn envelope_time_of_one_damped_mode_is_its_closed_form() {
     use faer::{Mat, c64};
     use speedbump::sim::bound::ModalBound;
-    use speedbump::sim::envelope::Envelope;
+    use speedbump::sim::decay_bound::DecayBound;
     for (omega, zeta, eps) in [
         (9.4f64, 0.05f64, 0.05),
         (2.0 * std::f64::consts::PI, 0.3, 0.01),
@@ -170,7 +170,7 @@ fn envelope_time_of_one_damped_mode_is_its_closed_form() {
         let cy = Mat::<f64>::from_fn(1, 2, |_, c| if c == 0 { 1.0 } else { 0.0 });
         let bound = ModalBound::new(lambda, v.as_ref(), cy.as_ref());
         let z = bound.modal_coordinates(&[1.0, 0.0]);
-        let tau = Envelope(&bound.terms(0, &z)).crossing(eps).unwrap();
+        let tau = DecayBound(&bound.terms(0, &z)).falls_to(eps).unwrap();
         let alpha = 1.0 / (1.0 - zeta * zeta).sqrt();
         let want = (alpha / eps).ln() / (zeta * omega);
         assert!((tau - want).abs() <= 1e-9 * want, "{tau} vs {want}");

@@ -6,7 +6,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 
-use speedbump::study::{Par, load_study, run_cases};
+use speedbump::run::{Par, run_cases};
+use speedbump::study::load_study;
 
 struct Counting;
 

@@ -7,8 +7,9 @@ use proptest::prelude::*;
 use speedbump::model::Signal;
 use speedbump::optimize::design::{DesignProblem, optimize};
 use speedbump::optimize::sensitivity::screen;
+use speedbump::run::Par;
 use speedbump::sim::{Plant, Workspace, run_case};
-use speedbump::study::{Par, Source, resolve_study};
+use speedbump::study::{Source, resolve_study};
 
 /// A small problem with a unique answer: laden preset, fixed crossing speed, coarse dt (only
 /// the search is under test; both the optimiser and the grid see the same objective). Point
@@ -329,7 +330,7 @@ fn rolling_critical_kmh(h: f64, b: f64, radius: f64) -> f64 {
     (speedbump::G * (r + radius)).sqrt() * 3.6
 }
 
-fn violation(e: &speedbump::optimize::design::Evaluation, name: &str) -> Option<f64> {
+fn violation(e: &speedbump::optimize::design::Candidate, name: &str) -> Option<f64> {
     e.violations.iter().find(|v| v.0 == name).map(|v| v.1)
 }
 
@@ -452,7 +453,12 @@ fn crossing_distance(s: &speedbump::study::Study, factor: &str, rel: f64) -> Opt
     use speedbump::sim::{DecayCriterion, Settings};
     use speedbump::study::Bump;
     let case = s.cases()[1];
-    let mut v = s.vehicle(&case);
+    let mut v = s.vehicles[case.vehicle].clone();
+    if let Some(ct) = s.models[case.model].tyre_damping {
+        for a in &mut v.axles {
+            a.tyre_damping = ct;
+        }
+    }
     let mut payload = s.loads[case.load].payload.kg(&v);
     let mut kmh = case.speed_kmh;
     let mut profile = s.bumps[case.bump].profile.clone();
@@ -480,7 +486,8 @@ fn crossing_distance(s: &speedbump::study::Study, factor: &str, rel: f64) -> Opt
     let paths = bump.paths(&plant.vehicle).ok()?;
     let settings = Settings {
         decay: DecayCriterion::Crossing,
-        ..s.settings(&case)
+        tyre: s.models[case.model].tyre,
+        ..s.settings.clone()
     };
     run_case(
         &plant,

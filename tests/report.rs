@@ -275,7 +275,8 @@ fn every_shipped_study_is_checked_for_freshness() {
 /// files; a shard writes its part file alone.
 #[test]
 fn library_pipeline_writes_what_the_command_writes() {
-    use speedbump::study::{Par, Shard, load_study};
+    use speedbump::run::{Par, Shard};
+    use speedbump::study::load_study;
     use speedbump::{pipeline, report};
     let (_cli_dir, cli_out) = run_shipped("paper.toml");
     let dir = tempfile::tempdir().unwrap();

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use speedbump::model::Signal;
-use speedbump::study::{Par, run_study};
+use speedbump::run::{Par, run_study};
 
 #[test]
 fn expansion_sizes_and_order() {
@@ -360,7 +360,7 @@ fn par_runs_where_it_says() {
 #[test]
 fn a_stopped_run_ends_between_cases() {
     use speedbump::pipeline::{self, PipelineError};
-    use speedbump::study::RunError;
+    use speedbump::run::RunError;
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let s = study(&format!(
         r#"{HEAD}

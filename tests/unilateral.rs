@@ -501,9 +501,9 @@ fn undamped_tandem_hops_until_the_horizon_and_says_so() {
         common::LADEN_TYPE_B
     );
     let hop = common::study(&text);
-    let run = speedbump::pipeline::run(&hop, speedbump::study::Par::Seq).unwrap();
+    let run = speedbump::pipeline::run(&hop, speedbump::run::Par::Seq).unwrap();
     let row = &run.rows[0];
-    assert_eq!(row.outcome, speedbump::study::CaseOutcome::NotSettled);
+    assert_eq!(row.outcome, speedbump::run::CaseOutcome::NotSettled);
     assert!(
         row.reason
             .contains("14 s after the last tyre leaves the bump")

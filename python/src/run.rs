@@ -22,7 +22,8 @@ use speedbump::optimize::design::DesignResult;
 use speedbump::optimize::sensitivity::Sensitivity;
 use speedbump::pipeline::{self, PipelineError, Run};
 use speedbump::report::{self, summary};
-use speedbump::study::{self, CaseRow, Par, Study};
+use speedbump::run::{CaseRow, Par};
+use speedbump::study::{self, Study};
 
 use crate::errors::{self, detached, guarded};
 

@@ -18,7 +18,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use speedbump::keypath::{KeyPath, Seg};
 use speedbump::pipeline;
 use speedbump::report::summary;
-use speedbump::study::{self, CaseOutcome, InputError, Par, Source, Study};
+use speedbump::run::{CaseOutcome, Par};
+use speedbump::study::{self, InputError, Source, Study};
 
 use crate::convert::{NotToml, dict_to_toml, f64_bytes, row_dict, to_toml};
 use crate::errors::{self, detached, input_error, input_message};

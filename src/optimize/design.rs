@@ -19,7 +19,7 @@
 //! axles counts for it). Each constraint is judged for every vehicle: no jump holds when every
 //! vehicle's crossing speeds are at most its own `v_c` (a crossing at the critical speed crosses
 //! each vehicle at its own); enforcement holds when every vehicle's `v_c` is at most the scale's
-//! speed, that is when the highest `v_c` is. An [`Evaluation`] reports the lowest and the
+//! speed, that is when the highest `v_c` is. A [`Candidate`] reports the lowest and the
 //! highest `v_c` and every vehicle's own.
 //!
 //! The objective is discontinuous (a decay time jumps by half a period when an oscillation peak
@@ -46,10 +46,11 @@ use rand::SeedableRng;
 use super::OptimizeError;
 use crate::model::ModelError;
 use crate::road::{Profile, RoadPath};
+use crate::run::setup::{VehicleSetup, case_settings};
+use crate::run::{CaseRow, Par, RunError, map_items, run_study};
 use crate::sim::{CaseResult, Plant, Settings, Workspace, run_case};
-use crate::study::runner::map_items;
-use crate::study::spec::{Crossing, DesignMethod, DesignSpec, Objective, Robust};
-use crate::study::{Bump, CaseRow, Par, RunError, Study, run_study};
+use crate::study::spec::{DesignMethod, DesignSpec, DesignSpeeds, Objective, Robust};
+use crate::study::{Bump, Study};
 
 /// Cost added per violated constraint, m. Far above any distance a bump needs, so every
 /// infeasible point costs more than every feasible one.
@@ -60,7 +61,7 @@ pub const ACTIVE_TOL: f64 = 0.01;
 
 /// Everything one candidate gives.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Evaluation {
+pub struct Candidate {
     /// The candidate, m (clamped into the bounds).
     pub params: Vec<f64>,
     /// What the search minimises (the objective's worst over the cases), if every case gave
@@ -181,22 +182,18 @@ impl<'a> DesignProblem<'a> {
     pub fn new(study: &'a Study, spec: &'a DesignSpec) -> Self {
         let mut plants = Vec::new();
         let mut first_invalid = None;
-        let model = &study.models[0];
-        for v in study.vehicles.iter().map(|v| model.vehicle(v)) {
-            let v = &v;
-            for l in &study.loads {
-                let loaded = v.with_payload(l.payload.kg(v));
-                let plant = if spec.needs_comfort() || study.comfort {
-                    Plant::with_comfort(loaded, study.settings.dt)
-                } else {
-                    Plant::new(loaded, study.settings.dt)
+        for v in 0..study.vehicles.len() {
+            for l in 0..study.loads.len() {
+                let setup = VehicleSetup {
+                    comfort: spec.needs_comfort() || study.comfort,
+                    ..VehicleSetup::of(study, v, l, 0)
                 };
-                match plant {
+                match setup.plant() {
                     Ok(p) => plants.push(p),
                     Err(error) => {
                         first_invalid.get_or_insert_with(|| Invalid {
-                            vehicle: v.name.clone(),
-                            load: l.name.clone(),
+                            vehicle: study.vehicles[v].name.clone(),
+                            load: study.loads[l].name.clone(),
                             error,
                         });
                     }
@@ -208,7 +205,7 @@ impl<'a> DesignProblem<'a> {
             spec,
             settings: Settings {
                 decay: spec.decay,
-                ..model.settings(&study.settings)
+                ..case_settings(study, 0)
             },
             robust: None,
             plants,
@@ -252,11 +249,11 @@ impl<'a> DesignProblem<'a> {
     }
 
     /// Evaluates one candidate (never panics; a cost is always finite).
-    pub fn evaluate(&self, raw: &[f64]) -> Evaluation {
+    pub fn evaluate(&self, raw: &[f64]) -> Candidate {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let (params, violations) = self.clamp(raw);
         let profile = self.spec.kind.profile(&params);
-        let mut eval = Evaluation {
+        let mut eval = Candidate {
             params,
             objective: None,
             critical_speed_kmh: 0.0,
@@ -313,7 +310,7 @@ impl<'a> DesignProblem<'a> {
     /// The worst figures over every dimension within its tolerance (the grid of
     /// `Robust::offsets`) and every speed of the band about each (vehicle, load)'s nominal
     /// crossing speeds; none once a variant cannot be built or a case gives none.
-    fn worst_over_band(&self, robust: &Robust, eval: &Evaluation, ws: &mut Workspace) -> Worst {
+    fn worst_over_band(&self, robust: &Robust, eval: &Candidate, ws: &mut Workspace) -> Worst {
         let mut worst = Worst::new();
         let failed = Worst {
             distance: None,
@@ -372,7 +369,7 @@ impl<'a> DesignProblem<'a> {
         &self,
         plant: &Plant,
         paths: &[RoadPath],
-        eval: &mut Evaluation,
+        eval: &mut Candidate,
         worst: &mut Worst,
         ws: &mut Workspace,
     ) {
@@ -380,9 +377,9 @@ impl<'a> DesignProblem<'a> {
             .iter()
             .map(RoadPath::critical_speed)
             .fold(f64::INFINITY, f64::min);
-        let speeds: Vec<f64> = match &self.spec.crossing {
-            Crossing::Speeds(v) => v.clone(),
-            Crossing::Critical { margin } => vec![vc * 3.6 * margin],
+        let speeds: Vec<f64> = match &self.spec.speeds {
+            DesignSpeeds::Speeds(v) => v.clone(),
+            DesignSpeeds::Critical { margin } => vec![vc * 3.6 * margin],
         };
         for &kmh in &speeds {
             if kmh.is_nan() || kmh <= 0.0 {
@@ -409,7 +406,70 @@ impl<'a> DesignProblem<'a> {
         });
     }
 
-    fn judge(&self, e: &mut Evaluation) {
+    /// The constraints of the form `value <= limit` that the spec sets, at `e`, in the order a
+    /// violation is reported: the one list [`Self::judge`] and [`Self::active`] both read (a
+    /// yes-or-no constraint is a limit of 0 on 0 or 1).
+    fn limits(&self, e: &Candidate) -> Vec<UpperLimit> {
+        let c = &self.spec.constraints;
+        let always = |x: f64| Some(x);
+        [
+            UpperLimit {
+                name: "enforcement",
+                active: Some(("enforcement (critical speed", "km/h)")),
+                limit: c.enforcement_kmh,
+                value: always(e.critical_speed_max_kmh),
+            },
+            UpperLimit {
+                name: "comfort",
+                active: Some(("comfort (peak body acceleration", "m/s²)")),
+                limit: c.comfort_ms2,
+                value: always(e.peak_body_ms2),
+            },
+            UpperLimit {
+                name: "weighing-class distance",
+                active: None,
+                limit: self.spec.max_d_class_m,
+                value: e.d_class,
+            },
+            UpperLimit {
+                name: "no lift-off",
+                active: None,
+                limit: c.no_lift_off.then_some(0.0),
+                value: always(if e.lift_off { 1.0 } else { 0.0 }),
+            },
+            UpperLimit {
+                name: "ride comfort: VDV",
+                active: Some(("VDV", "m/s^1.75")),
+                limit: c.max_vdv_ms175,
+                value: e.vdv_ms175,
+            },
+            UpperLimit {
+                name: "ride comfort: MTVV",
+                active: Some(("MTVV", "m/s²")),
+                limit: c.max_mtvv_ms2,
+                value: e.mtvv_ms2,
+            },
+            UpperLimit {
+                name: "ride comfort: peak weighted seat acceleration",
+                active: Some(("peak weighted seat acceleration", "m/s²")),
+                limit: c.max_seat_aw_peak_ms2,
+                value: e.seat_aw_peak_ms2,
+            },
+            UpperLimit {
+                name: "distance budget",
+                active: Some(("distance budget", "m")),
+                limit: c.max_distance_m,
+                value: e.distance,
+            },
+        ]
+        .into_iter()
+        .filter(|l| l.limit.is_some())
+        .collect()
+    }
+
+    /// Fills in `e`'s violations and its cost: the objective plus [`PENALTY`] (scaled by how
+    /// far) for each violated constraint.
+    fn judge(&self, e: &mut Candidate) {
         let c = &self.spec.constraints;
         if c.no_jump {
             // Every vehicle at its fastest crossing against its own critical speed.
@@ -425,51 +485,9 @@ impl<'a> DesignProblem<'a> {
                 e.violations.push(("no jump".into(), amount));
             }
         }
-        let vc = e.critical_speed_max_kmh;
-        if let Some(limit) = c.enforcement_kmh
-            && vc > limit
-        {
-            e.violations
-                .push(("enforcement".into(), (vc - limit) / limit));
-        }
-        if let Some(limit) = c.comfort_ms2
-            && e.peak_body_ms2 > limit
-        {
-            e.violations
-                .push(("comfort".into(), (e.peak_body_ms2 - limit) / limit));
-        }
-        if let Some(limit) = self.spec.max_d_class_m {
-            match e.d_class {
-                Some(d) if d > limit => e.violations.push((
-                    "weighing-class distance".into(),
-                    (d - limit) / limit.max(1e-9),
-                )),
-                None => e.violations.push((
-                    "weighing-class distance (not reached within the search)".into(),
-                    1.0,
-                )),
-                Some(_) => {}
-            }
-        }
-        if c.no_lift_off && e.lift_off {
-            e.violations.push(("no lift-off".into(), 1.0));
-        }
-        let limits = [
-            ("ride comfort: VDV", c.max_vdv_ms175, e.vdv_ms175),
-            ("ride comfort: MTVV", c.max_mtvv_ms2, e.mtvv_ms2),
-            (
-                "ride comfort: peak weighted seat acceleration",
-                c.max_seat_aw_peak_ms2,
-                e.seat_aw_peak_ms2,
-            ),
-            ("distance budget", c.max_distance_m, e.distance),
-        ];
-        for (name, limit, value) in limits {
-            let Some(limit) = limit else { continue };
-            match value {
-                Some(v) if v > limit => e.violations.push((name.into(), (v - limit) / limit)),
-                None => e.violations.push((format!("{name} (no value)"), 1.0)),
-                Some(_) => {}
+        for l in self.limits(e) {
+            if let Some(v) = l.violation() {
+                e.violations.push(v);
             }
         }
         if let Some(limit) = c.max_airborne_s {
@@ -496,10 +514,9 @@ impl<'a> DesignProblem<'a> {
     }
 
     /// Constraints within [`ACTIVE_TOL`] of their limit at `e` (and variables at a bound).
-    pub fn active(&self, e: &Evaluation) -> Vec<String> {
+    pub fn active(&self, e: &Candidate) -> Vec<String> {
         let c = &self.spec.constraints;
         let mut out = Vec::new();
-        let near = |x: f64, limit: f64| (x - limit).abs() <= ACTIVE_TOL * limit.abs();
         if c.no_jump
             && e.crossings
                 .iter()
@@ -507,40 +524,13 @@ impl<'a> DesignProblem<'a> {
         {
             out.push("no jump (crossing at the critical speed)".into());
         }
-        if let Some(l) = c.enforcement_kmh
-            && near(e.critical_speed_max_kmh, l)
-        {
-            out.push(format!("enforcement (critical speed = {l} km/h)"));
-        }
-        if let Some(l) = c.comfort_ms2
-            && near(e.peak_body_ms2, l)
-        {
-            out.push(format!("comfort (peak body acceleration = {l} m/s²)"));
-        }
         if let Some(l) = c.max_airborne_s
             && l > 0.0
             && near(e.airborne_s, l)
         {
             out.push(format!("airborne time = {l} s"));
         }
-        let limits = [
-            ("VDV", "m/s^1.75", c.max_vdv_ms175, e.vdv_ms175),
-            ("MTVV", "m/s²", c.max_mtvv_ms2, e.mtvv_ms2),
-            (
-                "peak weighted seat acceleration",
-                "m/s²",
-                c.max_seat_aw_peak_ms2,
-                e.seat_aw_peak_ms2,
-            ),
-            ("distance budget", "m", c.max_distance_m, e.distance),
-        ];
-        for (name, unit, limit, value) in limits {
-            if let (Some(l), Some(v)) = (limit, value)
-                && near(v, l)
-            {
-                out.push(format!("{name} = {l} {unit}"));
-            }
-        }
+        out.extend(self.limits(e).iter().filter_map(UpperLimit::binding));
         for ((name, x), (lo, hi)) in self
             .spec
             .kind
@@ -560,13 +550,59 @@ impl<'a> DesignProblem<'a> {
     }
 }
 
+/// Whether `x` is within [`ACTIVE_TOL`] of `limit`.
+fn near(x: f64, limit: f64) -> bool {
+    (x - limit).abs() <= ACTIVE_TOL * limit.abs()
+}
+
+/// A constraint `value <= limit` at a candidate.
+struct UpperLimit {
+    /// How a violation names it.
+    name: &'static str,
+    /// How the list of active constraints names it, before and after `= limit`; `None`: it
+    /// is not listed.
+    active: Option<(&'static str, &'static str)>,
+    limit: Option<f64>,
+    /// `None`: the candidate has no value (a case never settles, or the class is not reached).
+    value: Option<f64>,
+}
+
+impl UpperLimit {
+    /// The violation and its relative amount, if any (1 where the limit is 0: a yes-or-no
+    /// constraint such as no lift-off).
+    fn violation(&self) -> Option<(String, f64)> {
+        let limit = self.limit?;
+        match self.value {
+            Some(v) if v > limit && limit == 0.0 => Some((self.name.into(), 1.0)),
+            Some(v) if v > limit => Some((self.name.into(), (v - limit) / limit.max(1e-9))),
+            Some(_) => None,
+            None => Some((format!("{} ({})", self.name, self.missing()), 1.0)),
+        }
+    }
+
+    /// Why a missing value violates the constraint.
+    fn missing(&self) -> &'static str {
+        if self.name == "weighing-class distance" {
+            "not reached within the search"
+        } else {
+            "no value"
+        }
+    }
+
+    /// How the list of active constraints names it when it binds.
+    fn binding(&self) -> Option<String> {
+        let ((before, after), l, v) = (self.active?, self.limit?, self.value?);
+        near(v, l).then(|| format!("{before} = {l} {after}"))
+    }
+}
+
 /// The fastest of `speeds`, km/h (0 when there is none).
 fn fastest(speeds: &[f64]) -> f64 {
     speeds.iter().copied().fold(0.0, f64::max)
 }
 
 /// The lowest and highest critical speed over the crossings, and the crossing speeds used.
-fn summarise_crossings(e: &mut Evaluation) {
+fn summarise_crossings(e: &mut Candidate) {
     let vcs = e.crossings.iter().map(|x| x.critical_speed_kmh);
     e.critical_speed_kmh = vcs.clone().reduce(f64::min).unwrap_or(0.0);
     e.critical_speed_max_kmh = vcs.reduce(f64::max).unwrap_or(0.0);
@@ -656,7 +692,7 @@ impl Observe<SimplexState> for Recorder {
 /// What the optimiser found.
 #[derive(Debug, Clone)]
 pub struct DesignResult {
-    pub best: Evaluation,
+    pub best: Candidate,
     pub history: Vec<HistoryRow>,
     /// Constraints active at the optimum.
     pub active: Vec<String>,
@@ -664,7 +700,7 @@ pub struct DesignResult {
     pub evaluations: u64,
     /// The best point of the study's own bumps of the same kind and contact, evaluated the
     /// same way, when the study sweeps them.
-    pub grid_best: Option<Evaluation>,
+    pub grid_best: Option<Candidate>,
     /// The optimum run as cases of the study, for its full summary rows; `None` when it has no
     /// crossing speed.
     pub optimum_rows: Option<OptimumRows>,
@@ -672,7 +708,7 @@ pub struct DesignResult {
     pub robust: Option<RobustResult>,
     /// The optimum without the ride-comfort limits, beside the comfort-constrained one, when
     /// the spec sets any (so that the report shows what comfort costs).
-    pub without_comfort: Option<Evaluation>,
+    pub without_comfort: Option<Candidate>,
 }
 
 /// The robust optimum: the candidate whose worst distance over the speed band and the bump's
@@ -680,11 +716,11 @@ pub struct DesignResult {
 #[derive(Debug, Clone)]
 pub struct RobustResult {
     /// The robust optimum under the robust objective (its `robust_distance` is its worst case).
-    pub best: Evaluation,
+    pub best: Candidate,
     /// The robust optimum's nominal figures.
-    pub best_nominal: Evaluation,
+    pub best_nominal: Candidate,
     /// The nominal optimum under the robust objective: its worst case over the same band.
-    pub nominal_worst: Evaluation,
+    pub nominal_worst: Candidate,
     /// Whether the robust search found no point better than the nominal optimum, which is then
     /// the robust optimum too.
     pub nominal_is_robust: bool,
@@ -696,7 +732,7 @@ pub struct RobustResult {
 }
 
 /// The optimum as a study of its own: the study's vehicles and loads over the optimum bump,
-/// each crossing at every one of the optimum's crossing speeds ([`Evaluation::crossing_kmh`]).
+/// each crossing at every one of the optimum's crossing speeds ([`Candidate::crossing_kmh`]).
 #[derive(Debug, Clone)]
 pub struct OptimumRows {
     pub study: Study,
@@ -760,7 +796,7 @@ fn robust_search(
     study: &Study,
     spec: &DesignSpec,
     robust: &Robust,
-    nominal_best: &Evaluation,
+    nominal_best: &Candidate,
     par: Par,
 ) -> Result<RobustResult, OptimizeError> {
     let problem = DesignProblem::new(study, spec).with_robust(robust.clone());
@@ -838,7 +874,7 @@ fn solver_error(e: Error) -> OptimizeError {
 fn optimum_rows(
     study: &Study,
     spec: &DesignSpec,
-    best: &Evaluation,
+    best: &Candidate,
     par: Par,
 ) -> Result<Option<OptimumRows>, RunError> {
     if best.crossing_kmh.is_empty() {
@@ -917,7 +953,7 @@ fn study_grid_best(
     study: &Study,
     spec: &DesignSpec,
     parallel: bool,
-) -> Option<Evaluation> {
+) -> Option<Candidate> {
     let candidates: Vec<Vec<f64>> = study
         .bumps
         .iter()

@@ -2,7 +2,7 @@
 //! parameter, and calibration of vehicle parameters to measurements.
 //!
 //! This layer computes; the report layer writes what it found (`report::optimization`,
-//! `report::calibration`). Every search takes a [`Par`](crate::study::Par): its candidates are
+//! `report::calibration`). Every search takes a [`Par`](crate::run::Par): its candidates are
 //! evaluated on a pool of that many threads, or all on the calling thread, with the same result.
 
 pub mod calibrate;
@@ -10,7 +10,7 @@ pub mod design;
 pub mod sensitivity;
 
 use crate::model::ModelError;
-use crate::study::RunError;
+use crate::run::RunError;
 
 /// Why an optimisation, a screening or a calibration could not be done.
 #[derive(Debug, thiserror::Error)]

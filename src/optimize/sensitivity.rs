@@ -31,12 +31,14 @@
 use rand::{Rng, SeedableRng};
 
 use super::OptimizeError;
-use crate::model::{ParamId, Signal, Vehicle};
+use crate::model::{ParamId, Signal};
 use crate::road::Profile;
-use crate::sim::{DecayCriterion, Plant, Settings, Workspace, run_case};
-use crate::study::runner::map_items;
+use crate::run::Par;
+use crate::run::map_items;
+use crate::run::setup::{VehicleSetup, case_settings};
+use crate::sim::{DecayCriterion, Settings, Workspace, run_case};
 use crate::study::spec::{SMOOTHNESS_FLOOR, SensitivityMethod, SensitivitySpec};
-use crate::study::{Bump, Case, ContactKind, Par, Study};
+use crate::study::{Bump, Case, ContactKind, Study};
 
 /// What one simulation gives for the screening.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,8 +118,9 @@ pub struct Sensitivity {
 
 /// The base point and how to move each factor.
 struct Setup {
-    vehicle: Vehicle,
-    payload: f64,
+    /// The base case's vehicle, its model's tyres in its variant (so that a factor on a tyre's
+    /// damping moves the simulated value).
+    vehicle: VehicleSetup,
     speed_kmh: f64,
     profile: Profile,
     contact: ContactKind,
@@ -128,14 +131,14 @@ impl Setup {
     /// Simulates with factor values `x` (one per factor, in `factors` order).
     fn run(&self, factors: &[Factor], x: &[f64]) -> Outputs {
         let mut v = self.vehicle.clone();
-        let (mut payload, mut speed) = (self.payload, self.speed_kmh);
+        let mut speed = self.speed_kmh;
         let mut dims: Vec<(&str, f64)> = Vec::new();
         for (f, value) in factors.iter().zip(x) {
             match f.perturbs {
-                Perturbed::Payload => payload = *value,
+                Perturbed::Payload => v.payload_kg = *value,
                 Perturbed::Speed => speed = *value,
                 Perturbed::Bump(dim) => dims.push((dim, *value)),
-                Perturbed::Vehicle(id) => v.set_value(id, *value),
+                Perturbed::Vehicle(id) => v.variant.set_value(id, *value),
             }
         }
         let profile = self
@@ -144,9 +147,9 @@ impl Setup {
             .expect("bump factors are the dimensions of the profile's own shape");
         let failed = Outputs {
             distance: None,
-            peaks: vec![f64::NAN; 2 + v.n_axles()],
+            peaks: vec![f64::NAN; 2 + v.variant.n_axles()],
         };
-        let Ok(plant) = Plant::new(v.with_payload(payload), self.settings.dt) else {
+        let Ok(plant) = v.plant() else {
             return failed;
         };
         let bump = Bump {
@@ -179,7 +182,7 @@ impl Setup {
 /// The factors of a base case: vehicle parameters, payload, speed, bump dimensions; those with
 /// a zero base value are returned apart.
 pub fn factors(study: &Study, case: &Case) -> (Vec<Factor>, Vec<String>) {
-    let v = &study.vehicle(case);
+    let v = &VehicleSetup::of(study, case.vehicle, case.load, case.model).unladen();
     let bump = &study.bumps[case.bump];
     let mut all: Vec<(String, f64, Perturbed)> = v
         .parameters()
@@ -227,24 +230,29 @@ pub fn screen(
         case: spec.case,
         cases: cases.len(),
     })?;
-    let v = &study.vehicle(&case);
     let bump = &study.bumps[case.bump];
+    let vehicle = VehicleSetup {
+        // The screening measures distances and peaks, not comfort: no seat filter to step.
+        comfort: false,
+        ..VehicleSetup::of(study, case.vehicle, case.load, case.model)
+    }
+    .with_tyres_in_variant();
+    let n_axles = vehicle.variant.n_axles();
     let setup = Setup {
-        vehicle: v.clone(),
-        payload: study.loads[case.load].payload.kg(v),
+        vehicle,
         speed_kmh: case.speed_kmh,
         profile: bump.profile.clone(),
         contact: study.contact(&case),
         settings: Settings {
             decay: spec.decay,
-            ..study.settings(&case)
+            ..case_settings(study, case.model)
         },
     };
     let (factors, skipped) = factors(study, &case);
     let base_x: Vec<f64> = factors.iter().map(|f| f.base).collect();
     let base = setup.run(&factors, &base_x);
     let mut peak_names = vec!["body".to_string(), "pitch".to_string()];
-    peak_names.extend((0..v.n_axles()).map(|i| format!("axle{}", i + 1)));
+    peak_names.extend((0..n_axles).map(|i| format!("axle{}", i + 1)));
     let (elasticities, morris, evaluations) = par.install(|parallel| {
         let elasticities = one_at_a_time(&setup, &factors, &base, spec, parallel);
         let mut evaluations = 1 + 4 * factors.len();

@@ -9,8 +9,9 @@ use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
 use crate::model::Signal;
 use crate::model::statics::{CheatingErrors, cheating_errors};
 use crate::road::{Contact, critical_height};
+use crate::run::{CaseOutcome, CaseRow};
 use crate::sim::DecayCriterion;
-use crate::study::{Bump, CaseOutcome, CaseRow, ContactKind, Study};
+use crate::study::{Bump, ContactKind, Study};
 
 /// Most lines a chart draws one by one; beyond it lines are reduced to one envelope per load.
 pub const MAX_LINES: usize = 12;

@@ -7,8 +7,10 @@ use std::fmt::Write;
 use super::figures::Figure;
 use crate::model::statics::cheating_errors;
 use crate::model::{Signal, Vehicle, static_loads};
+use crate::run::setup::tyred_vehicle;
+use crate::run::{CaseOutcome, CaseRow};
 use crate::sim::{DecayCriterion, Plant, TyreLaw};
-use crate::study::{CaseOutcome, CaseRow, Study};
+use crate::study::Study;
 
 /// Most rows the summary table lists; a larger run lists its largest distances.
 pub const MAX_TABLE_ROWS: usize = 60;
@@ -150,8 +152,8 @@ fn models(s: &mut String, study: &Study) {
 /// named by its models when the study compares models.
 fn tyred_vehicles(study: &Study, vi: usize) -> Vec<(String, Vehicle)> {
     let mut out: Vec<(Vec<&str>, Vehicle)> = Vec::new();
-    for m in &study.models {
-        let v = m.vehicle(&study.vehicles[vi]);
+    for (mi, m) in study.models.iter().enumerate() {
+        let v = tyred_vehicle(study, vi, mi);
         match out.iter_mut().find(|(_, o)| *o == v) {
             Some((names, _)) => names.push(&m.name),
             None => out.push((vec![&m.name], v)),

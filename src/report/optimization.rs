@@ -10,7 +10,7 @@ use polars::prelude::*;
 use super::charts::{self, Axes, Line, TornadoBar};
 use super::output::WriteError;
 use super::{ReportError, summary, table_error};
-use crate::optimize::design::{DesignResult, Evaluation};
+use crate::optimize::design::{Candidate, DesignResult};
 use crate::optimize::sensitivity::{Elasticity, Sensitivity};
 use crate::pipeline::Run;
 use crate::study::Study;
@@ -52,7 +52,7 @@ fn objective_words(o: Objective) -> &'static str {
 
 /// The bump's critical speed at `e`: one figure, or the lowest and the highest over the
 /// vehicles when their tyres make them differ.
-pub fn critical_speeds(e: &Evaluation) -> String {
+pub fn critical_speeds(e: &Candidate) -> String {
     if e.critical_speed_max_kmh == e.critical_speed_kmh {
         format!("{:.2} km/h", e.critical_speed_kmh)
     } else {
@@ -63,7 +63,7 @@ pub fn critical_speeds(e: &Evaluation) -> String {
     }
 }
 
-fn describe(spec: &DesignSpec, e: &Evaluation) -> String {
+fn describe(spec: &DesignSpec, e: &Candidate) -> String {
     format!(
         "{}; critical speed {}; crossing at {} km/h; worst distance {}; peak body {:.3} m/s²{}{}{}",
         dims(spec, &e.params),

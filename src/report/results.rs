@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use super::output::{self, WriteError};
 use super::{ReportError, figures, markdown, optimization, summary, table_error};
 use crate::pipeline::Run;
-use crate::study::{self, Shard};
+use crate::run::Shard;
+use crate::study;
 
 /// What [`write_results`] wrote.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -21,8 +21,9 @@ use std::path::Path;
 use polars::prelude::*;
 
 use crate::model::Signal;
+use crate::run::CaseRow;
 use crate::sim::CaseResult;
-use crate::study::{CaseRow, Study};
+use crate::study::Study;
 
 fn res(r: &CaseRow) -> Option<&CaseResult> {
     r.result.as_ref()

@@ -6,7 +6,8 @@
 use std::fmt::Write;
 
 use crate::model::Signal;
-use crate::study::{CaseOutcome, CaseRow, Study};
+use crate::run::{CaseOutcome, CaseRow};
+use crate::study::Study;
 
 /// Renders the run as text tables.
 pub fn render(study: &Study, rows: &[CaseRow]) -> String {

@@ -11,7 +11,7 @@
 //!
 //! References: the seed study, JIFS 2018, doi 10.3233/JIFS-169402 (the arc hump).
 
-use super::envelope::Cam;
+use super::cam::Cam;
 use super::error::ProfileError;
 use super::profile::arc_radius;
 

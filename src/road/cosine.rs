@@ -29,7 +29,7 @@ const MAX_ITER: usize = 200;
 
 /// The rolling-wheel path over a cosine bump.
 #[derive(Debug, Clone)]
-pub(super) struct CosineEnvelope {
+pub(super) struct CosineRollingPath {
     /// `A`, m.
     height: f64,
     /// `k = 2π/B`, 1/m.
@@ -42,20 +42,20 @@ pub(super) struct CosineEnvelope {
     support: (f64, f64),
 }
 
-impl CosineEnvelope {
+impl CosineRollingPath {
     /// `height`, `width` and `radius` > 0, m.
     pub(super) fn new(height: f64, width: f64, radius: f64) -> Self {
-        let mut envelope = CosineEnvelope {
+        let mut path = CosineRollingPath {
             height,
             wavenumber: 2.0 * PI / width,
             radius,
             contacts: (0.0, width),
             support: (0.0, width),
         };
-        let x0 = envelope.first_contact(width);
-        envelope.contacts = (x0, width - x0);
-        envelope.support = (envelope.centre(x0), envelope.centre(width - x0));
-        envelope
+        let x0 = path.first_contact(width);
+        path.contacts = (x0, width - x0);
+        path.support = (path.centre(x0), path.centre(width - x0));
+        path
     }
 
     /// `[s_start, s_end]`, m: where the wheel first and last touches the bump.

@@ -3,7 +3,7 @@
 //! A [`Profile`] is a height `h(s) >= 0` over `0 <= s <= B`, zero outside (`s` in m from the
 //! bump's leading edge). The axle is driven by the path `p(s)` its tyre follows
 //! ([`RoadPath`]): under [`Contact::Point`] `p = h`; under [`Contact::Rolling`] a rigid wheel of
-//! radius `R` rolls over the profile and its centre follows the envelope
+//! radius `R` rolls over the profile and its centre follows the rolling path
 //! `p(s) = max_{|ξ| <= R} [h(s + ξ) + sqrt(R² - ξ²)] - R`, which starts before the bump and
 //! rounds every convex corner to radius `R`. The road inputs at speed `v` are
 //! `u_i(t) = p(v·t - x_i)`, `u̇_i(t) = v·p'(v·t - x_i)`. A wheel stays on a convex crest of
@@ -16,23 +16,23 @@
 //! triaxial truck vibration characteristics", J. Intelligent & Fuzzy Systems, 2018,
 //! doi 10.3233/JIFS-169402; JT/T 713-2008 (type B hump: A = 0.05 m, B = 0.38 m).
 
+mod cam;
 mod contact;
 mod cosine;
 mod critical;
-mod envelope;
 mod error;
 mod polygon;
 mod profile;
 
+pub use cam::{CURVATURE_BASE, Cam};
 pub use contact::Contact;
 pub use critical::critical_height;
-pub use envelope::{CURVATURE_BASE, Cam};
 pub use error::ProfileError;
 pub use profile::{Profile, Shape};
 
+use cam::EffectiveRoad;
 use contact::ArcEnvelope;
-use cosine::CosineEnvelope;
-use envelope::EffectiveRoad;
+use cosine::CosineRollingPath;
 use polygon::PolygonEnvelope;
 
 /// The path the wheel centre (or, under [`Contact::Point`], the contact point) follows over a
@@ -66,7 +66,7 @@ enum Follower {
     /// Point contact: the profile itself.
     Surface,
     Arc(ArcEnvelope),
-    Cosine(CosineEnvelope),
+    Cosine(CosineRollingPath),
     Polygon(PolygonEnvelope),
     /// The flexible tyre's effective road, shared by every path over this bump on this tyre.
     Effective(std::sync::Arc<EffectiveRoad>),
@@ -195,7 +195,7 @@ fn rolling_follower(profile: &Profile, radius: f64) -> Follower {
     match *profile {
         Profile::Arc { height, width } => Follower::Arc(ArcEnvelope::new(height, width, radius)),
         Profile::Cosine { height, width } => {
-            Follower::Cosine(CosineEnvelope::new(height, width, radius))
+            Follower::Cosine(CosineRollingPath::new(height, width, radius))
         }
         Profile::Trapezoid { .. } | Profile::Polyline { .. } => {
             let vertices = profile.vertices().unwrap_or_default();

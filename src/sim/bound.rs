@@ -2,7 +2,7 @@
 //!
 //! After the last tyre leaves the bump the motion is free, `x(t_e + τ) = e^{Aτ}·x(t_e)`. With
 //! `A = V·Λ·V⁻¹`, an output row `c` follows `y(τ) = Σ_j α_j·e^{λ_j τ}`,
-//! `α_j = (c·V)_j·(V⁻¹·x(t_e))_j`: one [`Term`] per eigenvalue, whose [`Envelope`](super::envelope::Envelope) bounds `|y|`
+//! `α_j = (c·V)_j·(V⁻¹·x(t_e))_j`: one [`Term`] per eigenvalue, whose [`DecayBound`](super::decay_bound::DecayBound) bounds `|y|`
 //! for every later time. The fast path bounds the same response from the real modal form
 //! ([`super::modal::ModalForm`]); this form serves every plant, including those whose
 //! eigenvectors are too ill-conditioned for that.
@@ -12,7 +12,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, c64};
 
-use super::envelope::Term;
+use super::decay_bound::Term;
 
 /// Modal data of `(A, Cy)` for bounding free responses.
 #[derive(Debug, Clone)]

@@ -6,10 +6,10 @@
 //!
 //! References: docs/physics.md sections 3 and 6.
 
-use super::crossing::{CaseResult, Crossing, Settings, TyreLaw};
 use super::fast::{self, FastWorkspace, Job};
 use super::plant::Plant;
 use super::stepped::{self, SteppedWorkspace};
+use super::traversal::{CaseResult, Settings, Traversal, TyreLaw};
 use super::unilateral::{self, UnilateralWorkspace};
 use crate::road::RoadPath;
 
@@ -44,7 +44,7 @@ pub fn run_case(
     settings: &Settings,
     ws: &mut Workspace,
 ) -> CaseResult {
-    let c = Crossing::new(plant, paths, speed, settings);
+    let c = Traversal::new(plant, paths, speed, settings);
     let linear = match &plant.modal {
         Some(form) => fast::run(Job { c, form }, &mut ws.fast),
         None => stepped::run(c, &mut ws.stepped),
@@ -85,7 +85,7 @@ pub fn run_case_stepped(
     settings: &Settings,
     ws: &mut Workspace,
 ) -> CaseResult {
-    let c = Crossing::new(plant, paths, speed, settings);
+    let c = Traversal::new(plant, paths, speed, settings);
     let linear = stepped::run(c, &mut ws.stepped);
     if settings.tyre == TyreLaw::Unilateral && !clear_of_the_road(plant, &linear) {
         unilateral::run(c, None, &mut ws.unilateral)

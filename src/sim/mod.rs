@@ -1,19 +1,20 @@
-//! Time-domain simulation: matrix exponential, first-order-hold discretisation, the free
-//! response's envelope, and the ways of stepping a crossing (plain stepping of every sample, and
-//! the fast modal path that evaluates only the samples that can change a reported number).
+//! Time-domain simulation: matrix exponential, first-order-hold discretisation, the bound of the
+//! free response, and the ways of stepping a traversal (one truck driving over the bump: plain
+//! stepping of every sample, and the fast modal path that evaluates only the samples that can
+//! change a reported number).
 //!
-//! Layers, each importing only those below it: `expm`, `kernel`, `envelope` and `metrics` at the
-//! bottom; `discretize`, `bound` (complex modal bound) and `modal` (real modal form); `plant`;
-//! `weigh`; `crossing` (settings, results, timing, horizon and the assembly of a result, shared
-//! by every path); `record` (what is read off a crossing's samples); then the paths, `stepped`
-//! and `fast`; and `case`, which picks one.
+//! Layers, each importing only those below it: `expm`, `kernel`, `decay_bound` (the
+//! exponential-sum bound of a free signal and when it falls to a threshold) and `metrics` at the
+//! bottom; `discretize`, `bound` (the terms of that bound from the complex modal form) and
+//! `modal` (real modal form); `plant`; `weigh`; `traversal` (settings, results, timing, horizon
+//! and the assembly of a result, shared by every path); `record` (what is read off a
+//! traversal's samples); then the paths, `stepped` and `fast`; and `case`, which picks one.
 
 pub mod bound;
 mod case;
 mod contact;
-mod crossing;
+pub mod decay_bound;
 pub mod discretize;
-pub mod envelope;
 pub mod expm;
 mod fast;
 mod kernel;
@@ -23,14 +24,15 @@ pub mod plant;
 mod record;
 mod scan;
 mod stepped;
+mod traversal;
 mod unilateral;
 pub mod weigh;
 
 pub use case::{Workspace, run_case, run_case_stepped};
-pub use crossing::{
+pub use decay_bound::Unsettled;
+pub use discretize::Discretized;
+pub use plant::Plant;
+pub use traversal::{
     COMFORT_FLOOR, CaseResult, ComfortResult, DecayCriterion, LiftOff, MTVV_WINDOW, NotSettled,
     Series, Settings, SignalResult, TyreLaw, axle_groups, road_input,
 };
-pub use discretize::Discretized;
-pub use envelope::Unsettled;
-pub use plant::Plant;

@@ -18,8 +18,8 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, c64};
 
+use super::decay_bound::Term;
 use super::discretize::{Discretized, dot};
-use super::envelope::Term;
 use super::kernel::{Cols, row_major};
 
 /// Largest relative difference between `T·R(1)·S` and `Φ` (and between `T·S` and `I`) for which
@@ -567,7 +567,7 @@ fn turn(zeta: &mut [f64], c: &[[f64; 4]], s: &[[f64; 4]]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::envelope::Envelope;
+    use crate::sim::decay_bound::DecayBound;
 
     fn form_of(a: &Mat<f64>, dt: f64) -> Option<ModalForm> {
         let n = a.nrows();
@@ -650,13 +650,13 @@ mod tests {
         for k in 0..5000 {
             let tau = k as f64 * dt;
             for (r, t) in terms.iter().enumerate() {
-                assert!(form.output(r, &z).abs() <= Envelope(t).at(tau) * (1.0 + 1e-12));
+                assert!(form.output(r, &z).abs() <= DecayBound(t).at(tau) * (1.0 + 1e-12));
             }
             form.step(&mut z);
         }
-        let e = Envelope(&terms[0]);
+        let e = DecayBound(&terms[0]);
         let threshold = 0.01 * e.at(0.0);
-        let t = e.crossing(threshold).unwrap();
+        let t = e.falls_to(threshold).unwrap();
         assert!((e.at(t) - threshold).abs() <= 1e-9 * threshold);
         // One undamped part that alone exceeds the threshold: never.
         let undamped = faer::mat![[0.0, 1.0], [-w * w, 0.0]];
@@ -665,7 +665,7 @@ mod tests {
         form.stretch_from_modal(&zeta, &mut st);
         let mut t = Vec::new();
         form.terms(0, &st, &mut t);
-        assert_eq!(Envelope(&t).crossing(1e-3), None);
+        assert_eq!(DecayBound(&t).falls_to(1e-3), None);
     }
 
     /// A defective matrix (a Jordan block) has no basis of eigenvectors: the form is refused,

@@ -17,9 +17,9 @@
 //!
 //! References: docs/physics.md section 6.
 
-use super::crossing::{Crossing, LiftOff, Measured, Timing};
-use super::envelope::{Envelope, Term, Unsettled};
+use super::decay_bound::{DecayBound, Term, Unsettled};
 use super::modal::{ModalForm, Stretch};
+use super::traversal::{LiftOff, Readings, Timing, Traversal};
 
 /// Samples between bound checks while scanning a stretch.
 pub(super) const CHECK_EVERY: usize = 8;
@@ -282,11 +282,11 @@ impl Record {
         let reduced = threshold / (1.0 + MARGIN);
         let terms = &mut self.scratch.terms;
         form.terms(row, &self.stretches[seg.stretch], terms);
-        let envelope = Envelope(terms);
+        let envelope = DecayBound(terms);
         if len == 0 || envelope.at(dt) <= reduced {
             return None;
         }
-        let hi = match envelope.crossing(reduced) {
+        let hi = match envelope.falls_to(reduced) {
             None => len,
             Some(tau) => len.min((tau / dt).floor() as usize + 2),
         };
@@ -466,13 +466,13 @@ impl Record {
     #[inline(always)]
     pub(super) fn measure(
         &mut self,
-        c: Crossing<'_>,
+        c: Traversal<'_>,
         timing: &Timing,
         form: Option<&ModalForm>,
         ext: &Extremes,
         settle: Vec<Result<f64, Unsettled>>,
         k_end: usize,
-    ) -> Measured {
+    ) -> Readings {
         let plant = c.plant;
         let na = plant.vehicle.n_axles();
         let w = &plant.static_loads.tyre_force;
@@ -512,7 +512,7 @@ impl Record {
         let seat = plant
             .comfort
             .map(|rows| self.sampled(form, &[rows.seat, rows.weighted], &[0.0, 0.0], k_end));
-        Measured {
+        Readings {
             peaks: ext.peaks(),
             settle,
             last_crossing,

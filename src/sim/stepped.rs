@@ -5,12 +5,12 @@
 //!
 //! References: docs/physics.md sections 3, 4 and 6.
 
-use super::crossing::CaseResult;
-use super::crossing::{Crossing, Timing, assemble, envelope_times, road_input};
+use super::decay_bound::DecayBound;
 use super::discretize::dot;
-use super::envelope::Envelope;
 use super::plant::Plant;
 use super::record::{Extremes, Record, Segment, Stored};
+use super::traversal::CaseResult;
+use super::traversal::{Timing, Traversal, assemble, envelope_times, road_input};
 
 /// Buffers of plain stepping, reused from case to case.
 #[derive(Debug, Default)]
@@ -26,7 +26,7 @@ pub(super) struct SteppedWorkspace {
 ///
 /// # Panics
 /// If `paths` does not hold one path per axle.
-pub(super) fn run(c: Crossing<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
+pub(super) fn run(c: Traversal<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
     let (plant, settings) = (c.plant, c.settings);
     let timing = Timing::new(plant, c.paths, c.speed);
     let ny = plant.n_outputs();
@@ -40,7 +40,7 @@ pub(super) fn run(c: Crossing<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
     let settle: Vec<_> = (0..ny)
         .map(|r| {
             let terms = plant.bound.terms(r, &z);
-            Envelope(&terms).settle(c.settle_threshold(r, ext.peak[r]), settings.max_horizon)
+            DecayBound(&terms).settle(c.settle_threshold(r, ext.peak[r]), settings.max_horizon)
         })
         .collect();
     let n_free = c.free_samples(&timing, &settle);
@@ -56,16 +56,16 @@ pub(super) fn run(c: Crossing<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
         last: k_end,
         offset: 0,
     }));
-    let mut measured = ws.record.measure(c, &timing, None, &ext, settle, k_end);
-    measured.base = timing.k_forced;
-    measured.envelope = envelope_times(&measured.peaks, settings.epsilon, |r, out| {
+    let mut readings = ws.record.measure(c, &timing, None, &ext, settle, k_end);
+    readings.base = timing.k_forced;
+    readings.envelope = envelope_times(&readings.peaks, settings.epsilon, |r, out| {
         *out = plant.bound.terms(r, &z);
     });
-    assemble(c, &timing, measured)
+    assemble(c, &timing, readings)
 }
 
 /// Steps and stores samples `0..=k_forced`, from rest.
-fn step_forced(c: Crossing<'_>, timing: &Timing, ws: &mut SteppedWorkspace, ext: &mut Extremes) {
+fn step_forced(c: Traversal<'_>, timing: &Timing, ws: &mut SteppedWorkspace, ext: &mut Extremes) {
     let plant = c.plant;
     let (nx, nw) = (plant.disc.n_states(), plant.disc.n_inputs());
     ws.x.clear();

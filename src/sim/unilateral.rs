@@ -29,14 +29,14 @@
 
 use super::bound::ModalBound;
 use super::contact::{ContactModel, ContactSets, Mask};
-use super::crossing::{
-    CaseResult, Crossing, LiftOff, Timing, assemble, envelope_times, road_input,
-};
+use super::decay_bound::{DecayBound, Term, Unsettled};
 use super::discretize::{Discretized, dot};
-use super::envelope::{Envelope, Term, Unsettled};
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment, Stored};
 use super::scan::{ScanBuffers, scan};
+use super::traversal::{
+    CaseResult, LiftOff, Timing, Traversal, assemble, envelope_times, road_input,
+};
 use crate::model::assembly::axle_dof;
 
 /// Switch times are located to this, s.
@@ -155,7 +155,7 @@ impl Tyres {
 /// Simulates one crossing under the unilateral tyre law; `form` is the plant's modal form, for
 /// the free phase, when it has an accurate one.
 pub(super) fn run(
-    c: Crossing<'_>,
+    c: Traversal<'_>,
     form: Option<&ModalForm>,
     ws: &mut UnilateralWorkspace,
 ) -> CaseResult {
@@ -213,25 +213,25 @@ pub(super) fn run(
         };
         (vec![Err(why); ny], k)
     };
-    let mut measured = ws.record.measure(c, &timing, form, &ext, settle, k_end);
-    measured.base = k;
-    measured.envelope = if free {
+    let mut readings = ws.record.measure(c, &timing, form, &ext, settle, k_end);
+    readings.base = k;
+    readings.envelope = if free {
         let z = plant.bound.modal_coordinates(&base);
-        envelope_times(&measured.peaks, c.settings.epsilon, |r, out| {
+        envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
             *out = plant.bound.terms(r, &z);
         })
     } else {
         vec![None; ny]
     };
-    measured.lift_off = tyres.first;
-    measured.airborne = tyres.airborne;
-    measured.switches = tyres.switches;
-    assemble(c, &timing, measured)
+    readings.lift_off = tyres.first;
+    readings.airborne = tyres.airborne;
+    readings.switches = tyres.switches;
+    assemble(c, &timing, readings)
 }
 
 /// The road inputs `w = [u; u̇; 1]` at sample `k`: zero before the first sample and after the
 /// last forced one, as on the other paths.
-fn input(c: Crossing<'_>, timing: &Timing, k: usize, w: &mut Vec<f64>) {
+fn input(c: Traversal<'_>, timing: &Timing, k: usize, w: &mut Vec<f64>) {
     let na = c.plant.vehicle.n_axles();
     w.clear();
     w.resize(2 * na + 1, 0.0);
@@ -260,7 +260,7 @@ fn stays_on_road(
     let w = &plant.static_loads.tyre_force;
     plant.outputs.tyre_rows().iter().zip(w).all(|(&r, &wi)| {
         *terms = bound.terms(r, &z);
-        Envelope(terms).at(0.0) < wi * (1.0 - 1e-9)
+        DecayBound(terms).at(0.0) < wi * (1.0 - 1e-9)
     })
 }
 
@@ -268,7 +268,7 @@ fn stays_on_road(
 /// (thresholds from the peaks so far), then the free samples to the horizon, in modal form when
 /// the plant has one, stepped and stored otherwise. Returns the decisions and the last sample.
 fn free_phase(
-    c: Crossing<'_>,
+    c: Traversal<'_>,
     timing: &Timing,
     form: Option<&ModalForm>,
     base: usize,
@@ -286,7 +286,7 @@ fn free_phase(
             (0..ny)
                 .map(|r| {
                     form.terms(r, &ws.record.stretches[stretch], &mut ws.terms);
-                    Envelope(&ws.terms)
+                    DecayBound(&ws.terms)
                         .settle(c.settle_threshold(r, ext.peak[r]), c.settings.max_horizon)
                 })
                 .collect()
@@ -296,7 +296,7 @@ fn free_phase(
             (0..ny)
                 .map(|r| {
                     let terms = plant.bound.terms(r, &z);
-                    Envelope(&terms)
+                    DecayBound(&terms)
                         .settle(c.settle_threshold(r, ext.peak[r]), c.settings.max_horizon)
                 })
                 .collect()

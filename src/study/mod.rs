@@ -24,12 +24,10 @@ pub mod common;
 pub mod copy;
 pub mod csv_file;
 pub mod expand;
-pub mod measured;
 pub mod models;
 pub mod overrides;
 pub mod raw;
 pub mod resolve;
-pub mod runner;
 pub mod series;
 pub mod settings;
 pub mod source;
@@ -41,9 +39,6 @@ use std::path::PathBuf;
 
 pub use calibration::{load_calibration, resolve_calibration};
 pub use resolve::{MAX_CASES, load_study, load_study_with, resolve_study};
-pub use runner::{
-    CaseOutcome, CaseRow, Par, RunError, Shard, run_cases, run_cases_until, run_study,
-};
 pub use settings::MAX_SAMPLES_PER_CASE;
 pub use source::{InputError, ReadError, Source};
 pub use vehicle_file::load_vehicle;
@@ -206,25 +201,6 @@ impl Model {
     pub fn contact_on(&self, bump: &Bump) -> ContactKind {
         self.contact.unwrap_or(bump.contact)
     }
-
-    /// `v` with this model's tyres: every axle's damping replaced when the model sets it.
-    pub fn vehicle(&self, v: &Vehicle) -> Vehicle {
-        let mut out = v.clone();
-        if let Some(ct) = self.tyre_damping {
-            for a in &mut out.axles {
-                a.tyre_damping = ct;
-            }
-        }
-        out
-    }
-
-    /// `s` under this model's tyre law.
-    pub fn settings(&self, s: &Settings) -> Settings {
-        Settings {
-            tyre: self.tyre,
-            ..s.clone()
-        }
-    }
 }
 
 /// One case of a study's expansion.
@@ -333,38 +309,5 @@ impl Study {
     /// The contact of case `c`: its model's, or its bump's.
     pub fn contact(&self, c: &Case) -> ContactKind {
         self.models[c.model].contact_on(&self.bumps[c.bump])
-    }
-
-    /// The vehicle of case `c` without payload: its variant, with its model's tyres.
-    pub fn vehicle(&self, c: &Case) -> Vehicle {
-        self.models[c.model].vehicle(&self.vehicles[c.vehicle])
-    }
-
-    /// The settings of case `c`: the study's, under its model's tyre law.
-    pub fn settings(&self, c: &Case) -> Settings {
-        self.models[c.model].settings(&self.settings)
-    }
-
-    /// The plant of vehicle variant `vehicle` under `model` with `payload_kg`, with the comfort
-    /// filter when the study measures comfort.
-    pub fn plant(
-        &self,
-        vehicle: usize,
-        model: usize,
-        payload_kg: f64,
-    ) -> Result<crate::sim::Plant, crate::model::ModelError> {
-        let v = self.models[model]
-            .vehicle(&self.vehicles[vehicle])
-            .with_payload(payload_kg);
-        if self.comfort {
-            crate::sim::Plant::with_comfort(v, self.settings.dt)
-        } else {
-            crate::sim::Plant::new(v, self.settings.dt)
-        }
-    }
-
-    /// The road path of every axle of case `c`.
-    pub fn paths(&self, c: &Case) -> Result<Vec<RoadPath>, ProfileError> {
-        self.bumps[c.bump].paths_under(self.contact(c), &self.vehicles[c.vehicle])
     }
 }

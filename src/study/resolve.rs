@@ -10,7 +10,7 @@ use super::common::{payload, read_vehicle, references, speeds};
 use super::raw::{RawContact, RawLoad, RawStudy};
 use super::settings::{bump_support, check_dt, check_samples, resolve_scale, resolve_settings};
 use super::source::{InputError, Source};
-use super::spec::{Crossing, DesignSpec};
+use super::spec::{DesignSpec, DesignSpeeds};
 use super::{Bump, ContactKind, LoadState, Model, Study, StudyError};
 use super::{models, overrides, series, spec};
 use crate::keypath::KeyPath;
@@ -201,9 +201,9 @@ fn check_study_samples(src: &Source, study: &Study) -> Result<(), InputError> {
             profile: o.kind.profile(&widest),
             contact: o.contact,
         });
-        match &o.crossing {
-            Crossing::Speeds(v) => v_min = v.iter().copied().fold(v_min, f64::min),
-            Crossing::Critical { margin } => {
+        match &o.speeds {
+            DesignSpeeds::Speeds(v) => v_min = v.iter().copied().fold(v_min, f64::min),
+            DesignSpeeds::Critical { margin } => {
                 if let Some(vc) = lowest_critical_kmh(o, &study.vehicles) {
                     v_min = v_min.min(vc * margin);
                 }

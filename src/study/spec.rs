@@ -14,7 +14,7 @@ use crate::sim::DecayCriterion;
 
 /// At what speed trucks cross the candidate bump.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Crossing {
+pub enum DesignSpeeds {
     /// These speeds, km/h.
     Speeds(Vec<f64>),
     /// The bump's own critical speed times `margin` (the fastest a truck can cross it).
@@ -80,7 +80,7 @@ pub struct DesignSpec {
     pub contact: ContactKind,
     /// `(lower, upper)` of each variable, m.
     pub bounds: Vec<(f64, f64)>,
-    pub crossing: Crossing,
+    pub speeds: DesignSpeeds,
     pub constraints: Constraints,
     pub method: DesignMethod,
     pub objective: Objective,
@@ -263,7 +263,7 @@ pub fn design(src: &Source, raw: &RawOptimize, has_scale: bool) -> Result<Design
     } else if raw.ramp.is_some() {
         return Err(src.error(key.key("ramp"), "`ramp` applies only to `trapezoid`"));
     }
-    let crossing = crossing(src, &key, raw)?;
+    let speeds = design_speeds(src, &key, raw)?;
     let (constraints, max_d_class_m) = constraints(src, &key.key("constraints"), raw)?;
     let method = design_method(src, &key.key("solver"), raw)?;
     let objective = match raw.objective.as_deref().unwrap_or("distance") {
@@ -310,7 +310,7 @@ pub fn design(src: &Source, raw: &RawOptimize, has_scale: bool) -> Result<Design
         kind,
         contact: raw.contact.kind(),
         bounds: b,
-        crossing,
+        speeds,
         constraints,
         method,
     })
@@ -353,13 +353,17 @@ fn robust(src: &Source, key: &KeyPath, r: &RawRobust, kind: Shape) -> Result<Rob
 }
 
 /// `optimize.speeds_kmh` and `optimize.critical_margin`.
-fn crossing(src: &Source, key: &KeyPath, raw: &RawOptimize) -> Result<Crossing, InputError> {
+fn design_speeds(
+    src: &Source,
+    key: &KeyPath,
+    raw: &RawOptimize,
+) -> Result<DesignSpeeds, InputError> {
     match &raw.speeds_kmh {
-        None => Ok(Crossing::Critical { margin: 1.0 }),
+        None => Ok(DesignSpeeds::Critical { margin: 1.0 }),
         Some(toml::Value::String(s)) if s == "critical" => {
             let m = raw.critical_margin.unwrap_or(1.0);
             let margin = Range::open_closed(0.0, 2.0).check(src, key.key("critical_margin"), m)?;
-            Ok(Crossing::Critical { margin })
+            Ok(DesignSpeeds::Critical { margin })
         }
         Some(toml::Value::Array(items)) if !items.is_empty() => {
             let mut v = Vec::new();
@@ -373,7 +377,7 @@ fn crossing(src: &Source, key: &KeyPath, raw: &RawOptimize) -> Result<Crossing, 
                     }
                 }
             }
-            Ok(Crossing::Speeds(v))
+            Ok(DesignSpeeds::Speeds(v))
         }
         Some(other) => Err(src.error(
             key.key("speeds_kmh"),

@@ -137,9 +137,9 @@ pub fn study_file(name: &str) -> Study {
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// What the study's runner simulates for `case`: the plant of its vehicle (with its model's
-/// tyres) in its load state, the paths of its bump on that vehicle under its model's contact,
-/// and its settings under its model's tyre law.
+/// What the study's runner simulates for `case` (`run::case_setup`): the plant of its vehicle
+/// (with its model's tyres) in its load state, the paths of its bump on that vehicle under its
+/// model's contact, and its settings under its model's tyre law.
 pub fn case_setup(
     study: &Study,
     case: &speedbump::study::Case,
@@ -148,9 +148,6 @@ pub fn case_setup(
     Vec<speedbump::road::RoadPath>,
     speedbump::sim::Settings,
 ) {
-    let v = study.vehicle(case);
-    let kg = study.loads[case.load].payload.kg(&v);
-    let plant = speedbump::sim::Plant::new(v.with_payload(kg), study.settings.dt).unwrap();
-    let paths = study.paths(case).unwrap();
-    (plant, paths, study.settings(case))
+    let setup = speedbump::run::case_setup(study, case).unwrap();
+    (setup.plant, setup.paths, setup.settings)
 }

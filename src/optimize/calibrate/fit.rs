@@ -8,12 +8,12 @@ use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 
-use super::{Calibration, CalibrationResult, FittedParameter, Measured, Target};
+use super::{Calibration, CalibrationResult, FittedParameter, MeasuredSeries, Target};
 use crate::model::ModelError;
 use crate::optimize::OptimizeError;
 use crate::road::{ProfileError, RoadPath};
+use crate::run::{Par, RunError, VehicleSetup};
 use crate::sim::{CaseResult, NotSettled, Plant, Settings, Workspace, run_case};
-use crate::study::{Par, RunError};
 
 /// The residual of every target and every series sample when a parameter set cannot be
 /// simulated (an invalid vehicle): a miss of 1000 times the target, far worse than any
@@ -68,7 +68,7 @@ pub struct SeriesFit {
 
 /// A parameter set judged against every target and series.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Evaluation {
+pub struct FitEvaluation {
     /// Parameter values, in the order of `[[parameter]]`.
     pub values: Vec<f64>,
     /// `S = Σ_targets w·r² + Σ_series w·mean(r²)`: finite, never NaN.
@@ -149,7 +149,15 @@ fn build(c: &Calibration, values: &[f64]) -> Result<(Plant, Vec<RoadPath>), Unsi
     if !(kg.is_finite() && kg >= 0.0) {
         return Err(Unsimulable::Payload { kg });
     }
-    let plant = Plant::new(v.with_payload(kg), c.settings.dt)?;
+    let setup = VehicleSetup {
+        variant: v,
+        // The calibration file's tyre damping is already in its vehicle.
+        tyre_damping: None,
+        payload_kg: kg,
+        dt: c.settings.dt,
+        comfort: false,
+    };
+    let plant = setup.plant()?;
     let paths = c.bump.paths(&plant.vehicle)?;
     Ok((plant, paths))
 }
@@ -194,11 +202,11 @@ fn build(c: &Calibration, values: &[f64]) -> Result<(Plant, Vec<RoadPath>), Unsi
 ///
 /// # Panics
 /// If `values` does not hold one value per parameter.
-pub fn evaluate(c: &Calibration, values: &[f64]) -> Evaluation {
+pub fn evaluate(c: &Calibration, values: &[f64]) -> FitEvaluation {
     evaluate_with(c, values, &mut Workspace::default())
 }
 
-fn evaluate_with(c: &Calibration, values: &[f64], ws: &mut Workspace) -> Evaluation {
+fn evaluate_with(c: &Calibration, values: &[f64], ws: &mut Workspace) -> FitEvaluation {
     assert_eq!(values.len(), c.parameters.len(), "one value per parameter");
     let (targets, series, invalid): (Vec<TargetFit>, Vec<SeriesFit>, _) = match build(c, values) {
         Ok((plant, paths)) => {
@@ -239,7 +247,7 @@ fn evaluate_with(c: &Calibration, values: &[f64], ws: &mut Workspace) -> Evaluat
     } else {
         INVALID_RESIDUAL * INVALID_RESIDUAL * c.total_weight()
     };
-    Evaluation {
+    FitEvaluation {
         values: values.to_vec(),
         cost,
         rms: (cost / c.total_weight()).sqrt(),
@@ -293,7 +301,7 @@ fn invalid_target(t: &Target, why: &Unsimulable) -> TargetFit {
     }
 }
 
-fn invalid_series(i: usize, m: &Measured) -> Vec<SeriesFit> {
+fn invalid_series(i: usize, m: &MeasuredSeries) -> Vec<SeriesFit> {
     m.signals
         .iter()
         .enumerate()
@@ -359,7 +367,7 @@ fn sample_at(t0: f64, dt: f64, y: &[f64], t: f64) -> f64 {
 fn series_fits(
     c: &Calibration,
     i: usize,
-    m: &Measured,
+    m: &MeasuredSeries,
     plant: &Plant,
     paths: &[RoadPath],
     ws: &mut Workspace,

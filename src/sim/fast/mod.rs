@@ -23,13 +23,13 @@
 
 mod windows;
 
-use super::crossing::CaseResult;
-use super::crossing::{Crossing, Timing, assemble, envelope_times};
-use super::envelope::{Envelope, Term};
+use super::decay_bound::{DecayBound, Term};
 use super::kernel::Lane;
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment};
 use super::scan::{ScanBuffers, scan};
+use super::traversal::CaseResult;
+use super::traversal::{Timing, Traversal, assemble, envelope_times};
 use windows::LaneExtremes;
 
 /// Buffers of the fast path, reused from case to case.
@@ -52,7 +52,7 @@ pub struct FastWorkspace {
 /// One crossing for the fast path, with the plant's modal form.
 #[derive(Clone, Copy)]
 pub(super) struct Job<'a> {
-    pub c: Crossing<'a>,
+    pub c: Traversal<'a>,
     pub form: &'a ModalForm,
 }
 
@@ -101,15 +101,15 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
         );
     }
     let (settle, k_end, stretch) = free_phase(job, &timing, ws, &mut ext, &tyre_rows);
-    let mut measured = ws
+    let mut readings = ws
         .record
         .measure(c, &timing, Some(job.form), &ext, settle, k_end);
-    measured.base = timing.k_forced;
+    readings.base = timing.k_forced;
     let free = &ws.record.stretches[stretch];
-    measured.envelope = envelope_times(&measured.peaks, c.settings.epsilon, |r, out| {
+    readings.envelope = envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
         job.form.terms(r, free, out);
     });
-    assemble(c, &timing, measured)
+    assemble(c, &timing, readings)
 }
 
 /// The free phase after the last forced sample: the horizon from the envelope there, exactly as
@@ -122,14 +122,18 @@ fn free_phase(
     ws: &mut FastWorkspace,
     ext: &mut Extremes,
     tyre_rows: &[usize],
-) -> (Vec<Result<f64, super::envelope::Unsettled>>, usize, usize) {
+) -> (
+    Vec<Result<f64, super::decay_bound::Unsettled>>,
+    usize,
+    usize,
+) {
     let (c, form) = (job.c, job.form);
     let stretch = ws.record.push_stretch(form, ws.zeta.as_flattened());
     let mut settle = Vec::with_capacity(ext.peak.len());
     for r in 0..ext.peak.len() {
         form.terms(r, &ws.record.stretches[stretch], &mut ws.terms);
         let threshold = c.settle_threshold(r, ext.peak[r]);
-        settle.push(Envelope(&ws.terms).settle(threshold, c.settings.max_horizon));
+        settle.push(DecayBound(&ws.terms).settle(threshold, c.settings.max_horizon));
     }
     let k_end = timing.k_forced + c.free_samples(timing, &settle);
     ws.record.segments.push(Segment::Free(Free {
@@ -159,7 +163,7 @@ mod tests {
         let mut ws = FastWorkspace::default();
         for kmh in [1.8, 5.4, 7.0] {
             let job = Job {
-                c: Crossing {
+                c: Traversal {
                     plant: &plant,
                     paths: &paths,
                     speed: kmh / 3.6,

@@ -11,10 +11,10 @@
 
 use super::FastWorkspace;
 use super::Job;
-use crate::sim::crossing::{Timing, road_input};
 use crate::sim::kernel::{Lane, axpy};
 use crate::sim::modal::ModalForm;
 use crate::sim::record::{Free, Segment, Stored};
+use crate::sim::traversal::{Timing, road_input};
 
 /// Input-free gaps shorter than this many samples are stepped with the windows around them.
 const MIN_GAP: usize = 16;

@@ -48,13 +48,13 @@
 mod fit;
 
 pub use fit::{
-    Evaluation, INVALID_RESIDUAL, NoDistance, SeriesFit, TargetFit, TrendCell, TrendPoint,
+    FitEvaluation, INVALID_RESIDUAL, NoDistance, SeriesFit, TargetFit, TrendCell, TrendPoint,
     Unsimulable, evaluate, run_calibration, run_calibration_with,
 };
 
 pub use crate::study::calibration::{
-    Calibration, MAX_ITERS, MAX_SCAN_POINTS, Measured, MeasuredSignal, Parameter, ReportOptions,
-    SolverOptions, Target, load_calibration, resolve_calibration,
+    Calibration, MAX_ITERS, MAX_SCAN_POINTS, MeasuredSeries, MeasuredSignal, Parameter,
+    ReportOptions, SolverOptions, Target, load_calibration, resolve_calibration,
 };
 
 /// A fitted parameter in the result.
@@ -76,9 +76,9 @@ pub struct CalibrationResult {
     pub name: String,
     pub parameters: Vec<FittedParameter>,
     /// Residuals and quality at the fitted values.
-    pub fit: Evaluation,
+    pub fit: FitEvaluation,
     /// The same at the vehicle file's values, for comparison.
-    pub nominal: Evaluation,
+    pub nominal: FitEvaluation,
     /// Cost evaluations of the fit (scan and Nelder–Mead).
     pub evaluations: usize,
     /// Of which the scan.

@@ -8,13 +8,13 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::check::{Range, num, speed_range};
-use super::csv_file::{CsvTable, parse_numeric};
-use super::source::{InputError, Source};
 use crate::keypath::KeyPath;
 use crate::model::Vehicle;
 use crate::road::RoadPath;
 use crate::sim::{Plant, Settings};
+use crate::study::check::{Range, num, speed_range};
+use crate::study::csv_file::{CsvTable, parse_numeric};
+use crate::study::source::{InputError, Source};
 
 /// A `[[measured]]` entry as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -28,7 +28,7 @@ pub struct RawMeasured {
 
 /// A measured crossing: sample times and one or more signals.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Measured {
+pub struct MeasuredSeries {
     /// The CSV file.
     pub file: PathBuf,
     /// km/h, > 0.
@@ -45,7 +45,7 @@ pub struct Measured {
 pub struct MeasuredSignal {
     /// Output signal name (`body`, `pitch`, `axle1`, ...).
     pub name: String,
-    /// Samples at [`Measured::time`], in the signal's SI unit.
+    /// Samples at [`MeasuredSeries::time`], in the signal's SI unit.
     pub values: Vec<f64>,
     /// `sqrt(mean(y²))`, > 0: the scale of the residuals.
     pub rms: f64,
@@ -66,7 +66,7 @@ pub(super) fn resolve_measured(
     vehicle: &Vehicle,
     paths: &[RoadPath],
     settings: &Settings,
-) -> Result<Measured, InputError> {
+) -> Result<MeasuredSeries, InputError> {
     let key = KeyPath::root().key("measured").index(i);
     let speed_kmh = speed_range().check(src, key.key("speed_kmh"), m.speed_kmh)?;
     let weight = weight(src, key.key("weight"), m.weight)?;
@@ -119,7 +119,7 @@ pub(super) fn resolve_measured(
             rms,
         });
     }
-    Ok(Measured {
+    Ok(MeasuredSeries {
         file: path,
         speed_kmh,
         weight,

@@ -1,22 +1,23 @@
-//! One crossing's settings, results and bookkeeping, shared by every way of stepping it.
+//! One traversal (a truck driving over the bump, simulated): its settings, results and
+//! bookkeeping, shared by every way of stepping it.
 //!
 //! Time `t = 0` is the instant the front tyre meets the bump's leading edge; under rolling
 //! contact the first input comes a little earlier. Samples are `t_k = t_start + k·dt`, with
 //! sample 0 one step before the first input, at rest in static equilibrium. Road inputs are
 //! evaluated at each axle's own position, `u_i(t) = p(v·t - x_i)`, `u̇_i(t) = v·p'(v·t - x_i)`.
 //! The forced phase ends at the first sample at or after the last tyre leaves the bump; the
-//! free phase runs to the horizon the free-response envelope proves long enough (times
+//! free phase runs to the horizon the free-response bound proves long enough (times
 //! `horizon_safety`), and with a scale at least until the last axle has crossed the farthest
 //! platform of the search.
 //!
-//! A path (plain stepping, the fast modal path) measures the crossing into a [`Measured`];
+//! A path (plain stepping, the fast modal path) measures the traversal into [`Readings`];
 //! [`assemble`] turns it into the [`CaseResult`], with the same decisions for every path: a
-//! signal whose envelope never falls into its band does not settle, and says why; one whose
+//! signal whose bound never falls into its band does not settle, and says why; one whose
 //! last crossing of the band is the end of the record is still outside it there.
 //!
 //! References: docs/physics.md sections 2, 4, 6 and 9.
 
-use super::envelope::Unsettled;
+use super::decay_bound::Unsettled;
 use super::metrics;
 use super::plant::Plant;
 use super::weigh::{self, Scale, WeighSummary};
@@ -54,9 +55,9 @@ pub struct Settings {
 pub enum DecayCriterion {
     /// The seed study's: the last instant `|y| > ε·P`. A staircase in every parameter.
     Crossing,
-    /// The instant the envelope of the free response falls to `ε·P`: continuous in every
-    /// parameter, never earlier than the crossing, and the signal is proven inside its band
-    /// after it.
+    /// The instant the bound of the free response ([`DecayBound`](super::decay_bound::DecayBound),
+    /// its envelope) falls to `ε·P`: continuous in every parameter, never earlier than the
+    /// crossing, and the signal is proven inside its band after it.
     Envelope,
 }
 
@@ -269,7 +270,7 @@ impl CaseResult {
 pub(super) fn envelope_times(
     peaks: &[(f64, usize)],
     eps: f64,
-    mut terms: impl FnMut(usize, &mut Vec<super::envelope::Term>),
+    mut terms: impl FnMut(usize, &mut Vec<super::decay_bound::Term>),
 ) -> Vec<Option<f64>> {
     let mut buf = Vec::new();
     peaks
@@ -277,7 +278,7 @@ pub(super) fn envelope_times(
         .enumerate()
         .map(|(r, (p, _))| {
             terms(r, &mut buf);
-            super::envelope::Envelope(&buf).crossing(eps * p)
+            super::decay_bound::DecayBound(&buf).falls_to(eps * p)
         })
         .collect()
 }
@@ -298,9 +299,9 @@ pub fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mu
     }
 }
 
-/// One crossing: a plant at a speed over the paths its axles follow.
+/// One traversal: a plant at a speed over the paths its axles follow.
 #[derive(Clone, Copy)]
-pub(super) struct Crossing<'a> {
+pub(super) struct Traversal<'a> {
     pub plant: &'a Plant,
     /// `paths[i]` is the path axle i follows.
     pub paths: &'a [RoadPath],
@@ -365,7 +366,7 @@ impl Timing {
     }
 }
 
-impl<'a> Crossing<'a> {
+impl<'a> Traversal<'a> {
     /// A crossing of `plant` at `speed` (m/s) over `paths` (one per axle).
     pub(super) fn new(
         plant: &'a Plant,
@@ -431,7 +432,7 @@ impl<'a> Crossing<'a> {
 pub const COMFORT_FLOOR: f64 = 1e-3;
 
 /// What a path measured of a crossing; sample indices count from `Timing::t_start`.
-pub(super) struct Measured {
+pub(super) struct Readings {
     /// Per output: peak `|y|` and the first sample it occurs at.
     pub peaks: Vec<(f64, usize)>,
     /// Per output: whether its envelope falls into the band, from the last forced sample.
@@ -468,7 +469,7 @@ pub(super) struct Measured {
 /// crossing itself where the envelope is inside the band already when the motion becomes free).
 fn decays(
     signal: Signal,
-    m: &Measured,
+    m: &Readings,
     r: usize,
     timing: &Timing,
     eps: f64,
@@ -525,8 +526,8 @@ pub(super) fn describe(why: &Unsettled, eps: f64) -> String {
 }
 
 /// The result of a crossing from what a path measured.
-pub(super) fn assemble(c: Crossing<'_>, timing: &Timing, m: Measured) -> CaseResult {
-    let Crossing {
+pub(super) fn assemble(c: Traversal<'_>, timing: &Timing, m: Readings) -> CaseResult {
+    let Traversal {
         plant,
         paths,
         speed,
@@ -597,7 +598,7 @@ pub(super) fn assemble(c: Crossing<'_>, timing: &Timing, m: Measured) -> CaseRes
 
 /// The road under each axle at every sample, as the stepping sees it: zero at the first
 /// sample and after the last forced one, `road_input` in between.
-fn road_series(c: Crossing<'_>, timing: &Timing, k_end: usize) -> Vec<Vec<f64>> {
+fn road_series(c: Traversal<'_>, timing: &Timing, k_end: usize) -> Vec<Vec<f64>> {
     let na = c.plant.vehicle.n_axles();
     let mut w = vec![0.0; 2 * na];
     let mut road = vec![vec![0.0; k_end + 1]; na];
@@ -632,7 +633,7 @@ pub fn axle_groups(v: &Vehicle) -> Vec<(String, Vec<usize>)> {
 /// The weighing of a case from the total tyre force of every axle, `force[i][k]` at sample k,
 /// N.
 fn weigh_case(
-    c: Crossing<'_>,
+    c: Traversal<'_>,
     timing: &Timing,
     force: &[Vec<f64>],
     scale: &Scale,

@@ -2,7 +2,8 @@
 //! written, unknown keys and wrong types rejected; then resolved into a [`Calibration`] with the
 //! vehicle and the measured series read and every value checked against the range the table
 //! below documents). Its bump, load, settings, speeds and references are resolved by the same
-//! functions as a study's; `optimize::calibrate` fits the parameters and writes the results.
+//! functions as a study's. The calibration in the other layers: `optimize::calibrate` fits the
+//! parameters, `report::calibration` writes the results; `measured` reads the measured series.
 //!
 //! # The calibration file
 //!
@@ -44,23 +45,26 @@
 //!
 //! References: `studies/README.md` (the keys a study shares); docs/physics.md section 6.
 
+mod measured;
+
+pub use measured::{MeasuredSeries, MeasuredSignal};
+
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::bump::resolve_bump;
-use super::check::{Range, check_name, speed_range};
-use super::common::{payload, read_vehicle, references, speeds};
-pub use super::measured::{Measured, MeasuredSignal};
-use super::measured::{RawMeasured, resolve_measured, weight};
-use super::models::MAX_TYRE_DAMPING;
-use super::raw::{RawBump, RawBumpKind, RawContact, RawReference, RawSettings, RawValues};
-use super::settings::{bump_support, check_dt, check_samples, resolve_settings};
-use super::source::{InputError, Source};
-use super::{Bump, LoadAmount, ReferencePoint, StudyError};
 use crate::keypath::KeyPath;
 use crate::model::{ParamId, Vehicle};
 use crate::sim::Settings;
+use crate::study::bump::resolve_bump;
+use crate::study::check::{Range, check_name, speed_range};
+use crate::study::common::{payload, read_vehicle, references, speeds};
+use crate::study::models::MAX_TYRE_DAMPING;
+use crate::study::raw::{RawBump, RawBumpKind, RawContact, RawReference, RawSettings, RawValues};
+use crate::study::settings::{bump_support, check_dt, check_samples, resolve_settings};
+use crate::study::source::{InputError, Source};
+use crate::study::{Bump, LoadAmount, ReferencePoint, StudyError};
+use measured::{RawMeasured, resolve_measured, weight};
 
 /// Most grid points the initial scan may take: a guard against `scan` written for one parameter
 /// and applied to many.
@@ -166,7 +170,7 @@ pub struct Calibration {
     pub settings: Settings,
     pub parameters: Vec<Parameter>,
     pub targets: Vec<Target>,
-    pub measured: Vec<Measured>,
+    pub measured: Vec<MeasuredSeries>,
     pub solver: SolverOptions,
     pub report: ReportOptions,
 }
@@ -494,7 +498,7 @@ fn resolve_report(
     src: &Source,
     raw: &RawReport,
     targets: &[Target],
-    measured: &[Measured],
+    measured: &[MeasuredSeries],
 ) -> Result<ReportOptions, InputError> {
     let key = KeyPath::root().key("report");
     let speeds_kmh = match &raw.speeds_kmh {

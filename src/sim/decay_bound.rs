@@ -8,7 +8,7 @@
 //! its band. A term with `Re λ = 0` (to within [`UNDAMPED_RTOL`]) never decays: if those terms
 //! alone reach the threshold, the signal never settles, and the reason names the mode.
 //!
-//! The crossing time solves `ln β(τ) = ln threshold` by Newton's method. `ln β` is a
+//! The time it falls to the threshold solves `ln β(τ) = ln threshold` by Newton's method. `ln β` is a
 //! log-sum-exp of lines in `τ`, hence convex and falling, so Newton's iterates rise
 //! monotonically to the root from any start at or before it; the start is the latest time at
 //! which one term alone still exceeds the threshold (`β` is at least each of its terms).
@@ -58,15 +58,15 @@ pub enum Unsettled {
 
 /// `β(τ) = Σ amplitude·e^{rate·τ}` over a list of terms.
 #[derive(Debug, Clone, Copy)]
-pub struct Envelope<'a>(pub &'a [Term]);
+pub struct DecayBound<'a>(pub &'a [Term]);
 
-impl Envelope<'_> {
+impl DecayBound<'_> {
     /// `β(τ)`.
     ///
     /// ```
-    /// use speedbump::sim::envelope::{Envelope, Term};
+    /// use speedbump::sim::decay_bound::{DecayBound, Term};
     /// let t = [Term { amplitude: 2.0, re: -1.0, modulus: 5.0 }];
-    /// assert!((Envelope(&t).at(1.0) - 2.0 * (-1.0f64).exp()).abs() < 1e-15);
+    /// assert!((DecayBound(&t).at(1.0) - 2.0 * (-1.0f64).exp()).abs() < 1e-15);
     /// ```
     pub fn at(&self, tau: f64) -> f64 {
         self.with_slope(tau).0
@@ -101,13 +101,13 @@ impl Envelope<'_> {
     /// there, `None` if the undamped floor stays above it.
     ///
     /// ```
-    /// use speedbump::sim::envelope::{Envelope, Term};
+    /// use speedbump::sim::decay_bound::{DecayBound, Term};
     /// // One damped mode: τ = ln(|α|/threshold)/ζω.
     /// let t = [Term { amplitude: 3.0, re: -0.5, modulus: 10.0 }];
-    /// let tau = Envelope(&t).crossing(0.03).unwrap();
+    /// let tau = DecayBound(&t).falls_to(0.03).unwrap();
     /// assert!((tau - (100.0f64).ln() / 0.5).abs() < 1e-9);
     /// ```
-    pub fn crossing(&self, threshold: f64) -> Option<f64> {
+    pub fn falls_to(&self, threshold: f64) -> Option<f64> {
         if self.floor().0 > threshold {
             return None;
         }
@@ -188,8 +188,8 @@ mod tests {
                 modulus: 60.0,
             },
         ];
-        let e = Envelope(&t);
-        let tau = e.crossing(0.01).unwrap();
+        let e = DecayBound(&t);
+        let tau = e.falls_to(0.01).unwrap();
         assert!((e.at(tau) - 0.01).abs() <= 1e-9 * 0.01);
         assert!(tau >= (1.0f64 / 0.01).ln() / 0.3);
         assert_eq!(e.settle(0.01, 1e3), Ok(tau));
@@ -217,8 +217,8 @@ mod tests {
                 modulus: 10.0,
             },
         ];
-        let e = Envelope(&t);
-        assert_eq!(e.crossing(0.1), None);
+        let e = DecayBound(&t);
+        assert_eq!(e.falls_to(0.1), None);
         assert_eq!(
             e.settle(0.1, 100.0),
             Err(Unsettled::UndampedMode {
@@ -227,7 +227,7 @@ mod tests {
             })
         );
         // Below the floor's reach the damped part decides.
-        let tau = e.crossing(0.6).unwrap();
+        let tau = e.falls_to(0.6).unwrap();
         assert!((e.at(tau) - 0.6).abs() <= 1e-9);
     }
 }

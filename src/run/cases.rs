@@ -1,8 +1,9 @@
-//! Runs a study's cases (all, or one [`Shard`]), sequentially or on a pool of a given number of
-//! threads ([`Par`]), and reduces each to a row.
+//! Runs a study's cases (all, or one [`Shard`](super::Shard)), sequentially or on a pool of a
+//! given number of threads ([`Par`]), and reduces each to a row.
 //!
-//! A plant (matrices, modes, bound, discretisation) is built once per (vehicle, load, model) and
-//! a road path once per (vehicle, model, bump); both are shared read-only by every case. One bad case never
+//! The parts of a case's setup ([`super::setup`]) are built once and shared read-only by every
+//! case: a plant (matrices, modes, bound, discretisation) per (vehicle, load, model) and a road
+//! path per (vehicle, model, bump). One bad case never
 //! stops the run: it becomes an outcome with a reason, the text of the model's or the profile's
 //! error. Rows are identical for every thread count: each case is computed alone, and the rows
 //! are collected in case order. A run can be stopped between cases ([`run_cases_until`]), for
@@ -12,17 +13,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use super::{Case, Study};
+use super::setup::{VehicleSetup, case_settings, road_paths};
+use super::{Par, RunError, map_items};
 use crate::model::ModelError;
 use crate::road::{ProfileError, RoadPath};
 use crate::sim::{CaseResult, Plant, Settings, TyreLaw, Workspace, run_case};
-
-/// How to run: on this thread, or on a pool of `n` threads (0: one per core).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Par {
-    Seq,
-    Threads(usize),
-}
+use crate::study::{Case, Study};
 
 /// What became of a case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,108 +59,6 @@ pub struct CaseRow {
     pub reason: String,
     /// The simulation, unless the case was invalid.
     pub result: Option<CaseResult>,
-}
-
-/// Why a study's cases could not be run: the machine's fault, never the input's.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The pool of worker threads that [`Par::Threads`] asks for could not be started.
-    #[error("cannot start {}", threads_text(*.threads))]
-    Threads {
-        /// The thread count asked for (0: one per core).
-        threads: usize,
-        #[source]
-        source: rayon::ThreadPoolBuildError,
-    },
-    /// The caller's stop flag was set before every case had run ([`run_cases_until`]).
-    #[error("stopped before every case had run")]
-    Stopped,
-}
-
-impl RunError {
-    /// Whether the user's input caused the error (never: a run of a resolved study fails only
-    /// for want of threads, or because its caller stopped it).
-    pub fn is_input(&self) -> bool {
-        false
-    }
-}
-
-fn threads_text(threads: usize) -> String {
-    match threads {
-        0 => "a worker thread per core".into(),
-        1 => "1 worker thread".into(),
-        n => format!("{n} worker threads"),
-    }
-}
-
-impl Par {
-    /// Runs `f` as `self` says: on this thread for [`Par::Seq`], or inside a pool of its own
-    /// threads, so that every rayon iterator `f` runs holds to the thread count. `f` is told
-    /// which (`true`: on the pool), so that it iterates plainly under `Seq`.
-    pub fn install<T: Send>(self, f: impl FnOnce(bool) -> T + Send) -> Result<T, RunError> {
-        match self {
-            Par::Seq => Ok(f(false)),
-            Par::Threads(threads) => rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map(|pool| pool.install(|| f(true)))
-                .map_err(|source| RunError::Threads { threads, source }),
-        }
-    }
-}
-
-/// `f` over `items`, in their order: on the current pool's threads if `parallel`, else on this
-/// thread. The result is the same either way.
-pub(crate) fn map_items<T: Sync, R: Send>(
-    parallel: bool,
-    items: &[T],
-    f: impl Fn(&T) -> R + Sync + Send,
-) -> Vec<R> {
-    if parallel {
-        items.par_iter().map(f).collect()
-    } else {
-        items.iter().map(f).collect()
-    }
-}
-
-/// Part `index` of `count` of a study: cases `index`, `index + count`, `index + 2·count`, ...
-/// (`speedbump study --shard K/N`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    index: usize,
-    count: usize,
-}
-
-impl Shard {
-    /// Shard `index` of `count`; `None` unless `index < count`.
-    ///
-    /// ```
-    /// use speedbump::study::Shard;
-    /// assert_eq!(Shard::new(1, 4).map(|s| (s.index(), s.count())), Some((1, 4)));
-    /// assert!(Shard::new(4, 4).is_none());
-    /// ```
-    pub fn new(index: usize, count: usize) -> Option<Self> {
-        (index < count).then_some(Self { index, count })
-    }
-
-    /// `K` of `K/N`.
-    pub fn index(&self) -> usize {
-        self.index
-    }
-
-    /// `N` of `K/N`.
-    pub fn count(&self) -> usize {
-        self.count
-    }
-
-    /// The shard's cases of `study`, in case order.
-    pub fn cases(&self, study: &Study) -> Vec<Case> {
-        study
-            .cases()
-            .into_iter()
-            .filter(|c| c.index % self.count == self.index)
-            .collect()
-    }
 }
 
 /// Runs every case of `study`. Rows come back in case order whatever `par` is, and are
@@ -221,8 +115,8 @@ pub fn run_cases_until(
 /// paths of every (vehicle, model, bump), each with why it cannot be built until a case's row
 /// says so, and the settings of every model.
 struct Shared {
-    /// `plants[(vehicle · loads + load) · models + model]`.
-    plants: Vec<Result<Plant, ModelError>>,
+    /// `vehicles[(vehicle · loads + load) · models + model]`, with its plant.
+    vehicles: Vec<(VehicleSetup, Result<Plant, ModelError>)>,
     /// `paths[(vehicle · models + model) · bumps + bump]`, one path per axle.
     paths: Vec<Result<Vec<RoadPath>, ProfileError>>,
     /// The settings of each model, and the same with the time series kept (for `series_cases`).
@@ -235,23 +129,21 @@ impl Shared {
         let triples: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
             .flat_map(|v| (0..nl).flat_map(move |l| (0..nm).map(move |m| (v, l, m))))
             .collect();
-        let plants = map_items(parallel, &triples, |&(v, l, m)| {
-            let kg = study.loads[l].payload.kg(&study.vehicles[v]);
-            study.plant(v, m, kg)
+        let vehicles = map_items(parallel, &triples, |&(v, l, m)| {
+            let setup = VehicleSetup::of(study, v, l, m);
+            let plant = setup.plant();
+            (setup, plant)
         });
         // An effective road's tables take about 0.4 ms per cam: built on the pool too.
         let path_keys: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
             .flat_map(|v| (0..nm).flat_map(move |m| (0..nb).map(move |b| (v, m, b))))
             .collect();
         let paths = map_items(parallel, &path_keys, |&(v, m, b)| {
-            let bump = &study.bumps[b];
-            bump.paths_under(study.models[m].contact_on(bump), &study.vehicles[v])
+            road_paths(study, v, m, b)
         });
-        let settings = study
-            .models
-            .iter()
+        let settings = (0..nm)
             .map(|m| {
-                let s = m.settings(&study.settings);
+                let s = case_settings(study, m);
                 let with_series = Settings {
                     keep_series: true,
                     ..s.clone()
@@ -260,7 +152,7 @@ impl Shared {
             })
             .collect();
         Self {
-            plants,
+            vehicles,
             paths,
             settings,
         }
@@ -274,11 +166,10 @@ impl Shared {
             plain
         };
         let (nm, nb) = (study.models.len(), study.bumps.len());
-        let plant = &self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
+        let (setup, plant) =
+            &self.vehicles[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
         let path = &self.paths[(case.vehicle * nm + case.model) * nb + case.bump];
-        let payload_kg = study.loads[case.load]
-            .payload
-            .kg(&study.vehicles[case.vehicle]);
+        let payload_kg = setup.payload_kg;
         let invalid = |reason: String| CaseRow {
             case: *case,
             payload_kg,
@@ -299,7 +190,7 @@ impl Shared {
 
 /// A case's row. Under the linear tyre law a jump or a lift-off puts the case outside the model;
 /// under the unilateral law both are simulated events and the case keeps its figures.
-fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
+pub(super) fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
     let events = r.tyre == TyreLaw::Unilateral;
     let (outcome, reason) = if r.jumps && !events {
         (
