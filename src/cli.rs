@@ -544,8 +544,7 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
         v.name,
         v.payload,
         v.total_mass(),
-        (v.body.mass * v.body.cog_x + v.axles.iter().map(|a| a.mass * a.x).sum::<f64>())
-            / v.total_mass(),
+        v.cog_x(),
         v.cog_height()
     )?;
     writeln!(s, "  static axle loads:")?;
@@ -560,8 +559,7 @@ pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String
         )?;
     }
     writeln!(s, "    {:<10} {:>22.1} kg", "total", w.total() / crate::G)?;
-    let mut dofs = vec!["z_b".to_string(), "theta".to_string()];
-    dofs.extend(v.axles.iter().map(|a| format!("z_{}", a.name)));
+    let dofs = v.dof_names();
     writeln!(s, "  modes:")?;
     writeln!(
         s,

@@ -15,7 +15,7 @@
 
 use faer::{Mat, c64};
 
-use crate::model::{Axle, Body, Mount, PayloadBay, Seat, Suspension, Vehicle};
+use crate::model::{Axle, Body, Mount, PayloadBay, Pin, Seat, Suspension, Vehicle};
 use crate::road::{Cam, Contact, Profile, RoadPath};
 
 /// An undamped oscillator `ẍ + ω²·x = 0` as `ẋ = A·x`, `x = [x, ẋ]`, `A = [[0, 1], [-ω², 0]]`.
@@ -141,6 +141,7 @@ fn axle(name: &str, x: f64, mass: f64, kt: f64, l_s: f64) -> Axle {
             c_e: 1.7359,
             l_s,
         }),
+        body: 0,
     }
 }
 
@@ -158,12 +159,7 @@ pub fn paper_tyres(mut v: Vehicle) -> Vehicle {
 pub fn sx3255dr434c() -> Vehicle {
     Vehicle {
         name: "sx3255dr434c".into(),
-        body: Body {
-            mass: 9650.0,
-            pitch_inertia: 29550.0,
-            cog_x: 2.487,
-            cog_height: 1.0,
-        },
+        bodies: vec![Body::rigid(9650.0, 29550.0, 2.487, 1.0)],
         axles: vec![
             axle("front", 0.0, 650.0, 1.75e6, 0.3303),
             axle("middle", 4.30, 1100.0, 3.5e6, 0.2665),
@@ -184,9 +180,100 @@ pub fn sx3255dr434c() -> Vehicle {
             },
         ],
         payload_bay: PayloadBay {
+            body: 0,
             x: 4.40,
             length: 5.6,
             rated: 12500.0,
+            cog_height: 2.0,
+        },
+        seat: Some(Seat { x: 0.2 }),
+        payload: 0.0,
+    }
+}
+
+/// The reference 40 t tractor-semitrailer of docs/physics.md section 13, curb: a 4x2 tractor
+/// and a three-axle semitrailer on a fifth wheel at 3.00 m, every axle on a plain suspension
+/// (`studies/vehicles/tractor_semitrailer.toml` with its sources). Laden with its rated
+/// 23 200 kg it weighs 40 000 kg, its static axle loads 6 823.3, 11 771.4, 7 062.4, 7 135.1 and
+/// 7 207.7 kg.
+pub fn tractor_semitrailer() -> Vehicle {
+    let axle = |name: &str, body: usize, x: f64, mass: f64, kt: f64, tyre: (f64, f64, Cam)| Axle {
+        name: name.into(),
+        body,
+        x,
+        mass,
+        tyre_stiffness: kt,
+        tyre_damping: 3.0e3,
+        tyre_radius: tyre.0,
+        cam: Some(Cam {
+            l_s: tyre.1,
+            ..tyre.2
+        }),
+    };
+    // 315/80R22.5 on the tractor, 385/65R22.5 on the semitrailer (the vehicle file's cams).
+    let tractor_cam = Cam {
+        a_e: 0.6223,
+        b_e: 0.6144,
+        c_e: 1.7359,
+        l_s: 0.0,
+    };
+    let trailer_cam = Cam {
+        a_e: 0.6199,
+        b_e: 0.6121,
+        c_e: 1.7359,
+        l_s: 0.0,
+    };
+    let trailer = (0.511, 0.2589, trailer_cam);
+    let plain = |name: &str, i: usize, k: f64, c: f64| Suspension {
+        name: name.into(),
+        mount: Mount::Axle(i),
+        stiffness: k,
+        damping: c,
+    };
+    Vehicle {
+        name: "tractor_semitrailer".into(),
+        bodies: vec![
+            Body {
+                name: "tractor".into(),
+                ..Body::rigid(7000.0, 15_000.0, 1.40, 1.1)
+            },
+            Body {
+                name: "semitrailer".into(),
+                pin: Some(Pin {
+                    name: "fifth_wheel".into(),
+                    carrier: 0,
+                    x: 3.00,
+                    height: 1.15,
+                }),
+                ..Body::rigid(6000.0, 80_000.0, 8.50, 1.3)
+            },
+        ],
+        axles: vec![
+            axle("steer", 0, 0.0, 600.0, 1.75e6, (0.500, 0.3188, tractor_cam)),
+            axle(
+                "drive",
+                0,
+                3.70,
+                1100.0,
+                3.5e6,
+                (0.505, 0.2968, tractor_cam),
+            ),
+            axle("trailer1", 1, 10.60, 700.0, 2.8e6, trailer),
+            axle("trailer2", 1, 11.91, 700.0, 2.8e6, trailer),
+            axle("trailer3", 1, 13.22, 700.0, 2.8e6, trailer),
+        ],
+        suspensions: vec![
+            plain("steer_suspension", 0, 400e3, 20e3),
+            plain("drive_suspension", 1, 800e3, 30e3),
+            plain("trailer1_suspension", 2, 400e3, 20e3),
+            plain("trailer2_suspension", 3, 400e3, 20e3),
+            plain("trailer3_suspension", 4, 400e3, 20e3),
+        ],
+        payload_bay: PayloadBay {
+            body: 1,
+            x: 9.00,
+            length: 12.0,
+            rated: 23_200.0,
             cog_height: 2.0,
         },
         seat: Some(Seat { x: 0.2 }),

@@ -213,7 +213,7 @@ fn seat_outputs_agree_on_every_path() {
     let (fc, pc) = (fast.comfort.unwrap(), plain.comfort.unwrap());
     assert!((fc.vdv - pc.vdv).abs() <= 1e-9 * pc.vdv);
     assert!((fc.mtvv - pc.mtvv).abs() <= 1e-9 * pc.mtvv);
-    let lever = plant.vehicle.body.cog_x - 0.2;
+    let lever = plant.vehicle.bodies[0].cog_x - 0.2;
     for k in 0..fs.time.len() {
         let want =
             fs.outputs[row(Signal::BodyAcc)][k] + lever * fs.outputs[row(Signal::PitchAcc)][k];
@@ -303,7 +303,7 @@ fn seat_filter_rides_along_the_unilateral_path() {
     let a_s = &sb.outputs[comfort.outputs.row(Signal::SeatAcc).unwrap()];
     let body = &sb.outputs[comfort.outputs.row(Signal::BodyAcc).unwrap()];
     let pitch = &sb.outputs[comfort.outputs.row(Signal::PitchAcc).unwrap()];
-    let lever = comfort.vehicle.body.cog_x - 0.2;
+    let lever = comfort.vehicle.bodies[0].cog_x - 0.2;
     let seat_peak = b.comfort.as_ref().unwrap().seat_peak;
     for k in 0..a_s.len() {
         assert!((a_s[k] - body[k] - lever * pitch[k]).abs() <= 1e-9 * seat_peak);

@@ -334,8 +334,8 @@ proptest::proptest! {
         // Heavy damping makes some modes overdamped, with real eigenvalues.
         let damping = if heavy { 10.0 } else { 1.0 };
         let mut v = sx3255dr434c();
-        v.body.mass *= scale[0];
-        v.body.pitch_inertia *= scale[1];
+        v.bodies[0].mass *= scale[0];
+        v.bodies[0].pitch_inertia *= scale[1];
         for (i, a) in v.axles.iter_mut().enumerate() {
             a.mass *= scale[2 + i];
             a.tyre_stiffness *= scale[5 + i];

@@ -47,7 +47,7 @@ fn assembled_matrices_equal_the_hand_written_5dof_equations() {
         // The hand-written equations are the seed study's: no tyre damping.
         let v = speedbump::samples::paper_tyres(sx3255dr434c()).with_payload(payload);
         let m = Matrices::new(&v);
-        let a = v.body.cog_x;
+        let a = v.bodies[0].cog_x;
         let k = hand_k(600e3, 2.6e6, a, 5.0, [1.75e6, 3.5e6, 3.5e6]);
         let c = hand_k(24e3, 30e3, a, 5.0, [0.0; 3]);
         for r in 0..5 {
@@ -66,7 +66,13 @@ fn assembled_matrices_equal_the_hand_written_5dof_equations() {
         }
         assert_eq!(
             m.mass,
-            vec![v.body.mass, v.body.pitch_inertia, 650.0, 1100.0, 1100.0]
+            vec![
+                v.bodies[0].mass,
+                v.bodies[0].pitch_inertia,
+                650.0,
+                1100.0,
+                1100.0
+            ]
         );
         // A = [[0, I], [-M⁻¹K, -M⁻¹C]], B's lower block carries kt_i/m_i.
         let ss = StateSpace::new(&m);
@@ -86,7 +92,7 @@ fn laden_static_axle_loads_are_7_and_18_tonnes() {
     assert!(rel(w[0], 7000.0) < 5e-3, "front {}", w[0]);
     assert!(rel(w[1] + w[2], 18000.0) < 5e-3, "tandem {}", w[1] + w[2]);
     // And the closed form of docs/physics.md section 1: W_1 = m_b·g·(x_t - a)/x_t + m_1·g.
-    let (mb, a, xt) = (v.body.mass, v.body.cog_x, 5.0);
+    let (mb, a, xt) = (v.bodies[0].mass, v.bodies[0].cog_x, 5.0);
     let w1 = mb * G * (xt - a) / xt + 650.0 * G;
     let w2 = mb * G * a / (2.0 * xt) + 1100.0 * G;
     let f = static_loads(&v).tyre_force;
@@ -103,9 +109,9 @@ fn payload_combines_mass_cog_and_inertia() {
         + 9650.0 * (2.487f64 - a).powi(2)
         + 12_500.0 * 5.6f64.powi(2) / 12.0
         + 12_500.0 * (4.40f64 - a).powi(2);
-    assert_eq!(l.body.mass, 22_150.0);
-    assert!(rel(l.body.cog_x, a) < 1e-14);
-    assert!(rel(l.body.pitch_inertia, j) < 1e-14);
+    assert_eq!(l.bodies[0].mass, 22_150.0);
+    assert!(rel(l.bodies[0].cog_x, a) < 1e-14);
+    assert!(rel(l.bodies[0].pitch_inertia, j) < 1e-14);
     // CoG height: (12 500·1.0 + 12 500·2.0)/25 000 = 1.5 m (docs/physics.md section 7).
     assert!(rel(l.cog_height(), 1.5) < 1e-14);
 }

@@ -302,8 +302,8 @@ mod energy {
             x0 in proptest::collection::vec(-1.0f64..1.0, 10),
         ) {
             let mut v = laden();
-            v.body.mass *= scale[0];
-            v.body.pitch_inertia *= scale[1];
+            v.bodies[0].mass *= scale[0];
+            v.bodies[0].pitch_inertia *= scale[1];
             for (i, a) in v.axles.iter_mut().enumerate() {
                 a.mass *= scale[2 + i];
                 a.tyre_stiffness *= scale[5 + i];

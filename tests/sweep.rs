@@ -97,7 +97,7 @@ body.mass = [9000.0, 10000.0]
         ]
     );
     for (v, vals) in s.vehicles.iter().zip(&s.param_values) {
-        assert_eq!(v.body.mass, vals[0]);
+        assert_eq!(v.bodies[0].mass, vals[0]);
         assert_eq!(v.suspensions[0].damping, vals[1]);
         assert_eq!(v.suspensions[1].damping, vals[2]);
     }

@@ -49,8 +49,7 @@ fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<B
     let plant = detached(py, || Plant::new(laden, DT))?
         .map_err(|e| errors::input_message(py, format!("{}: {e}", vehicle.display())))?;
     let v = &plant.vehicle;
-    let mut dofs = vec!["z_b".to_string(), "theta".to_string()];
-    dofs.extend(v.axles.iter().map(|a| format!("z_{}", a.name)));
+    let dofs = v.dof_names();
     let out = PyDict::new(py);
     out.set_item("vehicle", &v.name)?;
     out.set_item("payload_kg", v.payload)?;

@@ -17,8 +17,8 @@ mod parameters;
 pub mod statics;
 mod vehicle;
 
-pub use assembly::{Matrices, OutputMap, Signal, StateSpace};
+pub use assembly::{BodyMap, Matrices, OutputMap, Signal, StateSpace};
 pub use modes::{Mode, modes};
 pub use parameters::{ParamId, PathError, VehicleParameter};
 pub use statics::{StaticLoads, static_loads};
-pub use vehicle::{Axle, Body, ModelError, Mount, PayloadBay, Seat, Suspension, Vehicle};
+pub use vehicle::{Axle, Body, ModelError, Mount, PayloadBay, Pin, Seat, Suspension, Vehicle};

@@ -3,12 +3,13 @@
 //! element kind. Study overrides set them, a calibration fits them, a sensitivity screening
 //! perturbs the ones that enter the equations of motion.
 //!
-//! Elements are `body`, `payload` (the payload bay), and each axle and suspension by its name;
+//! Elements are `body` (the root body), each body and pin of an articulated vehicle, `payload`
+//! (the payload bay), and each axle and suspension by its name;
 //! the names and units of the fields are those of the vehicle file (`studies/README.md`).
 //!
 //! References: docs/physics.md section 1 (the elements and their fields).
 
-use super::vehicle::{Axle, Body, PayloadBay, Suspension, Vehicle};
+use super::vehicle::{Axle, Body, PayloadBay, Pin, Suspension, Vehicle};
 use crate::road::Cam;
 
 /// A path that names no parameter of the vehicle.
@@ -77,6 +78,7 @@ const BODY: &[Field<Body>] = &[
     field!(Body, cog_x, true),
     field!(Body, cog_height, false),
 ];
+const PIN: &[Field<Pin>] = &[field!(Pin, x, true), field!(Pin, height, false)];
 const AXLE: &[Field<Axle>] = &[
     field!(Axle, x, true),
     field!(Axle, mass, true),
@@ -105,7 +107,10 @@ fn names<T>(fields: &[Field<T>]) -> Vec<&'static str> {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Element {
-    Body,
+    /// Body k (0 the root).
+    Body(usize),
+    /// The pin body k hangs on.
+    Pin(usize),
     Axle(usize),
     Suspension(usize),
     Payload,
@@ -152,7 +157,8 @@ fn push_fields<T>(
 }
 
 impl Vehicle {
-    /// Every parameter, in file order: body, axles, suspensions, payload bay.
+    /// Every parameter, in file order: bodies (each followed by its pin), axles, suspensions,
+    /// payload bay.
     ///
     /// ```
     /// let v = speedbump::samples::sx3255dr434c();
@@ -162,7 +168,12 @@ impl Vehicle {
     /// ```
     pub fn parameters(&self) -> Vec<VehicleParameter> {
         let mut out = Vec::new();
-        push_fields(&mut out, "body", Element::Body, BODY, &self.body);
+        for (k, b) in self.bodies.iter().enumerate() {
+            push_fields(&mut out, &b.name, Element::Body(k), BODY, b);
+            if let Some(pin) = &b.pin {
+                push_fields(&mut out, &pin.name, Element::Pin(k), PIN, pin);
+            }
+        }
         for (i, a) in self.axles.iter().enumerate() {
             push_fields(&mut out, &a.name, Element::Axle(i), AXLE, a);
         }
@@ -181,10 +192,15 @@ impl Vehicle {
             path: path.to_owned(),
         })?;
         let (at, fields) = match element {
-            "body" => (Element::Body, names(BODY)),
+            "body" => (Element::Body(0), names(BODY)),
             "payload" => (Element::Payload, names(PAYLOAD)),
             name => {
-                if let Some(i) = self.axles.iter().position(|a| a.name == name) {
+                let pin = |b: &Body| b.pin.as_ref().is_some_and(|p| p.name == name);
+                if let Some(k) = self.bodies.iter().position(|b| b.name == name) {
+                    (Element::Body(k), names(BODY))
+                } else if let Some(k) = self.bodies.iter().position(pin) {
+                    (Element::Pin(k), names(PIN))
+                } else if let Some(i) = self.axles.iter().position(|a| a.name == name) {
                     (Element::Axle(i), names(AXLE))
                 } else if let Some(i) = self.suspensions.iter().position(|s| s.name == name) {
                     (Element::Suspension(i), names(SUSPENSION))
@@ -207,8 +223,12 @@ impl Vehicle {
     }
 
     fn no_element(&self, path: &str, element: &str) -> PathError {
+        let bodies = self.bodies.iter().filter(|b| b.name != "body");
+        let pins = self.bodies.iter().filter_map(|b| b.pin.as_ref());
         let elements = ["body", "payload"]
             .into_iter()
+            .chain(bodies.map(|b| b.name.as_str()))
+            .chain(pins.map(|p| p.name.as_str()))
             .chain(self.axles.iter().map(|a| a.name.as_str()))
             .chain(self.suspensions.iter().map(|s| s.name.as_str()))
             .map(str::to_owned)
@@ -249,7 +269,8 @@ impl Vehicle {
     pub fn value(&self, id: ParamId) -> f64 {
         let f = id.field;
         match id.element {
-            Element::Body => (BODY[f].value)(&self.body),
+            Element::Body(k) => (BODY[f].value)(&self.bodies[k]),
+            Element::Pin(k) => (PIN[f].value)(self.bodies[k].pin.as_ref().expect("a located pin")),
             Element::Axle(i) => (AXLE[f].value)(&self.axles[i]),
             Element::Suspension(i) => (SUSPENSION[f].value)(&self.suspensions[i]),
             Element::Payload => (PAYLOAD[f].value)(&self.payload_bay),
@@ -263,7 +284,8 @@ impl Vehicle {
     pub fn set_value(&mut self, id: ParamId, value: f64) {
         let f = id.field;
         let slot = match id.element {
-            Element::Body => (BODY[f].slot)(&mut self.body),
+            Element::Body(k) => (BODY[f].slot)(&mut self.bodies[k]),
+            Element::Pin(k) => (PIN[f].slot)(self.bodies[k].pin.as_mut().expect("a located pin")),
             Element::Axle(i) => (AXLE[f].slot)(&mut self.axles[i]),
             Element::Suspension(i) => (SUSPENSION[f].slot)(&mut self.suspensions[i]),
             Element::Payload => (PAYLOAD[f].slot)(&mut self.payload_bay),

@@ -16,9 +16,10 @@
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
-use super::assembly::{Matrices, axle_dof};
-use super::vehicle::Vehicle;
+use super::assembly::Matrices;
+use super::vehicle::{ModelError, Vehicle};
 use crate::G;
+use crate::keypath::KeyPath;
 
 /// Static tyre loads of a vehicle (in its load state).
 #[derive(Debug, Clone, PartialEq)]
@@ -47,9 +48,43 @@ fn tyre_forces_under(m: &Matrices, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let q = m.stiffness.partial_piv_lu().solve(&rhs);
     let q: Vec<f64> = (0..f.len()).map(|r| q[(r, 0)]).collect();
     let w = (0..m.n_axles())
-        .map(|i| -m.tyre_stiffness[i] * q[axle_dof(i)])
+        .map(|i| -m.tyre_stiffness[i] * q[m.axle_dof(i)])
         .collect();
     (w, q)
+}
+
+impl Vehicle {
+    /// Whether the springs hold the vehicle up: `K·q = f_g` has a solution that balances its
+    /// weight (to 1e-9 of it). A body whose pitch nothing holds (a semitrailer on its pin alone,
+    /// with no axle behind it) leaves `K` singular, and the vehicle cannot stand.
+    pub fn check_statically_stable(&self) -> Result<(), ModelError> {
+        let m = Matrices::new(self);
+        let (w, q) = tyre_forces_under(&m, &m.gravity);
+        let weight = self.total_mass() * G;
+        let total: f64 = w.iter().sum();
+        let residual: f64 = (0..q.len())
+            .map(|r| {
+                let kq: f64 = (0..q.len()).map(|c| m.stiffness[(r, c)] * q[c]).sum();
+                (kq - m.gravity[r]).abs()
+            })
+            .fold(0.0, f64::max);
+        let holds = q.iter().all(|x| x.is_finite())
+            && (total - weight).abs() <= 1e-9 * weight
+            && residual <= 1e-9 * weight;
+        if holds {
+            Ok(())
+        } else {
+            Err(ModelError::Invalid {
+                key: KeyPath::root().key("body"),
+                reason: format!(
+                    "vehicle `{}` is statically unstable: its stiffness matrix is singular, so \
+                     its springs cannot hold its weight (a body whose pitch neither a pin nor \
+                     an axle holds?)",
+                    self.name
+                ),
+            })
+        }
+    }
 }
 
 /// Static axle loads from static equilibrium under gravity.
@@ -62,9 +97,7 @@ fn tyre_forces_under(m: &Matrices, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
 /// ```
 pub fn static_loads(v: &Vehicle) -> StaticLoads {
     let m = Matrices::new(v);
-    let mut f: Vec<f64> = m.mass.iter().map(|mi| -G * mi).collect();
-    f[1] = 0.0; // gravity acts through the body's CoG: no pitch moment
-    let (tyre_force, q) = tyre_forces_under(&m, &f);
+    let (tyre_force, q) = tyre_forces_under(&m, &m.gravity);
     StaticLoads { tyre_force, q }
 }
 
@@ -82,8 +115,51 @@ pub fn static_loads(v: &Vehicle) -> StaticLoads {
 pub fn load_transfer(v: &Vehicle, ax: f64) -> Vec<f64> {
     let m = Matrices::new(v);
     let mut f = vec![0.0; m.n_dof()];
-    f[1] = v.total_mass() * ax * v.cog_height();
+    if v.is_articulated() {
+        for (k, moment) in pitch_moments(v, ax).into_iter().enumerate() {
+            for (c, fc) in f.iter_mut().enumerate() {
+                *fc += m.bodies.l[(2 * k + 1, c)] * moment;
+            }
+        }
+    } else {
+        f[1] = v.total_mass() * ax * v.cog_height();
+    }
     tyre_forces_under(&m, &f).0
+}
+
+/// The inertial pitch moment on each body of an articulated vehicle under `ax`, N·m: its own
+/// inertia (with its axles' and, on the carrier, the payload's) at its CoG height, the pull of
+/// each pin it tows at that pin's height, less the pull of its own pin (docs/physics.md
+/// section 13). A force `F` backwards at height `h` is a moment `F·h` that lifts the front.
+fn pitch_moments(v: &Vehicle, ax: f64) -> Vec<f64> {
+    let nb = v.bodies.len();
+    let bay = &v.payload_bay;
+    let (mut mass, mut moment) = (vec![0.0; nb], vec![0.0; nb]);
+    for (k, b) in v.bodies.iter().enumerate() {
+        let carried = if k == bay.body { v.payload } else { 0.0 };
+        let axles: f64 = v.axles.iter().filter(|a| a.body == k).map(|a| a.mass).sum();
+        let curb = b.mass - carried + axles;
+        mass[k] = curb + carried;
+        moment[k] = ax * (curb * b.cog_height + carried * bay.cog_height);
+    }
+    // The mass each pin pulls: its body's and everything that hangs behind it.
+    let mut towed = mass.clone();
+    for k in 0..nb {
+        let mut at = k;
+        while let Some(pin) = &v.bodies[at].pin {
+            at = pin.carrier;
+            towed[at] += mass[k];
+        }
+    }
+    let mut out = moment;
+    for (k, b) in v.bodies.iter().enumerate() {
+        if let Some(pin) = &b.pin {
+            let pull = ax * towed[k] * pin.height;
+            out[k] -= pull;
+            out[pin.carrier] += pull;
+        }
+    }
+    out
 }
 
 /// How wrong a scale reads a vehicle whose driver accelerates or brakes on the platform, as

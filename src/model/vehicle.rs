@@ -1,4 +1,9 @@
 //! The vehicle's elements and their validation (their parameters by path: `parameters.rs`).
+//!
+//! A vehicle has one or more rigid sprung bodies (docs/physics.md sections 1 and 13). The first
+//! is the root (a rigid truck's body, a tractor); every further body hangs on a pin (a fifth
+//! wheel) on another body and on its own axles. Every axle belongs to one body, and so does the
+//! payload bay.
 
 use crate::keypath::KeyPath;
 use crate::road::Cam;
@@ -18,18 +23,53 @@ pub enum ModelError {
     Invalid { key: KeyPath, reason: String },
 }
 
-/// The sprung body of the curb vehicle (no payload).
+/// A sprung body of the curb vehicle (no payload).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
+    /// Name, unique among the vehicle's elements; `body` for the one body of a rigid vehicle
+    /// whose file names none.
+    pub name: String,
     /// Sprung mass `m_b` \[m2\], kg; > 0.
     pub mass: f64,
     /// Pitch inertia `J` \[J2x\] about the body's centre of gravity, kg·m²; > 0.
     pub pitch_inertia: f64,
     /// Distance `a` of the CoG behind the front axle, m; within the wheelbase.
     pub cog_x: f64,
-    /// Height of the whole curb vehicle's CoG above the road, m; > 0. Only the load transfer
-    /// under longitudinal acceleration uses it.
+    /// Height of the CoG above the road, m; > 0: of the whole curb vehicle for a rigid one,
+    /// of this body for a body of several. Only the load transfer under longitudinal
+    /// acceleration uses it.
     pub cog_height: f64,
+    /// The pin this body hangs on; `None` for the root body (the first).
+    pub pin: Option<Pin>,
+}
+
+impl Body {
+    /// The one body of a rigid vehicle, named `body`, on no pin.
+    pub fn rigid(mass: f64, pitch_inertia: f64, cog_x: f64, cog_height: f64) -> Self {
+        Self {
+            name: "body".into(),
+            mass,
+            pitch_inertia,
+            cog_x,
+            cog_height,
+            pin: None,
+        }
+    }
+}
+
+/// A pin (a fifth wheel, a kingpin on its plate) joining a body to the body that carries it:
+/// the two bodies' points at `x` move together vertically, their pitch angles are free.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pin {
+    /// Name, unique among the vehicle's elements (such as `fifth_wheel`).
+    pub name: String,
+    /// Index of the carrying body in [`Vehicle::bodies`].
+    pub carrier: usize,
+    /// Position `x_k` behind the front axle, m; within the vehicle's length.
+    pub x: f64,
+    /// Height of the coupling above the road, m; > 0. Only the load transfer under a
+    /// longitudinal acceleration uses it (the pin carries the towed bodies' inertia there).
+    pub height: f64,
 }
 
 /// One axle: an unsprung mass on its tyre.
@@ -37,6 +77,9 @@ pub struct Body {
 pub struct Axle {
     /// Name, unique within the vehicle (such as `front`).
     pub name: String,
+    /// Index of the body it belongs to in [`Vehicle::bodies`] (its suspension acts on that
+    /// body).
+    pub body: usize,
     /// Distance `x_i` behind the front axle, m; the first axle is at 0, then strictly increasing.
     pub x: f64,
     /// Unsprung mass `m_i` [m1V, m1m, m1H], kg; > 0.
@@ -77,6 +120,8 @@ pub struct Suspension {
 /// Where a payload sits and how much the vehicle is rated to carry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PayloadBay {
+    /// Index of the body that carries it in [`Vehicle::bodies`].
+    pub body: usize,
     /// Payload centroid `x_p` behind the front axle, m; within the wheelbase.
     pub x: f64,
     /// Length `l_p` of the bed the payload is spread over uniformly, m; > 0.
@@ -98,12 +143,13 @@ pub struct Seat {
 /// How far ahead of the front axle a seat may sit, m (a cab-over's driver sits near it).
 pub const SEAT_AHEAD_MAX: f64 = 2.0;
 
-/// A pitch-plane vehicle, validated, in SI units. With a payload applied the body holds the
-/// combined sprung mass (see [`Vehicle::with_payload`]).
+/// A pitch-plane vehicle, validated, in SI units. With a payload applied the body that carries
+/// the payload bay holds the combined sprung mass (see [`Vehicle::with_payload`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
     pub name: String,
-    pub body: Body,
+    /// The sprung bodies: the root first, then every body that hangs on a pin.
+    pub bodies: Vec<Body>,
     pub axles: Vec<Axle>,
     pub suspensions: Vec<Suspension>,
     pub payload_bay: PayloadBay,
@@ -155,9 +201,39 @@ impl Vehicle {
         self.axles.len()
     }
 
-    /// Number of degrees of freedom, `n + 2` (bounce, pitch, one per axle).
+    /// Number of degrees of freedom, `n + 1 + B` (the root body's bounce, each body's pitch,
+    /// one per axle): `n + 2` for a rigid vehicle.
     pub fn n_dof(&self) -> usize {
-        self.axles.len() + 2
+        self.axles.len() + 1 + self.bodies.len()
+    }
+
+    /// Index of axle `i`'s coordinate in `q`, after the bodies' `1 + B`.
+    pub fn axle_dof(&self, i: usize) -> usize {
+        1 + self.bodies.len() + i
+    }
+
+    /// The name of each coordinate of `q`: `z_b`, `theta` and `z_<axle>` for a rigid vehicle;
+    /// `z_<root>`, `theta_<body>` for each body and `z_<axle>` for several bodies.
+    pub fn dof_names(&self) -> Vec<String> {
+        let mut out = if self.is_articulated() {
+            let mut v = vec![format!("z_{}", self.root().name)];
+            v.extend(self.bodies.iter().map(|b| format!("theta_{}", b.name)));
+            v
+        } else {
+            vec!["z_b".to_string(), "theta".to_string()]
+        };
+        out.extend(self.axles.iter().map(|a| format!("z_{}", a.name)));
+        out
+    }
+
+    /// The root body (a rigid truck's body, a tractor).
+    pub fn root(&self) -> &Body {
+        &self.bodies[0]
+    }
+
+    /// Whether the vehicle has more than one body.
+    pub fn is_articulated(&self) -> bool {
+        self.bodies.len() > 1
     }
 
     /// Distance of the rearmost axle behind the front axle, m.
@@ -167,15 +243,50 @@ impl Vehicle {
 
     /// Whole vehicle mass (sprung, unsprung and payload), kg.
     pub fn total_mass(&self) -> f64 {
-        self.body.mass + self.axles.iter().map(|a| a.mass).sum::<f64>()
+        let sprung = match self.bodies.as_slice() {
+            [one] => one.mass,
+            many => many.iter().map(|b| b.mass).sum(),
+        };
+        sprung + self.axles.iter().map(|a| a.mass).sum::<f64>()
+    }
+
+    /// Distance of the whole vehicle's CoG behind the front axle, m.
+    pub fn cog_x(&self) -> f64 {
+        let sprung = match self.bodies.as_slice() {
+            [one] => one.mass * one.cog_x,
+            many => many.iter().map(|b| b.mass * b.cog_x).sum(),
+        };
+        (sprung + self.axles.iter().map(|a| a.mass * a.x).sum::<f64>()) / self.total_mass()
     }
 
     /// Height of the whole vehicle's CoG, m: the curb vehicle's and the payload's combined by
-    /// mass (docs/physics.md section 1, "Loads").
+    /// mass (docs/physics.md section 1, "Loads"). The curb vehicle's is its body's for a rigid
+    /// vehicle, and the bodies' heights combined by their curb masses for several.
     pub fn cog_height(&self) -> f64 {
         let m = self.total_mass();
         let curb = m - self.payload;
-        (curb * self.body.cog_height + self.payload * self.payload_bay.cog_height) / m
+        (curb * self.curb_cog_height() + self.payload * self.payload_bay.cog_height) / m
+    }
+
+    /// The curb vehicle's CoG height, m (see [`Vehicle::cog_height`]).
+    fn curb_cog_height(&self) -> f64 {
+        match self.bodies.as_slice() {
+            [one] => one.cog_height,
+            many => {
+                let carrier = self.payload_bay.body;
+                let curb = |k: usize, b: &Body| {
+                    if k == carrier {
+                        b.mass - self.payload
+                    } else {
+                        b.mass
+                    }
+                };
+                let (mh, m) = many.iter().enumerate().fold((0.0, 0.0), |(mh, m), (k, b)| {
+                    (mh + curb(k, b) * b.cog_height, m + curb(k, b))
+                });
+                mh / m
+            }
+        }
     }
 
     /// Checks every element against its physical range and the structure (axles in order, every
@@ -193,17 +304,7 @@ impl Vehicle {
         }
         self.validate_axles()?;
         let wb = self.wheelbase();
-        let body = root.key("body");
-        positive(body.key("mass"), self.body.mass)?;
-        positive(body.key("pitch_inertia"), self.body.pitch_inertia)?;
-        within(
-            body.key("cog_x"),
-            self.body.cog_x,
-            0.0,
-            wb,
-            "within the wheelbase",
-        )?;
-        positive(body.key("cog_height"), self.body.cog_height)?;
+        self.validate_bodies()?;
         let bay = root.key("payload");
         within(
             bay.key("x"),
@@ -225,6 +326,92 @@ impl Vehicle {
             )?;
         }
         self.validate_suspensions()
+    }
+
+    /// The key of body `k` in its file: `body` for a rigid vehicle's one table, `body[k]` for
+    /// several.
+    fn body_key(&self, k: usize) -> KeyPath {
+        let body = KeyPath::root().key("body");
+        if self.is_articulated() {
+            body.index(k)
+        } else {
+            body
+        }
+    }
+
+    fn validate_bodies(&self) -> Result<(), ModelError> {
+        let wb = self.wheelbase();
+        for (k, b) in self.bodies.iter().enumerate() {
+            let key = self.body_key(k);
+            positive(key.key("mass"), b.mass)?;
+            positive(key.key("pitch_inertia"), b.pitch_inertia)?;
+            within(key.key("cog_x"), b.cog_x, 0.0, wb, "within the wheelbase")?;
+            positive(key.key("cog_height"), b.cog_height)?;
+            match (&b.pin, k) {
+                (None, 0) => {}
+                (Some(_), 0) => {
+                    return Err(ModelError::Invalid {
+                        key,
+                        reason: "the first body is the root: it hangs on no pin".into(),
+                    });
+                }
+                (None, _) => {
+                    return Err(ModelError::Invalid {
+                        key,
+                        reason: format!(
+                            "body `{}` is carried by no pin: every body after the first hangs \
+                             on a pin of another body",
+                            b.name
+                        ),
+                    });
+                }
+                (Some(pin), _) => {
+                    let pkey = key.key("pin");
+                    within(pkey.key("x"), pin.x, 0.0, wb, "within the wheelbase")?;
+                    positive(pkey.key("height"), pin.height)?;
+                    if pin.carrier >= self.bodies.len() || pin.carrier == k {
+                        return Err(ModelError::Invalid {
+                            key: pkey.key("on"),
+                            reason: format!("body `{}` cannot carry itself", b.name),
+                        });
+                    }
+                }
+            }
+        }
+        self.check_pin_chain()?;
+        for (k, b) in self.bodies.iter().enumerate() {
+            if !self.axles.iter().any(|a| a.body == k) && b.pin.is_none() {
+                return Err(ModelError::Invalid {
+                    key: self.body_key(k),
+                    reason: format!("body `{}` stands on no axle and hangs on no pin", b.name),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Every chain of pins ends at the root: no body carries itself through others.
+    fn check_pin_chain(&self) -> Result<(), ModelError> {
+        for start in 0..self.bodies.len() {
+            let mut k = start;
+            for _ in 0..self.bodies.len() {
+                match &self.bodies[k].pin {
+                    None => break,
+                    Some(pin) => k = pin.carrier,
+                }
+            }
+            if self.bodies[k].pin.is_some() {
+                return Err(ModelError::Invalid {
+                    key: self.body_key(start).key("pin"),
+                    reason: format!(
+                        "the pins form a cycle through body `{}`: every chain of pins must end \
+                         at the first body",
+                        self.bodies[start].name
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     fn validate_axles(&self) -> Result<(), ModelError> {
@@ -250,6 +437,12 @@ impl Vehicle {
                         ),
                     });
                 }
+            }
+            if axle.body >= self.bodies.len() {
+                return Err(ModelError::Invalid {
+                    key: p.key("body"),
+                    reason: format!("body index {} does not exist", axle.body),
+                });
             }
             positive(p.key("mass"), axle.mass)?;
             positive(p.key("tyre_stiffness"), axle.tyre_stiffness)?;
@@ -314,18 +507,20 @@ impl Vehicle {
     }
 
     /// The vehicle carrying a payload of `mass` kg (docs/physics.md section 1, "Loads"): the payload,
-    /// spread uniformly over the bed with its centroid at `x_p`, joins the sprung body:
+    /// spread uniformly over the bed with its centroid at `x_p`, joins the body that carries the
+    /// bed:
     /// `m_b' = m_b + m_p`, `a' = (m_b·a + m_p·x_p)/m_b'`,
     /// `J' = J + m_b·(a - a')² + m_p·l_p²/12 + m_p·(x_p - a')²`.
     ///
     /// ```
     /// let v = speedbump::samples::sx3255dr434c();
     /// let laden = v.with_payload(1000.0);
-    /// assert_eq!(laden.body.mass, v.body.mass + 1000.0);
+    /// assert_eq!(laden.root().mass, v.root().mass + 1000.0);
     /// assert_eq!(laden.payload, 1000.0);
     /// ```
     pub fn with_payload(&self, mass: f64) -> Vehicle {
-        let b = &self.body;
+        let carrier = self.payload_bay.body;
+        let b = &self.bodies[carrier];
         let bay = &self.payload_bay;
         let m = b.mass + mass;
         let a = (b.mass * b.cog_x + mass * bay.x) / m;
@@ -334,9 +529,10 @@ impl Vehicle {
             + mass * bay.length.powi(2) / 12.0
             + mass * (bay.x - a).powi(2);
         let mut v = self.clone();
-        v.body.mass = m;
-        v.body.cog_x = a;
-        v.body.pitch_inertia = j;
+        let body = &mut v.bodies[carrier];
+        body.mass = m;
+        body.cog_x = a;
+        body.pitch_inertia = j;
         v.payload = self.payload + mass;
         v
     }

@@ -242,7 +242,18 @@ fn vehicle_tables(
     if let Ok(plant) = Plant::new(loaded.clone(), study.settings.dt) {
         let _ = writeln!(s, "| mode | f_n (Hz) | ζ | dominant |");
         let _ = writeln!(s, "|---:|---:|---:|---|");
-        let mut dofs = vec!["bounce z_b".to_string(), "pitch θ".to_string()];
+        let mut dofs = if loaded.is_articulated() {
+            let mut d = vec![format!("bounce of `{}`", loaded.root().name)];
+            d.extend(
+                loaded
+                    .bodies
+                    .iter()
+                    .map(|b| format!("pitch of `{}`", b.name)),
+            );
+            d
+        } else {
+            vec!["bounce z_b".to_string(), "pitch θ".to_string()]
+        };
         dofs.extend(loaded.axles.iter().map(|a| format!("axle `{}`", a.name)));
         for (k, m) in plant.modes.iter().enumerate() {
             let zeta = if m.damping_ratio.abs() < 1e-9 {

@@ -28,7 +28,7 @@ use faer::Mat;
 use super::discretize::Discretized;
 use super::kernel::row_major;
 use crate::model::comfort::{FILTER_STATES, append_seat};
-use crate::model::{Matrices, OutputMap, StateSpace, StaticLoads, Vehicle, assembly::axle_dof};
+use crate::model::{Matrices, OutputMap, StateSpace, StaticLoads, Vehicle};
 
 /// A set of tyres in contact, one bit per axle (bit i: axle i touches the road).
 pub(crate) type Mask = u32;
@@ -36,7 +36,7 @@ pub(crate) type Mask = u32;
 /// The models of every set of tyres in contact, built on first use.
 #[derive(Debug, Clone)]
 pub(crate) struct ContactSets {
-    vehicle: Vehicle,
+    pub(crate) vehicle: Vehicle,
     static_loads: Vec<f64>,
     dt: f64,
     /// The seat's lever `a - x_s`, when every set carries the comfort filter.
@@ -91,11 +91,11 @@ impl ContactSets {
                 let (kt, ct) = (a.tyre_stiffness, a.tyre_damping);
                 let mut cx = vec![0.0; 2 * nd + n_filter];
                 let mut dw = vec![0.0; nw];
-                cx[axle_dof(i)] = -kt;
+                cx[vehicle.axle_dof(i)] = -kt;
                 dw[i] = kt;
                 dw[2 * n] = *w;
                 let compression = (cx.clone(), dw.clone());
-                cx[nd + axle_dof(i)] = -ct;
+                cx[nd + vehicle.axle_dof(i)] = -ct;
                 dw[n + i] = ct;
                 [compression, (cx, dw)]
             })
@@ -151,7 +151,7 @@ impl ContactSets {
         }
         let tyre_rows = outputs.tyre_rows();
         for i in (0..n).filter(|i| mask & (1 << i) == 0) {
-            let dof = axle_dof(i);
+            let dof = v.axle_dof(i);
             let lift = -self.static_loads[i] / m.mass[dof];
             b[(nd + dof, 2 * n)] = lift;
             d[(dof, 2 * n)] = lift;

@@ -123,7 +123,7 @@ impl Plant {
     /// Names of the output signals a vehicle's plant gives, in output order, without building
     /// the plant.
     pub fn signal_names(v: &Vehicle) -> Vec<String> {
-        OutputMap::signals(v.n_axles(), v.suspensions.len())
+        OutputMap::signals(v.bodies.len(), v.n_axles(), v.suspensions.len())
             .iter()
             .map(Signal::name)
             .collect()
@@ -135,7 +135,8 @@ impl Plant {
     }
 }
 
-/// The seat's lever about the body's centre of gravity, `a - x_s`, m; an error naming
+/// The seat's lever about the root body's centre of gravity, `a - x_s`, m (the seat is on the
+/// root body: a rigid truck's cab, a tractor's); an error naming
 /// `seat.x` when the vehicle has no seat.
 fn seat_lever(v: &Vehicle) -> Result<f64, ModelError> {
     let seat = v.seat.ok_or_else(|| ModelError::Invalid {
@@ -146,5 +147,5 @@ fn seat_lever(v: &Vehicle) -> Result<f64, ModelError> {
             v.name
         ),
     })?;
-    Ok(v.body.cog_x - seat.x)
+    Ok(v.root().cog_x - seat.x)
 }

@@ -37,7 +37,6 @@ use super::scan::{ScanBuffers, scan};
 use super::traversal::{
     CaseResult, LiftOff, Timing, Traversal, assemble, envelope_times, road_input,
 };
-use crate::model::assembly::axle_dof;
 
 /// Switch times are located to this, s.
 pub(crate) const SWITCH_TOL: f64 = 1e-10;
@@ -107,6 +106,8 @@ struct Tyres {
     first: Option<LiftOff>,
     /// Every switch: time, axle, and the axle's vertical velocity there.
     log: Vec<(f64, usize, f64)>,
+    /// Where the first axle's vertical velocity is in the state.
+    first_axle_velocity: usize,
 }
 
 impl Tyres {
@@ -118,6 +119,7 @@ impl Tyres {
             switches: 0,
             first: None,
             log: Vec::new(),
+            first_axle_velocity: sets.vehicle.n_dof() + sets.vehicle.axle_dof(0),
         }
     }
 
@@ -127,10 +129,9 @@ impl Tyres {
 
     /// Tyres `axles` switch at time `t`, with the state `x` there.
     fn switch(&mut self, axles: Mask, t: f64, x: &[f64]) {
-        let nd = x.len() / 2;
         for i in (0..self.since.len()).filter(|i| axles & (1 << i) != 0) {
             self.switches += 1;
-            self.log.push((t, i, x[nd + axle_dof(i)]));
+            self.log.push((t, i, x[self.first_axle_velocity + i]));
             match self.since[i].take() {
                 Some(t0) => self.airborne[i] += t - t0,
                 None => {
@@ -742,6 +743,7 @@ mod tests {
             tyre_damping: 0.0,
             tyre_radius: 0.53,
             cam: None,
+            body: 0,
         };
         let plain = |name: &str, i: usize, k: f64, c: f64| Suspension {
             name: name.into(),
@@ -751,18 +753,14 @@ mod tests {
         };
         Vehicle {
             name: "decoupled".into(),
-            body: Body {
-                mass: 8000.0,
-                pitch_inertia: 20_000.0,
-                cog_x: 0.0,
-                cog_height: 1.0,
-            },
+            bodies: vec![Body::rigid(8000.0, 20_000.0, 0.0, 1.0)],
             axles: vec![axle("front", 0.0), axle("rear", 4.0)],
             suspensions: vec![
                 plain("front_s", 0, 600e3, 20e3),
                 plain("rear_s", 1, 1.0, 0.0),
             ],
             payload_bay: PayloadBay {
+                body: 0,
                 x: 2.0,
                 length: 4.0,
                 rated: 0.0,
@@ -809,8 +807,8 @@ mod tests {
         assert!((w - 1100.0 * G).abs() < 1e-6 * w, "{w}");
         let nd = plant.vehicle.n_dof();
         let mut x = vec![0.0; 2 * nd];
-        x[axle_dof(1)] = w / 3.5e6 - 1e-7;
-        x[nd + axle_dof(1)] = 2e-3;
+        x[plant.vehicle.axle_dof(1)] = w / 3.5e6 - 1e-7;
+        x[nd + plant.vehicle.axle_dof(1)] = 2e-3;
         let (tyres, _) = fly(&plant, x, 3);
         assert_eq!(tyres.switches, 2, "{:?}", tyres.log);
         let (up, down) = (tyres.log[0], tyres.log[1]);
@@ -832,8 +830,8 @@ mod tests {
         let w = plant.static_loads.tyre_force[1];
         let nd = plant.vehicle.n_dof();
         let mut x = vec![0.0; 2 * nd];
-        x[axle_dof(1)] = w / 3.5e6 - 1e-9;
-        x[nd + axle_dof(1)] = 0.3;
+        x[plant.vehicle.axle_dof(1)] = w / 3.5e6 - 1e-9;
+        x[nd + plant.vehicle.axle_dof(1)] = 0.3;
         let (tyres, _) = fly(&plant, x, 100);
         assert_eq!(tyres.switches, 2, "{:?}", tyres.log);
         let want = 2.0 * tyres.log[0].2 / G;
@@ -864,7 +862,7 @@ mod tests {
                 .sum();
             let tyres: f64 = (0..2)
                 .map(|i| {
-                    let (kt, z) = (m.tyre_stiffness[i], q[axle_dof(i)]);
+                    let (kt, z) = (m.tyre_stiffness[i], q[plant.vehicle.axle_dof(i)]);
                     if z * kt <= w[i] {
                         0.5 * kt * z * z
                     } else {
@@ -875,8 +873,8 @@ mod tests {
             kinetic + springs + tyres
         };
         let mut x = vec![0.0; 2 * nd];
-        x[nd + axle_dof(0)] = 0.5;
-        x[nd + axle_dof(1)] = 0.4;
+        x[nd + plant.vehicle.axle_dof(0)] = 0.5;
+        x[nd + plant.vehicle.axle_dof(1)] = 0.4;
         let e0 = energy(&x);
         let (tyres, states) = fly(&plant, x, 2000);
         assert!(tyres.switches >= 6, "{:?}", tyres.log);

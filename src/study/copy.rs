@@ -5,7 +5,7 @@
 use toml::{Table, Value};
 
 use super::Study;
-use crate::model::{Mount, Vehicle};
+use crate::model::{Body, Mount, Vehicle};
 use crate::road::Profile;
 
 fn floats(v: &[f64]) -> Value {
@@ -21,19 +21,58 @@ fn table(entries: &[(&str, Value)]) -> Value {
     )
 }
 
+/// `[body]` of a rigid vehicle as its file has it; `[[body]]` with names for several bodies.
+fn bodies_value(v: &Vehicle) -> Value {
+    let body = |b: &Body, named: bool| {
+        let mut entries = Vec::new();
+        if named {
+            entries.push(("name", Value::String(b.name.clone())));
+        }
+        entries.extend([
+            ("mass", Value::Float(b.mass)),
+            ("pitch_inertia", Value::Float(b.pitch_inertia)),
+            ("cog_x", Value::Float(b.cog_x)),
+            ("cog_height", Value::Float(b.cog_height)),
+        ]);
+        table(&entries)
+    };
+    match v.bodies.as_slice() {
+        [one] if one.name == "body" => body(one, false),
+        many => Value::Array(many.iter().map(|b| body(b, true)).collect()),
+    }
+}
+
+/// `[[pin]]`: each body after the first, on its carrier.
+fn pins_value(v: &Vehicle) -> Value {
+    let pins = v.bodies.iter().filter_map(|b| {
+        let pin = b.pin.as_ref()?;
+        Some(table(&[
+            ("name", Value::String(pin.name.clone())),
+            ("body", Value::String(b.name.clone())),
+            ("on", Value::String(v.bodies[pin.carrier].name.clone())),
+            ("x", Value::Float(pin.x)),
+            ("height", Value::Float(pin.height)),
+        ]))
+    });
+    Value::Array(pins.collect())
+}
+
 fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
     let axles = v
         .axles
         .iter()
         .map(|a| {
-            let mut entries = vec![
-                ("name", Value::String(a.name.clone())),
+            let mut entries = vec![("name", Value::String(a.name.clone()))];
+            if v.is_articulated() {
+                entries.push(("body", Value::String(v.bodies[a.body].name.clone())));
+            }
+            entries.extend([
                 ("x", Value::Float(a.x)),
                 ("mass", Value::Float(a.mass)),
                 ("tyre_stiffness", Value::Float(a.tyre_stiffness)),
                 ("tyre_damping", Value::Float(a.tyre_damping)),
                 ("tyre_radius", Value::Float(a.tyre_radius)),
-            ];
+            ]);
             if let Some(c) = a.cam {
                 let cam = table(&[
                     ("a_e", Value::Float(c.a_e)),
@@ -72,27 +111,27 @@ fn vehicle_table(v: &Vehicle, overrides: Table) -> Value {
     let mut entries = vec![
         ("name", Value::String(v.name.clone())),
         ("overrides", Value::Table(overrides)),
-        (
-            "body",
-            table(&[
-                ("mass", Value::Float(v.body.mass)),
-                ("pitch_inertia", Value::Float(v.body.pitch_inertia)),
-                ("cog_x", Value::Float(v.body.cog_x)),
-                ("cog_height", Value::Float(v.body.cog_height)),
-            ]),
-        ),
+        ("body", bodies_value(v)),
+    ];
+    if v.is_articulated() {
+        entries.push(("pin", pins_value(v)));
+    }
+    let mut payload = Vec::new();
+    if v.is_articulated() {
+        let carrier = &v.bodies[v.payload_bay.body].name;
+        payload.push(("body", Value::String(carrier.clone())));
+    }
+    payload.extend([
+        ("x", Value::Float(v.payload_bay.x)),
+        ("length", Value::Float(v.payload_bay.length)),
+        ("rated", Value::Float(v.payload_bay.rated)),
+        ("cog_height", Value::Float(v.payload_bay.cog_height)),
+    ]);
+    entries.extend([
         ("axle", Value::Array(axles)),
         ("suspension", Value::Array(suspensions)),
-        (
-            "payload",
-            table(&[
-                ("x", Value::Float(v.payload_bay.x)),
-                ("length", Value::Float(v.payload_bay.length)),
-                ("rated", Value::Float(v.payload_bay.rated)),
-                ("cog_height", Value::Float(v.payload_bay.cog_height)),
-            ]),
-        ),
-    ];
+        ("payload", table(&payload)),
+    ]);
     if let Some(seat) = v.seat {
         entries.push(("seat", table(&[("x", Value::Float(seat.x))])));
     }

@@ -15,7 +15,11 @@ pub struct RawVehicle {
     pub name: String,
     #[serde(default)]
     pub description: String,
-    pub body: RawBody,
+    /// `[body]` of a rigid vehicle, or `[[body]]`, several named bodies (the first the root).
+    pub body: RawBodies,
+    /// Pins (fifth wheels) joining each body after the first to the body that carries it.
+    #[serde(default)]
+    pub pin: Vec<RawPin>,
     pub axle: Vec<RawAxle>,
     pub suspension: Vec<RawSuspension>,
     pub payload: RawPayload,
@@ -31,9 +35,57 @@ pub struct RawSeat {
     pub x: f64,
 }
 
+/// One `[body]` table, or an array `[[body]]` of named bodies.
+#[derive(Debug, Clone)]
+pub enum RawBodies {
+    One(RawBody),
+    Many(Vec<RawBody>),
+}
+
+/// Read by the form it is written in, so that an error inside a body names its key and line
+/// (an untagged enum would only say that neither form matched).
+impl<'de> Deserialize<'de> for RawBodies {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+        struct Form;
+        impl<'de> serde::de::Visitor<'de> for Form {
+            type Value = RawBodies;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a `[body]` table or `[[body]]` tables")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<RawBodies, A::Error> {
+                RawBody::deserialize(MapAccessDeserializer::new(map)).map(RawBodies::One)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<RawBodies, A::Error> {
+                Vec::<RawBody>::deserialize(SeqAccessDeserializer::new(seq)).map(RawBodies::Many)
+            }
+        }
+        d.deserialize_any(Form)
+    }
+}
+
+/// `[[pin]]`: body `body` hangs at `x` (m behind the front axle) on body `on`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPin {
+    pub name: String,
+    pub body: String,
+    pub on: String,
+    pub x: f64,
+    pub height: f64,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawBody {
+    /// Required with several bodies; a rigid vehicle's one body is `body`.
+    pub name: Option<String>,
     pub mass: f64,
     pub pitch_inertia: f64,
     pub cog_x: f64,
@@ -44,6 +96,8 @@ pub struct RawBody {
 #[serde(deny_unknown_fields)]
 pub struct RawAxle {
     pub name: String,
+    /// The body it belongs to; required with several bodies.
+    pub body: Option<String>,
     pub x: f64,
     pub mass: f64,
     pub tyre_stiffness: f64,
@@ -78,6 +132,8 @@ pub struct RawSuspension {
     pub kind: RawSuspensionKind,
     /// Axle names: one for `plain`, two adjacent ones for `walking_beam`.
     pub axles: Vec<String>,
+    /// The body it acts on, its axles' (it may be left out).
+    pub body: Option<String>,
     pub stiffness: f64,
     pub damping: f64,
 }
@@ -85,6 +141,8 @@ pub struct RawSuspension {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawPayload {
+    /// The body that carries it; required with several bodies.
+    pub body: Option<String>,
     pub x: f64,
     pub length: f64,
     pub rated: f64,

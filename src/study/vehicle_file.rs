@@ -1,13 +1,20 @@
 //! Vehicle files: a [`RawVehicle`] resolved into a validated [`Vehicle`].
+//!
+//! A rigid vehicle has one `[body]`; an articulated one lists `[[body]]` tables with names (the
+//! first is the root, a tractor), `[[pin]]` tables hanging each further body on another, and
+//! names the body of every axle and of the payload (docs/physics.md section 13). Every name is
+//! checked here, with the file's line: a pin or an axle naming no body, a body on two pins or on
+//! none, pins in a cycle; then the vehicle is validated, and a vehicle whose stiffness cannot
+//! hold it (a body whose pitch nothing holds) is refused.
 
 use std::path::Path;
 
 use super::StudyError;
 use super::check::num;
-use super::raw::{RawSuspensionKind, RawVehicle};
+use super::raw::{RawBodies, RawBody, RawSuspensionKind, RawVehicle};
 use super::source::{InputError, Source};
 use crate::keypath::KeyPath;
-use crate::model::{Axle, Body, ModelError, Mount, PayloadBay, Seat, Suspension, Vehicle};
+use crate::model::{Axle, Body, ModelError, Mount, PayloadBay, Pin, Seat, Suspension, Vehicle};
 use crate::road::Cam;
 
 /// Reads, resolves and validates a vehicle file.
@@ -21,6 +28,9 @@ pub fn vehicle_from_source(src: &Source) -> Result<Vehicle, InputError> {
     let raw: RawVehicle = src.parse()?;
     let vehicle = resolve(&raw, src)?;
     vehicle.validate().map_err(|e| model_error(src, e))?;
+    vehicle
+        .check_statically_stable()
+        .map_err(|e| model_error(src, e))?;
     Ok(vehicle)
 }
 
@@ -36,6 +46,35 @@ pub fn model_error(src: &Source, e: ModelError) -> InputError {
 
 fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
     let names = unique_names(raw, src)?;
+    let mut bodies = resolve_bodies(raw, src)?;
+    resolve_pins(raw, src, &mut bodies)?;
+    let body_names: Vec<String> = bodies.iter().map(|b| b.name.clone()).collect();
+    let body_of =
+        |key: KeyPath, name: &Option<String>| -> Result<usize, InputError> {
+            match (name, bodies.len()) {
+            (None, 1) => Ok(0),
+            (None, _) => Err(src.error(
+                key,
+                format!(
+                    "name the body it belongs to (`body = \"...\"`): the vehicle has several, {}",
+                    body_names.join(", ")
+                ),
+            )),
+            (Some(n), _) => body_names.iter().position(|b| b == n).ok_or_else(|| {
+                src.error(
+                    key.key("body"),
+                    format!("no body is named `{n}`; bodies are: {}", body_names.join(", ")),
+                )
+            }),
+        }
+        };
+    let axle_bodies = raw
+        .axle
+        .iter()
+        .enumerate()
+        .map(|(i, a)| body_of(KeyPath::root().key("axle").index(i), &a.body))
+        .collect::<Result<Vec<_>, _>>()?;
+    let payload_body = body_of(KeyPath::root().key("payload"), &raw.payload.body)?;
     let axle_index = |s: usize, name: &str| -> Result<usize, InputError> {
         raw.axle.iter().position(|a| a.name == name).ok_or_else(|| {
             src.error(
@@ -59,6 +98,20 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
                 return Err(src.error(key, "a `walking_beam` names exactly two adjacent axles"));
             }
         };
+        let carried = match mount {
+            Mount::Axle(i) | Mount::WalkingBeam(i, _) => axle_bodies[i],
+        };
+        if let Some(b) = &rs.body
+            && *b != bodies[carried].name
+        {
+            return Err(src.error(
+                KeyPath::root().key("suspension").index(s).key("body"),
+                format!(
+                    "a suspension acts on its axles' body, `{}`, not `{b}`",
+                    bodies[carried].name
+                ),
+            ));
+        }
         suspensions.push(Suspension {
             name: rs.name.clone(),
             mount,
@@ -68,17 +121,14 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
     }
     Ok(Vehicle {
         name: raw.name.clone(),
-        body: Body {
-            mass: raw.body.mass,
-            pitch_inertia: raw.body.pitch_inertia,
-            cog_x: raw.body.cog_x,
-            cog_height: raw.body.cog_height,
-        },
+        bodies,
         axles: raw
             .axle
             .iter()
-            .map(|a| Axle {
+            .zip(&axle_bodies)
+            .map(|(a, &body)| Axle {
                 name: a.name.clone(),
+                body,
                 x: a.x,
                 mass: a.mass,
                 tyre_stiffness: a.tyre_stiffness,
@@ -94,6 +144,7 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
             .collect(),
         suspensions,
         payload_bay: PayloadBay {
+            body: payload_body,
             x: raw.payload.x,
             length: raw.payload.length,
             rated: raw.payload.rated,
@@ -104,14 +155,142 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
     })
 }
 
-/// Axle and suspension names must be unique together, since overrides address them by name.
+/// The bodies as written: a rigid vehicle's one `[body]` (named `body` unless it says), or the
+/// named `[[body]]` tables; pins come after.
+fn resolve_bodies(raw: &RawVehicle, src: &Source) -> Result<Vec<Body>, InputError> {
+    let body = |b: &RawBody, name: String| Body {
+        name,
+        mass: b.mass,
+        pitch_inertia: b.pitch_inertia,
+        cog_x: b.cog_x,
+        cog_height: b.cog_height,
+        pin: None,
+    };
+    match &raw.body {
+        RawBodies::One(b) => Ok(vec![body(b, b.name.clone().unwrap_or("body".into()))]),
+        RawBodies::Many(list) if list.is_empty() => Err(src.error(
+            KeyPath::root().key("body"),
+            "a vehicle needs at least one body",
+        )),
+        RawBodies::Many(list) => list
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                let key = KeyPath::root().key("body").index(k);
+                match &b.name {
+                    Some(n) => Ok(body(b, n.clone())),
+                    None if list.len() == 1 => Ok(body(b, "body".into())),
+                    None => Err(src.error(key, "each of several bodies needs a `name`")),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Hangs each body after the first on its pin: every `[[pin]]` names two known bodies, no body
+/// hangs on two pins or on none, the first on none, and no chain of pins comes back to itself.
+fn resolve_pins(raw: &RawVehicle, src: &Source, bodies: &mut [Body]) -> Result<(), InputError> {
+    let names: Vec<String> = bodies.iter().map(|b| b.name.clone()).collect();
+    let find = |key: KeyPath, n: &str| {
+        names.iter().position(|b| b == n).ok_or_else(|| {
+            src.error(
+                key,
+                format!("no body is named `{n}`; bodies are: {}", names.join(", ")),
+            )
+        })
+    };
+    let mut pin_of: Vec<Option<usize>> = vec![None; bodies.len()];
+    for (p, rp) in raw.pin.iter().enumerate() {
+        let key = KeyPath::root().key("pin").index(p);
+        let carried = find(key.key("body"), &rp.body)?;
+        let carrier = find(key.key("on"), &rp.on)?;
+        if carried == 0 {
+            return Err(src.error(
+                key.key("body"),
+                format!(
+                    "`{}` is the first body, the root: it stands on its axles and hangs on no pin",
+                    rp.body
+                ),
+            ));
+        }
+        if carrier == carried {
+            return Err(src.error(key.key("on"), "a body cannot hang on itself"));
+        }
+        if let Some(other) = pin_of[carried] {
+            return Err(src.error(
+                key.key("body"),
+                format!(
+                    "body `{}` already hangs on pin `{}`: a body hangs on one pin",
+                    rp.body, raw.pin[other].name
+                ),
+            ));
+        }
+        pin_of[carried] = Some(p);
+        bodies[carried].pin = Some(Pin {
+            name: rp.name.clone(),
+            carrier,
+            x: rp.x,
+            height: rp.height,
+        });
+    }
+    for (k, pin) in pin_of.iter().enumerate().skip(1) {
+        if pin.is_none() {
+            return Err(src.error(
+                KeyPath::root().key("body").index(k),
+                format!(
+                    "body `{}` hangs on no pin: every body after the first hangs on a \
+                     `[[pin]]` of another body",
+                    names[k]
+                ),
+            ));
+        }
+    }
+    for (k, pin) in pin_of.iter().enumerate() {
+        let Some(p) = pin else { continue };
+        let mut at = k;
+        for _ in 0..bodies.len() {
+            at = bodies[at].pin.as_ref().map_or(0, |pin| pin.carrier);
+        }
+        if at != 0 {
+            return Err(src.error(
+                KeyPath::root().key("pin").index(*p),
+                format!(
+                    "the pins form a cycle through body `{}`: every chain of pins must end at \
+                     the first body, `{}`",
+                    names[k], names[0]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Body, pin, axle and suspension names must be unique together, since overrides address them
+/// by name.
 fn unique_names(raw: &RawVehicle, src: &Source) -> Result<Vec<String>, InputError> {
     let mut seen: Vec<&str> = Vec::new();
-    let elements = raw
-        .axle
+    let bodies: Vec<(KeyPath, &str)> = match &raw.body {
+        RawBodies::One(_) => Vec::new(),
+        RawBodies::Many(list) => list
+            .iter()
+            .enumerate()
+            .filter_map(|(k, b)| Some((KeyPath::root().key("body").index(k), b.name.as_deref()?)))
+            .collect(),
+    };
+    let pins = raw
+        .pin
         .iter()
         .enumerate()
-        .map(|(i, a)| (KeyPath::root().key("axle").index(i), a.name.as_str()))
+        .map(|(p, pin)| (KeyPath::root().key("pin").index(p), pin.name.as_str()));
+    let elements = bodies
+        .into_iter()
+        .chain(pins)
+        .chain(
+            raw.axle
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (KeyPath::root().key("axle").index(i), a.name.as_str())),
+        )
         .chain(
             raw.suspension
                 .iter()
@@ -124,7 +303,7 @@ fn unique_names(raw: &RawVehicle, src: &Source) -> Result<Vec<String>, InputErro
                 key.key("name"),
                 format!(
                     "`{name}` is not a valid element name: names must be non-empty, unique among \
-                     axles and suspensions, and not `body` or `payload`"
+                     bodies, pins, axles and suspensions, and not `body` or `payload`"
                 ),
             ));
         }
