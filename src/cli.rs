@@ -282,8 +282,14 @@ fn run_study(
     Ok(run.flagged() > 0)
 }
 
-/// One line each for the optimum and the parameter the distance hangs on most.
+/// One line each for the optimum and the parameter the distance hangs on most, and the
+/// traffic's distance at the fastest speed.
 fn print_decisions(run: &Run<'_>) {
+    if let Some(needs) = &run.traffic {
+        for line in report::traffic::traffic_lines(run.study, needs) {
+            println!("{line}");
+        }
+    }
     if let Some(r) = &run.design {
         println!(
             "optimum: {} (worst distance {}, critical speed {}{}; {} evaluations)",

@@ -1,7 +1,8 @@
 //! One study from its cases to its decisions, as one [`Run`]: the rows of its cases (every case,
 //! or one [`Shard`] of them) and, for a whole study that has the sections, the bump design
 //! optimisation (`[optimize]`, with the optimum run as cases of the study) and the sensitivity
-//! screening (`[sensitivity]`). `report::write_results` writes a run as its results folder.
+//! screening (`[sensitivity]`), and for a study with a traffic mix what the traffic needs
+//! (`optimize::traffic`). `report::write_results` writes a run as its results folder.
 //!
 //! The parts run one after the other, each on a pool of the threads [`Par`] gives (or on the
 //! calling thread for [`Par::Seq`]), so a run's results are the same for every `Par`. Nothing is
@@ -24,6 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::optimize::OptimizeError;
 use crate::optimize::design::{DesignResult, optimize};
 use crate::optimize::sensitivity::{Sensitivity, screen};
+use crate::optimize::traffic::{TrafficNeed, traffic_needs};
 use crate::run::{CaseOutcome, CaseRow, Par, RunError, Shard, run_cases_until};
 use crate::study::Study;
 
@@ -39,6 +41,8 @@ pub struct Run<'s> {
     pub design: Option<DesignResult>,
     /// The screening, when the study has `[sensitivity]` and the whole study was run.
     pub sensitivity: Option<Sensitivity>,
+    /// What the traffic needs, when the study gives a traffic mix and the whole study was run.
+    pub traffic: Option<Vec<TrafficNeed>>,
 }
 
 impl Run<'_> {
@@ -129,11 +133,17 @@ pub fn run_until<'s>(
         }
         _ => None,
     };
+    let traffic = if whole {
+        traffic_needs(study, &rows)
+    } else {
+        None
+    };
     Ok(Run {
         study,
         shard,
         rows,
         design,
         sensitivity,
+        traffic,
     })
 }

@@ -149,6 +149,7 @@ impl StudyRun {
             rows: self.rows.clone(),
             design: self.design.clone(),
             sensitivity: self.sensitivity.clone(),
+            traffic: speedbump::optimize::traffic::traffic_needs(&self.study, &self.rows),
         }
     }
 }

@@ -8,6 +8,7 @@
 pub mod calibrate;
 pub mod design;
 pub mod sensitivity;
+pub mod traffic;
 
 use crate::model::ModelError;
 use crate::run::RunError;

@@ -14,6 +14,7 @@ pub mod output;
 pub mod results;
 pub mod summary;
 pub mod table;
+pub mod traffic;
 
 pub use calibration::write_calibration;
 pub use output::WriteError;

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use super::output::{self, WriteError};
-use super::{ReportError, figures, markdown, optimization, summary, table_error};
+use super::{ReportError, figures, markdown, optimization, summary, table_error, traffic};
 use crate::pipeline::Run;
 use crate::run::Shard;
 use crate::study;
@@ -108,6 +108,11 @@ fn decision_sections(staging: &Path, run: &Run<'_>) -> Result<Vec<String>, Repor
         sections.push(optimization::sensitivity_outputs(
             staging, study, spec.step, spec.case, r,
         )?);
+    }
+    if let Some(needs) = &run.traffic {
+        let path = staging.join("traffic.csv");
+        std::fs::write(&path, traffic::traffic_csv(study, needs)).map_err(WriteError::at(&path))?;
+        sections.push(traffic::traffic_section(study, needs));
     }
     Ok(sections)
 }

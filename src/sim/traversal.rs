@@ -619,15 +619,19 @@ pub(super) fn critical_speed(paths: &[RoadPath]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Axle groups of a vehicle: the axles of each walking beam, by the beam's name.
+/// Axle groups of a vehicle, weighed as one: the axles of each walking beam, by the beam's
+/// name, and for several bodies each vehicle unit's axles (a tractor's, a semitrailer's), by the
+/// body's name (docs/physics.md sections 9 and 13).
 pub fn axle_groups(v: &Vehicle) -> Vec<(String, Vec<usize>)> {
-    v.suspensions
-        .iter()
-        .filter_map(|s| match s.mount {
-            Mount::WalkingBeam(j, k) => Some((s.name.clone(), vec![j, k])),
-            Mount::Axle(_) => None,
-        })
-        .collect()
+    let beams = v.suspensions.iter().filter_map(|s| match s.mount {
+        Mount::WalkingBeam(j, k) => Some((s.name.clone(), vec![j, k])),
+        Mount::Axle(_) => None,
+    });
+    let units = v.bodies.iter().enumerate().filter_map(|(k, b)| {
+        let axles: Vec<usize> = (0..v.n_axles()).filter(|&i| v.axles[i].body == k).collect();
+        (v.is_articulated() && !axles.is_empty()).then(|| (b.name.clone(), axles))
+    });
+    beams.chain(units).collect()
 }
 
 /// The weighing of a case from the total tyre force of every axle, `force[i][k]` at sample k,

@@ -32,6 +32,7 @@ pub mod series;
 pub mod settings;
 pub mod source;
 pub mod spec;
+pub mod traffic;
 pub mod values;
 pub mod vehicle_file;
 
@@ -62,6 +63,21 @@ pub struct LoadState {
     pub name: String,
     /// Payload, kg, resolved per vehicle (a fraction of the rated payload depends on it).
     pub payload: LoadAmount,
+    /// Its share of the traffic as written (`[[load]] share`, split over a sweep's values).
+    pub share: Option<f64>,
+}
+
+/// The traffic a study's vehicles and loads stand for (`traffic_shares`, `[[load]] share`):
+/// the share of every crossing by each vehicle variant in each load state, normalised to 1
+/// (docs/physics.md section 13).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Traffic {
+    /// `share[vehicle][load]`, summing to 1; a vehicle file's share is split evenly over its
+    /// override variants, and a vehicle or load left out of the shares counts equally.
+    pub share: Vec<Vec<f64>>,
+    /// The vehicle file of each variant, and each file's name.
+    pub file_of: Vec<usize>,
+    pub files: Vec<String>,
 }
 
 /// How much a load state carries.
@@ -247,6 +263,8 @@ pub struct Study {
     pub optimize: Option<spec::DesignSpec>,
     /// Sensitivity screening, when the study asks for it.
     pub sensitivity: Option<spec::SensitivitySpec>,
+    /// The traffic mix, when the study gives shares.
+    pub traffic: Option<Traffic>,
 }
 
 /// A published or measured distance at a speed.

@@ -158,6 +158,9 @@ pub struct RawStudy {
     pub description: String,
     /// Vehicle files, relative to the study file.
     pub vehicles: Vec<String>,
+    /// The traffic's share of each vehicle file, in the order of `vehicles` (any positive
+    /// scale: they are normalised).
+    pub traffic_shares: Option<Vec<f64>>,
     /// Vehicle parameters replaced or swept: element name, then field, then values
     /// (`tandem.damping = [20e3, 30e3]`).
     #[serde(default)]
@@ -344,6 +347,8 @@ pub struct RawLoad {
     pub payload: Option<RawValues>,
     /// Payload as a fraction of the vehicle's rated payload.
     pub payload_fraction: Option<RawValues>,
+    /// The traffic's share of this load state (split evenly over a swept one's values).
+    pub share: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

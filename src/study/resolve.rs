@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use super::bump::resolve_bump;
+use super::check::Range;
 use super::check::{check_name, non_empty, value_key};
 use super::common::{payload, read_vehicle, references, speeds};
 use super::raw::{RawContact, RawLoad, RawStudy};
@@ -12,7 +13,7 @@ use super::settings::{bump_support, check_dt, check_samples, resolve_scale, reso
 use super::source::{InputError, Source};
 use super::spec::{DesignSpec, DesignSpeeds};
 use super::{Bump, ContactKind, LoadState, Model, Study, StudyError};
-use super::{models, overrides, series, spec};
+use super::{models, overrides, series, spec, traffic};
 use crate::keypath::KeyPath;
 use crate::model::Vehicle;
 use crate::road::{RoadPath, Shape};
@@ -48,7 +49,8 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     }
     let speeds_kmh = speeds(src, &root.key("speeds_kmh"), &raw.speeds_kmh)?;
     let n_axles = files.iter().map(Vehicle::n_axles).min().unwrap_or(0);
-    let mut settings = resolve_settings(src, &raw.settings, n_axles)?;
+    let n_bodies = files.iter().map(|v| v.bodies.len()).min().unwrap_or(0);
+    let mut settings = resolve_settings(src, &raw.settings, n_bodies, n_axles)?;
     let models = models::resolve(src, &raw, settings.tyre, &variants.params)?;
     check_cams(src, &raw, &models, &files)?;
     check_dt(src, &settings, &bumps, &speeds_kmh)?;
@@ -77,7 +79,9 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         reference_points,
         optimize: None,
         sensitivity: None,
+        traffic: None,
     };
+    study.traffic = traffic::resolve(src, &raw, &files, &study)?;
     check_size(src, &study, &raw, force)?;
     study.series_cases = series::resolve(src, &raw.output, &study)?;
     if let Some(o) = &raw.optimize {
@@ -338,7 +342,16 @@ fn resolve_loads(
                     format!("`{name}`: load names must be non-empty and unique"),
                 ));
             }
-            out.push(LoadState { name, payload });
+            let share = match l.share {
+                Some(s) => Some(Range::at_least(0.0).check(src, k.key("share"), s)?),
+                None => None,
+            }
+            .map(|s| s / expanded.len() as f64);
+            out.push(LoadState {
+                name,
+                payload,
+                share,
+            });
         }
     }
     Ok(out)

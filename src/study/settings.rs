@@ -32,6 +32,7 @@ pub const MAX_SAMPLES_PER_CASE: f64 = 1e7;
 pub fn resolve_settings(
     src: &Source,
     raw: &RawSettings,
+    n_bodies: usize,
     n_axles: usize,
 ) -> Result<Settings, InputError> {
     let key = KeyPath::root().key("settings");
@@ -53,11 +54,17 @@ pub fn resolve_settings(
         Range::closed(1.0, 10.0).check(src, key.key("horizon_safety"), horizon_safety)?;
     let criterion = match raw.criterion.as_deref() {
         None => d.criterion,
-        Some(name) => parse_criterion(name, n_axles).ok_or_else(|| {
+        Some(name) => parse_criterion(name, n_bodies, n_axles).ok_or_else(|| {
+            let bodies = if n_bodies > 1 {
+                format!(", `body2`/`pitch2` to `body{n_bodies}`/`pitch{n_bodies}`")
+            } else {
+                String::new()
+            };
             src.error(
                 key.key("criterion"),
                 format!(
-                    "`{name}` is not a signal: use `body`, `pitch` or `axle1` to `axle{n_axles}`"
+                    "`{name}` is not a signal: use `body`, `pitch`{bodies} or `axle1` to \
+                     `axle{n_axles}`"
                 ),
             )
         })?,
@@ -75,14 +82,27 @@ pub fn resolve_settings(
     })
 }
 
-/// A criterion signal by name: `body`, `pitch`, or `axle{i}` with 1 <= i <= n_axles.
-pub fn parse_criterion(name: &str, n_axles: usize) -> Option<Signal> {
+/// A criterion signal by name: `body`, `pitch` (the root body's), `body{k}` or `pitch{k}` with
+/// 2 <= k <= n_bodies (a further body's, docs/physics.md section 13), or `axle{i}` with
+/// 1 <= i <= n_axles.
+pub fn parse_criterion(name: &str, n_bodies: usize, n_axles: usize) -> Option<Signal> {
+    let numbered = |prefix: &str| -> Option<usize> { name.strip_prefix(prefix)?.parse().ok() };
     match name {
         "body" => Some(Signal::BodyAcc),
         "pitch" => Some(Signal::PitchAcc),
         _ => {
-            let i: usize = name.strip_prefix("axle")?.parse().ok()?;
-            (1..=n_axles).contains(&i).then(|| Signal::AxleAcc(i - 1))
+            if let Some(i) = numbered("axle") {
+                (1..=n_axles).contains(&i).then(|| Signal::AxleAcc(i - 1))
+            } else if let Some(k) = numbered("body") {
+                (2..=n_bodies)
+                    .contains(&k)
+                    .then(|| Signal::BodyAccOf(k - 1))
+            } else {
+                let k = numbered("pitch")?;
+                (2..=n_bodies)
+                    .contains(&k)
+                    .then(|| Signal::PitchAccOf(k - 1))
+            }
         }
     }
 }

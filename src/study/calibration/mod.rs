@@ -288,7 +288,7 @@ pub fn resolve_calibration(src: &Source, dir: &Path) -> Result<Calibration, Inpu
     let bump = resolve_bump(src, dir, &root.key("bump"), &raw.bump.as_study_bump())?
         .pop()
         .expect("a bump of single numbers has one variant");
-    let settings = resolve_settings(src, &raw.settings, vehicle.n_axles())?;
+    let settings = resolve_settings(src, &raw.settings, vehicle.bodies.len(), vehicle.n_axles())?;
     let parameters = resolve_parameters(src, &raw.parameter, &vehicle)?;
     let targets = resolve_targets(src, &raw.target)?;
     let paths = bump
