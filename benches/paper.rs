@@ -2,7 +2,8 @@
 //! (point contact, linear undamped tyres, the crossing criterion) and under the realistic one
 //! (envelope contact, unilateral damped tyres, the envelope criterion: the defaults), with and
 //! without the seat's comfort filter, each as `run_case` runs it and by plain stepping for
-//! reference, the effective road's table, the whole
+//! reference, an articulated vehicle's case beside the 6x4's, the effective road's table, the
+//! whole
 //! study; and, for scale, the known-answer samples: the quarter car's discretisation and the
 //! undamped oscillator's free steps.
 //!
@@ -13,7 +14,9 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use speedbump::run::{Par, run_study};
-use speedbump::samples::{Oscillator, QuarterCar, paper_tyres, sx3255dr434c, type_b};
+use speedbump::samples::{
+    Oscillator, QuarterCar, paper_tyres, sx3255dr434c, tractor_semitrailer, type_b,
+};
 use speedbump::sim::{
     DecayCriterion, Discretized, Plant, Settings, TyreLaw, Workspace, run_case, run_case_stepped,
 };
@@ -67,6 +70,27 @@ fn benches(c: &mut Criterion) {
             b.iter(|| run_case_stepped(&paper_plant, black_box(&point), 7.0 / 3.6, &paper, &mut ws))
         },
     );
+    g.finish();
+    // An articulated vehicle's case against the 6x4's, same bump, speed and model (the
+    // defaults): five axles and a coupled mass matrix against three axles.
+    let mut g =
+        c.benchmark_group("one case, 5-axle tractor-semitrailer vs 6x4 (laden, type B, 7.0 km/h)");
+    g.bench_function("6x4 (sx3255dr434c)", |b| {
+        b.iter(|| run_case(&plant, black_box(&envelope), 7.0 / 3.6, &realistic, &mut ws))
+    });
+    let semi = Plant::new(tractor_semitrailer().with_payload(23_200.0), realistic.dt).unwrap();
+    let semi_paths = bump.paths(&semi.vehicle).unwrap();
+    g.bench_function("tractor_semitrailer", |b| {
+        b.iter(|| {
+            run_case(
+                &semi,
+                black_box(&semi_paths),
+                7.0 / 3.6,
+                &realistic,
+                &mut ws,
+            )
+        })
+    });
     g.finish();
     c.bench_function(
         "effective road tables of the preset's two cams over type B",
