@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
 use crate::model::Signal;
 use crate::model::statics::{CheatingErrors, cheating_errors};
-use crate::road::{Contact, critical_height};
+use crate::road::{Contact, critical_contour, critical_contour_on_grid};
 use crate::sim::DecayCriterion;
 use crate::study::{Bump, CaseOutcome, CaseRow, ContactKind, Study};
 
@@ -545,8 +545,7 @@ fn design_map(
     let bump = &study.bumps[g.idx[0]];
     let model = &study.models[g.model];
     let contact = model.contact_on(bump);
-    let contour = critical_contour(study, bump, contact, v / 3.6, hs, ws)
-        .unwrap_or_else(|| grid_contour(&critical, v / 3.6, hs, ws));
+    let contour = map_contour(study, bump, contact, v / 3.6, (hs, ws), &critical);
     let map = HeatMap {
         xs: ws.iter().map(|w| w * 1e3).collect(),
         ys: hs.iter().map(|h| h * 1e3).collect(),
@@ -624,52 +623,43 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
-/// The curve over the map where the bump's critical speed equals `v` (m/s): for each width, the
-/// height [`critical_height`] gives within the map's heights. Rolling contact uses the smallest
-/// tyre radius of the study's vehicles, whose path has the tightest crest. `None` where there
-/// is no closed form (envelope contact).
-fn critical_contour(
+/// Widths at which a design map's closed-form contour is evaluated, less one: fine enough for a
+/// smooth curve across the map.
+const CONTOUR_INTERVALS: usize = 100;
+
+/// The curve over the map where the bump's critical speed equals `v` (m/s): the closed form of
+/// [`critical_contour`] where the contact has one, else interpolated between the map's own
+/// cells, `vc[height][width]` (m/s).
+fn map_contour(
     study: &Study,
     bump: &Bump,
-    contact: ContactKind,
+    kind: ContactKind,
     v: f64,
-    hs: &[f64],
-    ws: &[f64],
-) -> Option<Vec<(f64, f64)>> {
-    let radius = study
+    (hs, ws): (&[f64], &[f64]),
+    vc: &[Vec<f64>],
+) -> Vec<(f64, f64)> {
+    let contact = match kind {
+        ContactKind::Point => Some(Contact::Point),
+        ContactKind::Rolling => Some(Contact::Rolling {
+            radius: smallest_tyre_radius(study),
+        }),
+        ContactKind::Envelope => None,
+    };
+    let heights = (hs[0], hs[hs.len() - 1]);
+    let widths = (ws[0], ws[ws.len() - 1]);
+    contact
+        .and_then(|c| critical_contour(&bump.profile, c, v, heights, widths, CONTOUR_INTERVALS))
+        .unwrap_or_else(|| critical_contour_on_grid(vc, v, hs, ws))
+}
+
+/// The smallest tyre radius of the study's vehicles, m: its rolling path has the tightest crest,
+/// so the contour marks the lowest bump on which any of the study's trucks jumps.
+fn smallest_tyre_radius(study: &Study) -> f64 {
+    study
         .vehicles
         .iter()
         .flat_map(|veh| veh.axles.iter().map(|a| a.tyre_radius))
-        .fold(f64::INFINITY, f64::min);
-    let contact = match contact {
-        ContactKind::Point => Contact::Point,
-        ContactKind::Rolling => Contact::Rolling { radius },
-        ContactKind::Envelope => return None,
-    };
-    let heights = (hs[0], hs[hs.len() - 1]);
-    let (w_lo, w_hi) = (ws[0], ws[ws.len() - 1]);
-    let curve = (0..=100)
-        .filter_map(|k| {
-            let w = w_lo + (w_hi - w_lo) * k as f64 / 100.0;
-            let at_width = bump.profile.with_dimensions(&[("width", w)])?;
-            critical_height(&at_width, contact, v, heights).map(|h| (w, h))
-        })
-        .collect();
-    Some(curve)
-}
-
-/// The curve where the critical speed of the map's own cells, `vc[height][width]` (m/s),
-/// equals `v`: in each width's column, between the two heights it falls across, linearly.
-fn grid_contour(vc: &[Vec<f64>], v: f64, hs: &[f64], ws: &[f64]) -> Vec<(f64, f64)> {
-    (0..ws.len())
-        .filter_map(|ix| {
-            (0..hs.len() - 1).find_map(|iy| {
-                let (a, b) = (vc[iy][ix], vc[iy + 1][ix]);
-                let crosses = a.is_finite() && b.is_finite() && (a - v) * (b - v) <= 0.0 && a != b;
-                crosses.then(|| (ws[ix], hs[iy] + (hs[iy + 1] - hs[iy]) * (a - v) / (a - b)))
-            })
-        })
-        .collect()
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// `d_class` against speed, a line per OIML class (largest over the other parameters), beside

@@ -13,6 +13,10 @@
 //! point contact, the tyre radius rolling), so it has no such height. Under envelope contact
 //! there is no closed form (the crest curvature of the tabulated effective road): `None`.
 //!
+//! The contour over a height × width window is that height at evenly spaced widths
+//! ([`critical_contour`]); where there is no closed form, it is interpolated between bumps whose
+//! critical speeds were computed one by one ([`critical_contour_on_grid`]).
+//!
 //! References: docs/physics.md section 2.
 
 use std::f64::consts::PI;
@@ -58,4 +62,76 @@ pub fn critical_height(
         Profile::Cosine { width, .. } if rho > 0.0 => within(width * width / (2.0 * PI * PI * rho)),
         Profile::Cosine { .. } | Profile::Trapezoid { .. } | Profile::Polyline { .. } => None,
     }
+}
+
+/// The curve `(B, A)` (m, m) along which a bump of `profile`'s kind has critical speed `speed`
+/// (m/s, > 0) under `contact`: at `intervals + 1` evenly spaced widths `B` from `widths.0` to
+/// `widths.1`, the height [`critical_height`] gives within `heights = (lo, hi)`. Widths with no
+/// such height are left out. `None` under [`Contact::Envelope`], which has no closed form: its
+/// contour comes from [`critical_contour_on_grid`].
+///
+/// ```
+/// use speedbump::road::{Contact, Profile, critical_contour};
+/// // Point contact over an arc: A = ρ - sqrt(ρ² - B²/4), ρ = v²/g.
+/// let arc = Profile::Arc { height: 0.05, width: 0.38 };
+/// let v = 2.0;
+/// let curve = critical_contour(&arc, Contact::Point, v, (0.0, 0.2), (0.3, 0.5), 4).unwrap();
+/// assert_eq!(curve.len(), 5);
+/// let rho = v * v / speedbump::G;
+/// for (b, a) in curve {
+///     assert!((a - (rho - (rho * rho - b * b / 4.0).sqrt())).abs() < 1e-12);
+/// }
+/// ```
+pub fn critical_contour(
+    profile: &Profile,
+    contact: Contact,
+    speed: f64,
+    heights: (f64, f64),
+    widths: (f64, f64),
+    intervals: usize,
+) -> Option<Vec<(f64, f64)>> {
+    if let Contact::Envelope { .. } = contact {
+        return None;
+    }
+    let (lo, hi) = widths;
+    let curve = (0..=intervals)
+        .filter_map(|k| {
+            let width = lo + (hi - lo) * k as f64 / intervals as f64;
+            let at_width = profile.with_dimensions(&[("width", width)])?;
+            critical_height(&at_width, contact, speed, heights).map(|h| (width, h))
+        })
+        .collect();
+    Some(curve)
+}
+
+/// The curve `(B, A)` (m, m) along which the critical speed tabulated over a grid of bumps,
+/// `vc[height][width]` (m/s; infinite where unknown), equals `speed` (m/s): in each width's
+/// column, linearly between the first two adjacent heights it falls across. `heights` and
+/// `widths` (m) are the grid's sorted axes; columns it never falls across are left out.
+///
+/// ```
+/// use speedbump::road::critical_contour_on_grid;
+/// // v_c falls from 3 to 1 m/s up each column: 2 m/s is met halfway up.
+/// let vc = vec![vec![3.0, 3.0], vec![1.0, f64::INFINITY]];
+/// let curve = critical_contour_on_grid(&vc, 2.0, &[0.04, 0.06], &[0.3, 0.4]);
+/// assert_eq!(curve.len(), 1);
+/// assert!(curve[0].0 == 0.3 && (curve[0].1 - 0.05).abs() < 1e-15);
+/// ```
+pub fn critical_contour_on_grid(
+    vc: &[Vec<f64>],
+    speed: f64,
+    heights: &[f64],
+    widths: &[f64],
+) -> Vec<(f64, f64)> {
+    (0..widths.len())
+        .filter_map(|ix| {
+            (0..heights.len().saturating_sub(1)).find_map(|iy| {
+                let (a, b) = (vc[iy][ix], vc[iy + 1][ix]);
+                let crosses =
+                    a.is_finite() && b.is_finite() && (a - speed) * (b - speed) <= 0.0 && a != b;
+                let (h0, h1) = (heights[iy], heights[iy + 1]);
+                crosses.then(|| (widths[ix], h0 + (h1 - h0) * (a - speed) / (a - b)))
+            })
+        })
+        .collect()
 }

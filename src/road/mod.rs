@@ -25,7 +25,7 @@ mod polygon;
 mod profile;
 
 pub use contact::Contact;
-pub use critical::critical_height;
+pub use critical::{critical_contour, critical_contour_on_grid, critical_height};
 pub use envelope::{CURVATURE_BASE, Cam};
 pub use error::ProfileError;
 pub use profile::{Profile, Shape};
