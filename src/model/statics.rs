@@ -8,7 +8,9 @@
 //!
 //! A steady longitudinal acceleration `a_x` acts as a pitch moment `m·a_x·h` on the body (all of
 //! the vehicle's inertia at its CoG height `h`): on the seed study's truck the front axle loses,
-//! and the tandem gains, `m·a_x·h/x_t` (the paper's eqs. 1-8).
+//! and the tandem gains, `m·a_x·h/x_t` (the paper's eqs. 1-8). The weighing errors a driver
+//! causes that way, at one acceleration or over a range of them, are [`cheating_errors`] and
+//! [`cheating_sweep`].
 //!
 //! References: the seed study (JIFS 2018, doi 10.3233/JIFS-169402), eqs. 1-8; docs/physics.md
 //! section 1.
@@ -111,11 +113,68 @@ pub struct CheatingErrors {
 /// assert!((e.vehicle + 2.0 * closed / w.iter().sum::<f64>()).abs() < 1e-9);
 /// ```
 pub fn cheating_errors(v: &Vehicle, ax: f64) -> CheatingErrors {
-    let w = static_loads(v).tyre_force;
+    cheating_errors_against(v, &static_loads(v).tyre_force, ax)
+}
+
+/// [`cheating_errors`] against the static tyre loads `w` (N) of `v`, solved once by the caller.
+fn cheating_errors_against(v: &Vehicle, w: &[f64], ax: f64) -> CheatingErrors {
     let up = load_transfer(v, ax);
     let down = load_transfer(v, -ax);
     CheatingErrors {
-        axles: up.iter().zip(&w).map(|(d, wi)| d / wi).collect(),
+        axles: up.iter().zip(w).map(|(d, wi)| d / wi).collect(),
         vehicle: (up[0] + down[1..].iter().sum::<f64>()) / w.iter().sum::<f64>(),
     }
+}
+
+/// [`cheating_errors`] over a range of steady accelerations: what a table or a chart of the
+/// cheat shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheatingSweep {
+    /// The longitudinal accelerations, m/s² (positive forwards).
+    pub ax: Vec<f64>,
+    /// The errors at each of them, fractions of the static loads.
+    pub errors: Vec<CheatingErrors>,
+}
+
+impl CheatingSweep {
+    /// `(a_x, ΔW_i(a_x)/W_i)` of axle `i` (0 at the front) at each acceleration.
+    pub fn axle(&self, i: usize) -> Vec<(f64, f64)> {
+        self.ax
+            .iter()
+            .zip(&self.errors)
+            .map(|(a, e)| (*a, e.axles[i]))
+            .collect()
+    }
+
+    /// `(a_x, vehicle error)` under the cheat at each acceleration.
+    pub fn vehicle(&self) -> Vec<(f64, f64)> {
+        self.ax
+            .iter()
+            .zip(&self.errors)
+            .map(|(a, e)| (*a, e.vehicle))
+            .collect()
+    }
+}
+
+/// The weighing errors of [`cheating_errors`] at each longitudinal acceleration of `ax` (m/s²,
+/// positive forwards), the static loads solved once.
+///
+/// ```
+/// // Load transfer is linear in a_x (docs/physics.md section 1.8): the error at 2 m/s² is
+/// // twice the error at 1 m/s², and nothing moves at rest.
+/// let v = speedbump::samples::sx3255dr434c().with_payload(12_500.0);
+/// let sweep = speedbump::model::statics::cheating_sweep(&v, [0.0, 1.0, 2.0]);
+/// let front = sweep.axle(0);
+/// assert_eq!(front[0], (0.0, 0.0));
+/// assert!((front[2].1 - 2.0 * front[1].1).abs() < 1e-12);
+/// assert_eq!(sweep.errors[1], speedbump::model::statics::cheating_errors(&v, 1.0));
+/// ```
+pub fn cheating_sweep(v: &Vehicle, ax: impl IntoIterator<Item = f64>) -> CheatingSweep {
+    let w = static_loads(v).tyre_force;
+    let ax: Vec<f64> = ax.into_iter().collect();
+    let errors = ax
+        .iter()
+        .map(|a| cheating_errors_against(v, &w, *a))
+        .collect();
+    CheatingSweep { ax, errors }
 }

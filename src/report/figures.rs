@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
 use crate::model::Signal;
-use crate::model::statics::{CheatingErrors, cheating_errors};
+use crate::model::statics::cheating_sweep;
 use crate::road::{Contact, critical_contour, critical_contour_on_grid};
 use crate::sim::DecayCriterion;
 use crate::study::{Bump, CaseOutcome, CaseRow, ContactKind, Study};
@@ -815,31 +815,23 @@ fn cheating(dir: &Path, study: &Study) -> Result<Figure, ChartError> {
         .map(|l| l.payload.kg(v))
         .fold(0.0, f64::max);
     let loaded = v.with_payload(heaviest);
-    let ax: Vec<f64> = (0..=24).map(|k| -3.0 + 0.25 * k as f64).collect();
-    let errors: Vec<CheatingErrors> = ax.iter().map(|a| cheating_errors(&loaded, *a)).collect();
+    let sweep = cheating_sweep(&loaded, (0..=24).map(|k| -3.0 + 0.25 * k as f64));
+    let percent = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        points.into_iter().map(|(a, e)| (a, 100.0 * e)).collect()
+    };
     let mut lines: Vec<Line> = loaded
         .axles
         .iter()
         .enumerate()
         .map(|(i, a)| Line {
             label: format!("axle `{}` weighed at a_x", a.name),
-            points: ax
-                .iter()
-                .zip(&errors)
-                .map(|(x, e)| (*x, 100.0 * e.axles[i]))
-                .collect(),
-            flagged: Vec::new(),
+            points: percent(sweep.axle(i)),
             ..Line::default()
         })
         .collect();
     lines.push(Line {
         label: "vehicle: front at +a_x, the rest at -a_x".into(),
-        points: ax
-            .iter()
-            .zip(&errors)
-            .map(|(x, e)| (*x, 100.0 * e.vehicle))
-            .collect(),
-        flagged: Vec::new(),
+        points: percent(sweep.vehicle()),
         ..Line::default()
     });
     let title = format!(

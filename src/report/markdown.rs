@@ -5,7 +5,7 @@
 use std::fmt::Write;
 
 use super::figures::Figure;
-use crate::model::statics::cheating_errors;
+use crate::model::statics::cheating_sweep;
 use crate::model::{Signal, Vehicle, static_loads};
 use crate::sim::{DecayCriterion, Plant, TyreLaw};
 use crate::study::{CaseOutcome, CaseRow, Study};
@@ -617,8 +617,8 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, row
             }
             let _ = writeln!(s, " vehicle, cheat (%) |");
             let _ = writeln!(s, "|---:|{}---:|", "---:|".repeat(loaded.n_axles()));
-            for ax in CHEAT_AX {
-                let e = cheating_errors(&loaded, ax);
+            let sweep = cheating_sweep(&loaded, CHEAT_AX);
+            for (ax, e) in sweep.ax.iter().zip(sweep.errors) {
                 let _ = write!(s, "| {ax:+.1} |");
                 for a in e.axles {
                     let _ = write!(s, " {:+.2} |", 100.0 * a);
