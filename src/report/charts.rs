@@ -9,6 +9,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -169,7 +170,10 @@ pub fn line_chart(
     Ok(())
 }
 
-type DrawResult<B> = Result<(), DrawingAreaErrorKind<<B as DrawingBackend>::ErrorType>>;
+type DrawError<B> = DrawingAreaErrorKind<<B as DrawingBackend>::ErrorType>;
+type DrawResult<B> = Result<(), DrawError<B>>;
+/// A chart with `f64` axes on a drawing area of backend `B`.
+type Plot<'a, B> = ChartContext<'a, B, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn draw_lines<B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
@@ -178,22 +182,13 @@ fn draw_lines<B: DrawingBackend>(
     markers: &[Marker],
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
-    let xs = lines
-        .iter()
-        .flat_map(|l| l.points.iter().map(|p| p.0))
-        .chain(markers.iter().map(|m| m.x));
-    let ys = lines
-        .iter()
-        .flat_map(|l| l.points.iter().map(|p| p.1))
-        .chain(markers.iter().map(|m| m.y));
-    let (x0, x1) = range(xs, false);
-    let (y0, y1) = range(ys, true);
+    let (x, y) = lines_extent(lines, markers);
     let mut chart = ChartBuilder::on(root)
         .caption(axes.title, (FONT, 30).into_font().style(FontStyle::Bold))
         .margin(24)
         .x_label_area_size(70)
         .y_label_area_size(90)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
     chart
         .configure_mesh()
         .x_desc(axes.x)
@@ -205,55 +200,114 @@ fn draw_lines<B: DrawingBackend>(
     let mut any_flagged = false;
     for (i, line) in lines.iter().enumerate() {
         let color = palette(line.color.unwrap_or(i));
-        let pts: Vec<(f64, f64)> = line
-            .points
-            .iter()
-            .copied()
-            .filter(|p| p.1.is_finite())
-            .collect();
-        let label = line.label.clone();
-        if line.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 12, 8, color.stroke_width(3)))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, color.stroke_width(3))
-                });
-        } else {
-            chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(3)))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-                });
-        }
-        let flagged = |k: usize| line.flagged.get(k).copied().unwrap_or(false);
-        let point_style = if line.dashed {
-            color.stroke_width(2)
-        } else {
-            color.filled()
-        };
-        // A dense line (a fine sweep) is its own trace: circles would only blot it.
-        let dense = line.points.len() > DENSE_LINE;
-        chart.draw_series(
-            line.points
-                .iter()
-                .enumerate()
-                .filter(|(k, p)| !dense && !flagged(*k) && p.1.is_finite())
-                .map(|(_, p)| Circle::new(*p, 5, point_style)),
-        )?;
-        chart.draw_series(
-            line.points
-                .iter()
-                .enumerate()
-                .filter(|(k, p)| flagged(*k) && p.1.is_finite())
-                .map(|(_, p)| Cross::new(*p, 9, color.stroke_width(3))),
-        )?;
-        any_flagged |= line.points.iter().enumerate().any(|(k, _)| flagged(k));
+        draw_trace(&mut chart, line, color)?;
+        any_flagged |= draw_points(&mut chart, line, color)?;
     }
+    draw_markers(&mut chart, markers)?;
+    if any_flagged {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("flagged case (lift-off, jump or not settled)")
+            .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
+    }
+    if !lines.is_empty() || !markers.is_empty() {
+        let pts = lines.iter().flat_map(|l| l.points.iter().copied());
+        chart
+            .configure_series_labels()
+            .position(emptiest_corner(pts, x, y))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FONT, 20))
+            .draw()?;
+    } else {
+        root.draw(&Text::new("no data", (560, 400), (FONT, 28)))?;
+    }
+    Ok(())
+}
+
+/// The `x` and `y` ranges of a line chart: every point and marker, `y` from zero.
+fn lines_extent(lines: &[Line], markers: &[Marker]) -> ((f64, f64), (f64, f64)) {
+    let xs = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.0))
+        .chain(markers.iter().map(|m| m.x));
+    let ys = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.1))
+        .chain(markers.iter().map(|m| m.y));
+    (range(xs, false), range(ys, true))
+}
+
+/// The line through a line's finite points, solid or dashed, with its legend entry.
+fn draw_trace<B: DrawingBackend>(
+    chart: &mut Plot<'_, B>,
+    line: &Line,
+    color: RGBColor,
+) -> DrawResult<B> {
+    let pts: Vec<(f64, f64)> = line
+        .points
+        .iter()
+        .copied()
+        .filter(|p| p.1.is_finite())
+        .collect();
+    let label = line.label.clone();
+    if line.dashed {
+        chart
+            .draw_series(DashedLineSeries::new(pts, 12, 8, color.stroke_width(3)))?
+            .label(label)
+            .legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, color.stroke_width(3))
+            });
+    } else {
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(3)))?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
+    }
+    Ok(())
+}
+
+/// A line's points: a circle at each valid one (unless the line is dense), a cross at each
+/// flagged one. Returns whether any point is flagged.
+fn draw_points<B: DrawingBackend>(
+    chart: &mut Plot<'_, B>,
+    line: &Line,
+    color: RGBColor,
+) -> Result<bool, DrawError<B>> {
+    let flagged = |k: usize| line.flagged.get(k).copied().unwrap_or(false);
+    let point_style = if line.dashed {
+        color.stroke_width(2)
+    } else {
+        color.filled()
+    };
+    // A dense line (a fine sweep) is its own trace: circles would only blot it.
+    let dense = line.points.len() > DENSE_LINE;
+    chart.draw_series(
+        line.points
+            .iter()
+            .enumerate()
+            .filter(|(k, p)| !dense && !flagged(*k) && p.1.is_finite())
+            .map(|(_, p)| Circle::new(*p, 5, point_style)),
+    )?;
+    chart.draw_series(
+        line.points
+            .iter()
+            .enumerate()
+            .filter(|(k, p)| flagged(*k) && p.1.is_finite())
+            .map(|(_, p)| Cross::new(*p, 9, color.stroke_width(3))),
+    )?;
+    Ok(line.points.iter().enumerate().any(|(k, _)| flagged(k)))
+}
+
+/// Reference points, alternately filled triangles and hollow squares, so that two references at
+/// one speed stay apart.
+fn draw_markers<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    markers: &[Marker],
+) -> DrawResult<B> {
     for (k, m) in markers.iter().enumerate() {
-        // Alternate filled triangles and hollow squares, so that two references at one speed
-        // stay apart.
         if k % 2 == 0 {
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
@@ -275,24 +329,6 @@ fn draw_lines<B: DrawingBackend>(
                         + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2))
                 });
         }
-    }
-    if any_flagged {
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("flagged case (lift-off, jump or not settled)")
-            .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
-    }
-    if !lines.is_empty() || !markers.is_empty() {
-        let pts = lines.iter().flat_map(|l| l.points.iter().copied());
-        chart
-            .configure_series_labels()
-            .position(emptiest_corner(pts, (x0, x1), (y0, y1)))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .draw()?;
-    } else {
-        root.draw(&Text::new("no data", (560, 400), (FONT, 28)))?;
     }
     Ok(())
 }
@@ -364,7 +400,7 @@ fn draw_panels<B: DrawingBackend>(
     if panels.is_empty() {
         return root.draw(&Text::new("no data", (40, 40), (FONT, 28)));
     }
-    let (t0, t1) = range(
+    let time = range(
         panels
             .iter()
             .flat_map(|p| p.traces.iter().flat_map(|t| t.1.iter().map(|q| q.0))),
@@ -372,92 +408,120 @@ fn draw_panels<B: DrawingBackend>(
     );
     let areas = root.split_evenly((panels.len(), 1));
     for (i, (area, p)) in areas.iter().zip(panels).enumerate() {
-        let band = p.band.unwrap_or(0.0);
-        let (y0, y1) = range(
-            p.traces
-                .iter()
-                .flat_map(|t| t.1.iter().map(|q| q.1))
-                .chain([band, -band]),
-            false,
-        );
-        let last = i + 1 == panels.len();
-        let mut chart = ChartBuilder::on(area)
-            .caption(&p.title, (FONT, 22))
-            .margin_left(16)
-            .margin_right(24)
-            .margin_top(4)
-            .x_label_area_size(if last { 60 } else { 28 })
-            .y_label_area_size(100)
-            .build_cartesian_2d(t0..t1, y0..y1)?;
-        let mut mesh = chart.configure_mesh();
-        mesh.y_desc(p.y.as_str())
-            .axis_desc_style((FONT, 20))
-            .label_style((FONT, 17))
-            .light_line_style(RGBColor(238, 238, 238));
-        if last {
-            mesh.x_desc(x);
-        }
-        mesh.draw()?;
-        if p.band.is_some() {
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(t0, -band), (t1, band)],
-                    RGBColor(0, 158, 115).mix(0.18).filled(),
-                )))?
-                .label(p.band_label.clone().unwrap_or_else(|| "±ε·peak".into()))
-                .legend(|(x, y)| {
-                    Rectangle::new(
-                        [(x, y - 6), (x + 24, y + 6)],
-                        RGBColor(0, 158, 115).mix(0.3).filled(),
-                    )
-                });
-        }
-        for (k, (label, pts)) in p.traces.iter().enumerate() {
-            let color = palette(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
-                .label(label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-                });
-        }
-        match &p.decay {
-            Some(Ok(td)) if td.is_finite() => {
-                let red = RGBColor(200, 30, 30);
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(*td, y0), (*td, y1)],
-                        red.stroke_width(2),
-                    )))?
-                    .label(
-                        p.marker_label
-                            .clone()
-                            .unwrap_or_else(|| format!("decay time {td:.2} s")),
-                    )
-                    .legend(move |(x, y)| {
-                        PathElement::new(
-                            vec![(x + 12, y - 8), (x + 12, y + 8)],
-                            red.stroke_width(2),
-                        )
-                    });
-            }
-            Some(Err(why)) => {
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                    .label(format!("never settles: {why}"))
-                    .legend(|(x, y)| {
-                        Cross::new((x + 12, y), 6, RGBColor(200, 30, 30).stroke_width(2))
-                    });
-            }
-            _ => {}
-        }
+        let bottom = i + 1 == panels.len();
+        draw_panel(area, p, time, bottom.then_some(x))?;
+    }
+    Ok(())
+}
+
+/// One panel over the shared time axis `(t0, t1)`; the bottom panel, given `x`, carries the
+/// axis title and the tick labels' room.
+fn draw_panel<B: DrawingBackend>(
+    area: &DrawingArea<B, Shift>,
+    p: &Panel,
+    (t0, t1): (f64, f64),
+    x: Option<&str>,
+) -> DrawResult<B> {
+    let band = p.band.unwrap_or(0.0);
+    let (y0, y1) = range(
+        p.traces
+            .iter()
+            .flat_map(|t| t.1.iter().map(|q| q.1))
+            .chain([band, -band]),
+        false,
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FONT, 22))
+        .margin_left(16)
+        .margin_right(24)
+        .margin_top(4)
+        .x_label_area_size(if x.is_some() { 60 } else { 28 })
+        .y_label_area_size(100)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(p.y.as_str())
+        .axis_desc_style((FONT, 20))
+        .label_style((FONT, 17))
+        .light_line_style(RGBColor(238, 238, 238));
+    if let Some(x) = x {
+        mesh.x_desc(x);
+    }
+    mesh.draw()?;
+    if p.band.is_some() {
+        draw_band(&mut chart, p, band, (t0, t1))?;
+    }
+    for (k, (label, pts)) in p.traces.iter().enumerate() {
+        let color = palette(k);
         chart
-            .configure_series_labels()
-            .position(quiet_corner(p, t0, t1))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(170, 170, 170))
-            .label_font((FONT, 17))
-            .draw()?;
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
+            .label(label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+            });
+    }
+    draw_decay(&mut chart, p, (y0, y1))?;
+    chart
+        .configure_series_labels()
+        .position(quiet_corner(p, t0, t1))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(170, 170, 170))
+        .label_font((FONT, 17))
+        .draw()
+}
+
+/// The settling band `±band`, shaded across the time axis `(t0, t1)`.
+fn draw_band<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    p: &Panel,
+    band: f64,
+    (t0, t1): (f64, f64),
+) -> DrawResult<B> {
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(t0, -band), (t1, band)],
+            RGBColor(0, 158, 115).mix(0.18).filled(),
+        )))?
+        .label(p.band_label.clone().unwrap_or_else(|| "±ε·peak".into()))
+        .legend(|(x, y)| {
+            Rectangle::new(
+                [(x, y - 6), (x + 24, y + 6)],
+                RGBColor(0, 158, 115).mix(0.3).filled(),
+            )
+        });
+    Ok(())
+}
+
+/// The decay time as a red vertical line across `(y0, y1)`, or, for a signal that never
+/// settles, a legend entry saying why.
+fn draw_decay<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    p: &Panel,
+    (y0, y1): (f64, f64),
+) -> DrawResult<B> {
+    let red = RGBColor(200, 30, 30);
+    match &p.decay {
+        Some(Ok(td)) if td.is_finite() => {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(*td, y0), (*td, y1)],
+                    red.stroke_width(2),
+                )))?
+                .label(
+                    p.marker_label
+                        .clone()
+                        .unwrap_or_else(|| format!("decay time {td:.2} s")),
+                )
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x + 12, y - 8), (x + 12, y + 8)], red.stroke_width(2))
+                });
+        }
+        Some(Err(why)) => {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label(format!("never settles: {why}"))
+                .legend(move |(x, y)| Cross::new((x + 12, y), 6, red.stroke_width(2)));
+        }
+        _ => {}
     }
     Ok(())
 }
@@ -519,7 +583,7 @@ fn draw_heatmap<B: DrawingBackend>(
     let ye = edges(&map.ys);
     let (x0, x1) = (xe[0], xe[xe.len() - 1]);
     let (y0, y1) = (ye[0], ye[ye.len() - 1]);
-    let (z0, z1) = range(map.values.iter().flatten().flatten().copied(), false);
+    let zs = range(map.values.iter().flatten().flatten().copied(), false);
     let mut chart = ChartBuilder::on(&main)
         .caption(axes.title, (FONT, 28).into_font().style(FontStyle::Bold))
         .margin(24)
@@ -534,7 +598,33 @@ fn draw_heatmap<B: DrawingBackend>(
         .axis_desc_style((FONT, 24))
         .label_style((FONT, 20))
         .draw()?;
-    let color = |v: f64| ViridisRGB::get_color_normalized(v, z0, z1);
+    draw_cells(&mut chart, map, (&xe, &ye), zs)?;
+    let crossed = draw_flagged_cells(&mut chart, map)?;
+    draw_contour(&mut chart, map)?;
+    if map.contour.len() > 1 || crossed {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FONT, 20))
+            .draw()?;
+    }
+    draw_colour_bar(&bar, z, zs)
+}
+
+/// The colour of `v` on the Viridis scale over `(z0, z1)`.
+fn heat(v: f64, (z0, z1): (f64, f64)) -> RGBColor {
+    ViridisRGB::get_color_normalized(v, z0, z1)
+}
+
+/// Each cell between its edges `(xe, ye)`, coloured by its value over `zs`, grey without one.
+fn draw_cells<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    map: &HeatMap,
+    (xe, ye): (&[f64], &[f64]),
+    zs: (f64, f64),
+) -> DrawResult<B> {
     for (iy, row) in map.values.iter().enumerate() {
         for (ix, v) in row.iter().enumerate() {
             let (Some(&xa), Some(&xb), Some(&ya), Some(&yb)) =
@@ -543,12 +633,20 @@ fn draw_heatmap<B: DrawingBackend>(
                 continue;
             };
             let fill = match v {
-                Some(v) if v.is_finite() => color(*v).filled(),
+                Some(v) if v.is_finite() => heat(*v, zs).filled(),
                 _ => RGBColor(200, 200, 200).filled(),
             };
             chart.draw_series(std::iter::once(Rectangle::new([(xa, ya), (xb, yb)], fill)))?;
         }
     }
+    Ok(())
+}
+
+/// A white cross on each flagged cell, and their legend entry; returns whether there was any.
+fn draw_flagged_cells<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    map: &HeatMap,
+) -> Result<bool, DrawError<B>> {
     let mut crossed = false;
     for (iy, row) in map.flagged.iter().enumerate() {
         for (ix, f) in row.iter().enumerate() {
@@ -568,6 +666,14 @@ fn draw_heatmap<B: DrawingBackend>(
             .label(map.flagged_label.clone())
             .legend(|(x, y)| Cross::new((x + 12, y), 6, BLACK.stroke_width(2)));
     }
+    Ok(crossed)
+}
+
+/// The map's contour, black on a white halo so that it reads on every colour.
+fn draw_contour<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    map: &HeatMap,
+) -> DrawResult<B> {
     if map.contour.len() > 1 {
         chart
             .draw_series(LineSeries::new(
@@ -581,16 +687,16 @@ fn draw_heatmap<B: DrawingBackend>(
             BLACK.stroke_width(3),
         ))?;
     }
-    if map.contour.len() > 1 || crossed {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .draw()?;
-    }
-    let mut cb = ChartBuilder::on(&bar)
+    Ok(())
+}
+
+/// The colour bar over `(z0, z1)`, titled `z`.
+fn draw_colour_bar<B: DrawingBackend>(
+    bar: &DrawingArea<B, Shift>,
+    z: &str,
+    (z0, z1): (f64, f64),
+) -> DrawResult<B> {
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(80)
         .margin_bottom(94)
         .margin_right(30)
@@ -607,7 +713,7 @@ fn draw_heatmap<B: DrawingBackend>(
     cb.draw_series((0..steps).map(|i| {
         let a = z0 + (z1 - z0) * i as f64 / steps as f64;
         let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
+        Rectangle::new([(0.0, a), (1.0, b)], heat(0.5 * (a + b), (z0, z1)).filled())
     }))?;
     Ok(())
 }
