@@ -9,7 +9,7 @@ use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
 use crate::model::Signal;
 use crate::model::statics::cheating_sweep;
 use crate::road::{Contact, critical_contour, critical_contour_on_grid};
-use crate::sim::DecayCriterion;
+use crate::sim::{CaseResult, DecayCriterion, Series};
 use crate::study::{Bump, CaseOutcome, CaseRow, ContactKind, Study};
 
 /// Most lines a chart draws one by one; beyond it lines are reduced to one envelope per load.
@@ -300,6 +300,8 @@ fn peaks_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure,
     })
 }
 
+/// The time histories of one case that kept its series: the road input under each axle, then
+/// each acceleration with its band and decay time (the seed study's Figs. 6-11).
 fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, ChartError> {
     let c = r
         .result
@@ -307,94 +309,14 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
         .expect("only cases with results are drawn");
     let s = c.series.as_ref().expect("only cases with series are drawn");
     let file = PathBuf::from(format!("plots/case{}_time_histories.png", r.case.index));
-    let t = &s.time;
-    let trace = |y: &[f64], scale: f64| -> Vec<(f64, f64)> {
-        t.iter().zip(y).map(|(a, b)| (*a, b * scale)).collect()
-    };
-    let contact = study.contact(&r.case);
-    let bump = &study.bumps[r.case.bump];
-    let road_title = match contact {
-        ContactKind::Point => "road input under each axle: the bump's profile (point contact)",
-        ContactKind::Rolling => "road input under each axle: the path of a rigid wheel (rolling)",
-        ContactKind::Envelope => "effective road under each axle: its tyre's cam over the bump",
-    };
-    let mut traces: Vec<(String, Vec<(f64, f64)>)> = s
-        .road
-        .iter()
-        .enumerate()
-        .map(|(i, y)| (format!("axle {}", i + 1), trace(y, 1e3)))
-        .collect();
-    if contact != ContactKind::Point {
-        // The profile under the front axle, for comparison with what its tyre follows.
-        let profile: Vec<(f64, f64)> = t
-            .iter()
-            .map(|&ti| (ti, 1e3 * bump.profile.h(c.speed * ti)))
-            .collect();
-        traces.push(("bump profile under axle 1".into(), profile));
-    }
-    let model = &study.models[r.case.model];
-    let named = if study.compares_models() {
-        format!("model `{}`: ", model.name)
-    } else {
-        String::new()
-    };
-    let mut panels = vec![Panel {
-        title: format!("{road_title} ({named}{} tyres)", model.tyre.name()),
-        y: "height (mm)".into(),
-        traces,
-        ..Panel::default()
-    }];
-    let eps = study.settings.epsilon;
-    let signals: Vec<Signal> = {
-        let n = study.vehicles[r.case.vehicle].n_axles();
-        let mut v: Vec<Signal> = (0..n).map(Signal::AxleAcc).collect();
-        v.extend([
-            Signal::BodyAcc,
-            Signal::PitchAcc,
-            Signal::SeatAcc,
-            Signal::SeatWeighted,
-        ]);
-        v
-    };
-    for sig in signals {
-        let Some(res) = c.signal(sig) else { continue };
-        let row = c
-            .signals
-            .iter()
-            .position(|x| x.signal == sig)
-            .expect("signal row");
-        let seat = matches!(sig, Signal::SeatAcc | Signal::SeatWeighted);
-        let what = match sig {
-            Signal::BodyAcc => "body vertical acceleration".to_string(),
-            Signal::PitchAcc => "pitch angular acceleration".to_string(),
-            Signal::AxleAcc(i) => format!("axle {} vertical acceleration", i + 1),
-            Signal::SeatAcc => "seat vertical acceleration a_s".to_string(),
-            Signal::SeatWeighted => match &c.comfort {
-                Some(m) => format!(
-                    "weighted seat acceleration a_w, ISO 2631-1 Wk (VDV {:.3} m/s^1.75, MTVV \
-                     {:.3} m/s²)",
-                    m.vdv, m.mtvv
-                ),
-                None => "weighted seat acceleration a_w".to_string(),
-            },
-            _ => sig.name(),
-        };
-        panels.push(Panel {
-            title: format!("{what} (peak {:.3} {})", res.peak, sig.unit()),
-            y: sig.unit().to_string(),
-            traces: vec![(sig.name(), trace(&s.outputs[row], 1.0))],
-            // The seat's band and decay are not a criterion of the distance.
-            band: (!seat).then_some(eps * res.peak),
-            decay: (!seat).then(|| res.decay.clone().map_err(|e| short_reason(&e.reason))),
-            ..Panel::default()
-        });
-    }
+    let mut panels = vec![road_panel(study, r, c, s)];
+    panels.extend(signal_panels(study, r, c, s));
     let title = format!(
         "case {}: {}, {}, {} at {} km/h",
         r.case.index,
         study.vehicles[r.case.vehicle].name,
         study.loads[r.case.load].name,
-        bump.label(),
+        study.bumps[r.case.bump].label(),
         r.case.speed_kmh,
     );
     charts::panels_chart(
@@ -412,6 +334,109 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
             r.case.index
         ),
     })
+}
+
+/// `(t, scale·y)` at each sample time `t`.
+fn trace(t: &[f64], y: &[f64], scale: f64) -> Vec<(f64, f64)> {
+    t.iter().zip(y).map(|(a, b)| (*a, b * scale)).collect()
+}
+
+/// The road input under each axle in mm, and, where the tyre does not follow the profile
+/// itself, the profile under the front axle beside it.
+fn road_panel(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Panel {
+    let t = &s.time;
+    let contact = study.contact(&r.case);
+    let bump = &study.bumps[r.case.bump];
+    let road_title = match contact {
+        ContactKind::Point => "road input under each axle: the bump's profile (point contact)",
+        ContactKind::Rolling => "road input under each axle: the path of a rigid wheel (rolling)",
+        ContactKind::Envelope => "effective road under each axle: its tyre's cam over the bump",
+    };
+    let mut traces: Vec<(String, Vec<(f64, f64)>)> = s
+        .road
+        .iter()
+        .enumerate()
+        .map(|(i, y)| (format!("axle {}", i + 1), trace(t, y, 1e3)))
+        .collect();
+    if contact != ContactKind::Point {
+        // The profile under the front axle, for comparison with what its tyre follows.
+        let profile: Vec<(f64, f64)> = t
+            .iter()
+            .map(|&ti| (ti, 1e3 * bump.profile.h(c.speed * ti)))
+            .collect();
+        traces.push(("bump profile under axle 1".into(), profile));
+    }
+    let model = &study.models[r.case.model];
+    let named = if study.compares_models() {
+        format!("model `{}`: ", model.name)
+    } else {
+        String::new()
+    };
+    Panel {
+        title: format!("{road_title} ({named}{} tyres)", model.tyre.name()),
+        y: "height (mm)".into(),
+        traces,
+        ..Panel::default()
+    }
+}
+
+/// A panel per acceleration the case measured: each axle's, the body's, the pitch's, and on a
+/// comfort plant the seat's, each but the seat's with its band and decay time.
+fn signal_panels(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Vec<Panel> {
+    let eps = study.settings.epsilon;
+    let n = study.vehicles[r.case.vehicle].n_axles();
+    let mut signals: Vec<Signal> = (0..n).map(Signal::AxleAcc).collect();
+    signals.extend([
+        Signal::BodyAcc,
+        Signal::PitchAcc,
+        Signal::SeatAcc,
+        Signal::SeatWeighted,
+    ]);
+    signals
+        .into_iter()
+        .filter_map(|sig| {
+            let res = c.signal(sig)?;
+            let row = c
+                .signals
+                .iter()
+                .position(|x| x.signal == sig)
+                .expect("signal row");
+            let seat = matches!(sig, Signal::SeatAcc | Signal::SeatWeighted);
+            Some(Panel {
+                title: format!(
+                    "{} (peak {:.3} {})",
+                    signal_words(sig, c),
+                    res.peak,
+                    sig.unit()
+                ),
+                y: sig.unit().to_string(),
+                traces: vec![(sig.name(), trace(&s.time, &s.outputs[row], 1.0))],
+                // The seat's band and decay are not a criterion of the distance.
+                band: (!seat).then_some(eps * res.peak),
+                decay: (!seat).then(|| res.decay.clone().map_err(|e| short_reason(&e.reason))),
+                ..Panel::default()
+            })
+        })
+        .collect()
+}
+
+/// What a signal's panel shows, in words; the weighted seat's with its VDV and MTVV.
+fn signal_words(sig: Signal, c: &CaseResult) -> String {
+    match sig {
+        Signal::BodyAcc => "body vertical acceleration".to_string(),
+        Signal::PitchAcc => "pitch angular acceleration".to_string(),
+        Signal::AxleAcc(i) => format!("axle {} vertical acceleration", i + 1),
+        Signal::SeatAcc => "seat vertical acceleration a_s".to_string(),
+        Signal::SeatWeighted => match &c.comfort {
+            Some(m) => format!(
+                "weighted seat acceleration a_w, ISO 2631-1 Wk (VDV {:.3} m/s^1.75, MTVV {:.3} \
+                 m/s²)",
+                m.vdv, m.mtvv
+            ),
+            None => "weighted seat acceleration a_w".to_string(),
+        },
+        _ => sig.name(),
+    }
 }
 
 /// A not-settled reason short enough for a legend: the undamped mode, or the horizon.
@@ -509,6 +534,8 @@ impl MapQuantity {
     }
 }
 
+/// One design map: the grid's cells coloured by their quantity, crossed where a case is
+/// flagged, under the critical-speed contour at the map's speed.
 fn design_map(
     dir: &Path,
     study: &Study,
@@ -516,99 +543,146 @@ fn design_map(
     name: &str,
     g: &Grid<'_>,
 ) -> Result<Figure, ChartError> {
-    let (hs, ws, v) = (g.hs, g.ws, g.speed_kmh);
-    let find = |x: f64, grid: &[f64]| {
-        grid.iter()
-            .position(|g| (g - x).abs() <= 1e-12 * g.abs().max(1.0))
-    };
-    let mut values: Vec<Vec<Option<f64>>> = vec![vec![None; ws.len()]; hs.len()];
-    let mut flagged = vec![vec![false; ws.len()]; hs.len()];
-    let mut critical = vec![vec![f64::INFINITY; ws.len()]; hs.len()];
-    for r in rows.iter().filter(|r| {
-        g.idx.contains(&r.case.bump) && r.case.model == g.model && r.case.speed_kmh == v
-    }) {
-        let p = &study.bumps[r.case.bump].profile;
-        let (Some(iy), Some(ix)) = (find(p.height(), hs), find(p.width(), ws)) else {
-            continue;
-        };
-        let d = g.quantity.value(r);
-        let cell = &mut values[iy][ix];
-        *cell = match (*cell, d) {
-            (Some(old), Some(d)) => Some(old.max(d)),
-            (old, d) => old.or(d),
-        };
-        flagged[iy][ix] |= r.outcome != CaseOutcome::Ok;
-        if let Some(c) = &r.result {
-            critical[iy][ix] = critical[iy][ix].min(c.critical_speed);
-        }
-    }
+    let v = g.speed_kmh;
+    let cells = MapCells::gather(study, rows, g);
     let bump = &study.bumps[g.idx[0]];
-    let model = &study.models[g.model];
-    let contact = model.contact_on(bump);
-    let contour = map_contour(study, bump, contact, v / 3.6, (hs, ws), &critical);
+    let contact = study.models[g.model].contact_on(bump);
+    let contour = map_contour(study, bump, contact, v / 3.6, (g.hs, g.ws), &cells.critical);
     let map = HeatMap {
-        xs: ws.iter().map(|w| w * 1e3).collect(),
-        ys: hs.iter().map(|h| h * 1e3).collect(),
-        values,
-        flagged,
+        xs: g.ws.iter().map(|w| w * 1e3).collect(),
+        ys: g.hs.iter().map(|h| h * 1e3).collect(),
+        values: cells.values,
+        flagged: cells.flagged,
         flagged_label: "a case of this cell is flagged (lift-off, jump, not settled)".into(),
         contour: contour.iter().map(|(w, h)| (w * 1e3, h * 1e3)).collect(),
         contour_label: format!("critical speed = {v} km/h: taller bumps make trucks jump"),
     };
-    let (model_slug, model_words) = if study.compares_models() {
-        (
-            format!("_{}", slug(&model.name)),
-            format!(", model `{}`", model.name),
-        )
-    } else {
-        (String::new(), String::new())
-    };
-    let vdv = g.quantity == MapQuantity::Vdv;
-    let file = PathBuf::from(format!(
-        "plots/design_map_{}{model_slug}_{}kmh{}.png",
-        slug(name),
-        slug(&v.to_string()),
-        if vdv { "_vdv" } else { "" }
-    ));
-    let criterion = match (vdv, study.settings.decay) {
-        (false, DecayCriterion::Crossing) => ", crossing criterion (stepped)",
-        _ => "",
-    };
-    let what = if vdv {
-        "seat VDV (ISO 2631-1)"
-    } else {
-        "distance"
-    };
-    let title = format!(
-        "{}: {what} over bump size at {v} km/h{model_words}{criterion}",
-        study.name
-    );
+    let text = MapText::new(study, name, g);
     let axes = Axes {
-        title: &title,
+        title: &text.title,
         x: "bump width B (mm)",
         y: "bump height A (mm)",
     };
-    let scale_label = if vdv {
-        "vibration dose value at the seat (m/s^1.75), largest over loads"
-    } else {
-        "required distance (m), largest over loads"
-    };
-    charts::heatmap_chart(&dir.join(&file), &axes, scale_label, &map)?;
-    let caption = if vdv {
-        format!(
-            "Comfort map of bump `{name}` at {v} km/h{model_words}: largest vibration dose value \
-             at the driver's seat (ISO 2631-1 Wk) over the other parameters, beside the distance \
-             map; a cross marks a cell with a flagged case"
-        )
-    } else {
-        format!(
-            "Design map of bump `{name}` at {v} km/h{model_words}, by the {} criterion: largest \
-             required distance over the other parameters; a cross marks a cell with a flagged \
-             case, grey a cell with no distance",
-            study.settings.decay.name()
-        )
-    };
-    Ok(Figure { file, caption })
+    charts::heatmap_chart(&dir.join(&text.file), &axes, text.scale, &map)?;
+    Ok(Figure {
+        file: text.file,
+        caption: text.caption,
+    })
+}
+
+/// What the cases of a design map give each cell, `[height][width]`.
+struct MapCells {
+    /// The largest value of the map's quantity over the cell's cases.
+    values: Vec<Vec<Option<f64>>>,
+    /// Whether any case of the cell is flagged.
+    flagged: Vec<Vec<bool>>,
+    /// The lowest critical speed of the cell's cases, m/s (infinite without a result).
+    critical: Vec<Vec<f64>>,
+}
+
+impl MapCells {
+    /// The cells of grid `g` from the rows of its bumps, model and speed.
+    fn gather(study: &Study, rows: &[CaseRow], g: &Grid<'_>) -> MapCells {
+        let (hs, ws) = (g.hs, g.ws);
+        let find = |x: f64, grid: &[f64]| {
+            grid.iter()
+                .position(|g| (g - x).abs() <= 1e-12 * g.abs().max(1.0))
+        };
+        let mut cells = MapCells {
+            values: vec![vec![None; ws.len()]; hs.len()],
+            flagged: vec![vec![false; ws.len()]; hs.len()],
+            critical: vec![vec![f64::INFINITY; ws.len()]; hs.len()],
+        };
+        for r in rows.iter().filter(|r| {
+            g.idx.contains(&r.case.bump)
+                && r.case.model == g.model
+                && r.case.speed_kmh == g.speed_kmh
+        }) {
+            let p = &study.bumps[r.case.bump].profile;
+            let (Some(iy), Some(ix)) = (find(p.height(), hs), find(p.width(), ws)) else {
+                continue;
+            };
+            let d = g.quantity.value(r);
+            let cell = &mut cells.values[iy][ix];
+            *cell = match (*cell, d) {
+                (Some(old), Some(d)) => Some(old.max(d)),
+                (old, d) => old.or(d),
+            };
+            cells.flagged[iy][ix] |= r.outcome != CaseOutcome::Ok;
+            if let Some(c) = &r.result {
+                cells.critical[iy][ix] = cells.critical[iy][ix].min(c.critical_speed);
+            }
+        }
+        cells
+    }
+}
+
+/// The words of a design map: its file, title, colour scale and caption.
+struct MapText {
+    file: PathBuf,
+    title: String,
+    scale: &'static str,
+    caption: String,
+}
+
+impl MapText {
+    fn new(study: &Study, name: &str, g: &Grid<'_>) -> MapText {
+        let v = g.speed_kmh;
+        let model = &study.models[g.model];
+        let (model_slug, model_words) = if study.compares_models() {
+            (
+                format!("_{}", slug(&model.name)),
+                format!(", model `{}`", model.name),
+            )
+        } else {
+            (String::new(), String::new())
+        };
+        let vdv = g.quantity == MapQuantity::Vdv;
+        let file = PathBuf::from(format!(
+            "plots/design_map_{}{model_slug}_{}kmh{}.png",
+            slug(name),
+            slug(&v.to_string()),
+            if vdv { "_vdv" } else { "" }
+        ));
+        let criterion = match (vdv, study.settings.decay) {
+            (false, DecayCriterion::Crossing) => ", crossing criterion (stepped)",
+            _ => "",
+        };
+        let what = if vdv {
+            "seat VDV (ISO 2631-1)"
+        } else {
+            "distance"
+        };
+        let title = format!(
+            "{}: {what} over bump size at {v} km/h{model_words}{criterion}",
+            study.name
+        );
+        let scale = if vdv {
+            "vibration dose value at the seat (m/s^1.75), largest over loads"
+        } else {
+            "required distance (m), largest over loads"
+        };
+        let caption = if vdv {
+            format!(
+                "Comfort map of bump `{name}` at {v} km/h{model_words}: largest vibration dose \
+                 value at the driver's seat (ISO 2631-1 Wk) over the other parameters, beside the \
+                 distance map; a cross marks a cell with a flagged case"
+            )
+        } else {
+            format!(
+                "Design map of bump `{name}` at {v} km/h{model_words}, by the {} criterion: \
+                 largest required distance over the other parameters; a cross marks a cell with \
+                 a flagged case, grey a cell with no distance",
+                study.settings.decay.name()
+            )
+        };
+        MapText {
+            file,
+            title,
+            scale,
+            caption,
+        }
+    }
 }
 
 fn slug(s: &str) -> String {
