@@ -195,19 +195,38 @@ fn comfort_columns(cols: &mut Vec<Column>, rows: &[CaseRow]) {
 /// Builds the summary table of a run.
 pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame> {
     let n_axles = study.max_axles();
-    let per_row_f64 =
-        |f: &dyn Fn(&CaseRow) -> Option<f64>| -> Vec<Option<f64>> { rows.iter().map(f).collect() };
-    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
-    let decay = |s: Signal| {
-        move |r: &CaseRow| {
-            res(r)
-                .and_then(|c| c.signal(s))
-                .and_then(|x| x.decay.clone().ok())
-        }
-    };
-    let bump = |r: &CaseRow| &study.bumps[r.case.bump];
+    let mut cols = Vec::new();
+    case_columns(&mut cols, study, rows);
+    validity_columns(&mut cols, rows);
+    acceleration_columns(&mut cols, rows, n_axles);
+    override_columns(&mut cols, study, rows);
+    label_columns(&mut cols, study, rows);
+    outcome_columns(&mut cols, rows, n_axles);
+    tyre_columns(&mut cols, rows, n_axles);
+    decay_columns(&mut cols, study, rows, n_axles);
+    cols.push(column_f64(
+        "t_exit_s",
+        per_row(rows, |r| res(r).map(|c| c.t_exit)),
+    ));
+    if study.settings.scale.is_some() {
+        weighing_columns(&mut cols, rows, n_axles);
+    }
+    if study.comfort {
+        comfort_columns(&mut cols, rows);
+    }
+    DataFrame::new_infer_height(cols)
+}
 
-    let mut cols = vec![
+/// `f` of every row.
+fn per_row(rows: &[CaseRow], f: impl Fn(&CaseRow) -> Option<f64>) -> Vec<Option<f64>> {
+    rows.iter().map(f).collect()
+}
+
+/// What each case is: `case`, `vehicle`, `load`, `payload_kg`, `speed_kmh`, `bump` (the
+/// profile's kind), `bump_height_m`, `bump_width_m`.
+fn case_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
+    let bump = |r: &CaseRow| &study.bumps[r.case.bump];
+    cols.extend([
         Column::new(
             "case".into(),
             rows.iter().map(|r| r.case.index as u64).collect::<Vec<_>>(),
@@ -224,8 +243,8 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
                 .map(|r| study.loads[r.case.load].name.clone())
                 .collect::<Vec<_>>(),
         ),
-        column_f64("payload_kg", per_row_f64(&|r| Some(r.payload_kg))),
-        column_f64("speed_kmh", per_row_f64(&|r| Some(r.case.speed_kmh))),
+        column_f64("payload_kg", per_row(rows, |r| Some(r.payload_kg))),
+        column_f64("speed_kmh", per_row(rows, |r| Some(r.case.speed_kmh))),
         Column::new(
             "bump".into(),
             rows.iter()
@@ -234,15 +253,22 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
         ),
         column_f64(
             "bump_height_m",
-            per_row_f64(&|r| Some(bump(r).profile.height())),
+            per_row(rows, |r| Some(bump(r).profile.height())),
         ),
         column_f64(
             "bump_width_m",
-            per_row_f64(&|r| Some(bump(r).profile.width())),
+            per_row(rows, |r| Some(bump(r).profile.width())),
         ),
+    ]);
+}
+
+/// Whether the linear model holds (docs/physics.md sections 2.5 and 2.6):
+/// `critical_speed_kmh`, `jumps`, `lift_off`.
+fn validity_columns(cols: &mut Vec<Column>, rows: &[CaseRow]) {
+    cols.extend([
         column_f64(
             "critical_speed_kmh",
-            per_row_f64(&|r| res(r).map(|c| c.critical_speed * 3.6)),
+            per_row(rows, |r| res(r).map(|c| c.critical_speed * 3.6)),
         ),
         Column::new(
             "jumps".into(),
@@ -256,90 +282,119 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
                 .map(|r| res(r).map(|c| c.lift_off.is_some()))
                 .collect::<Vec<_>>(),
         ),
-        column_f64("peak_acc_body_ms2", per_row_f64(&peak(Signal::BodyAcc))),
-        column_f64("peak_acc_pitch_rads2", per_row_f64(&peak(Signal::PitchAcc))),
-    ];
+    ]);
+}
+
+/// The figures of docs/physics.md section 8: `peak_acc_body_ms2`, `peak_acc_pitch_rads2`,
+/// `peak_acc_axle{i}_ms2`, `decay_body_s`, `decay_pitch_s`, `decay_axle{i}_s` (by the study's
+/// decay criterion, empty where a signal never settles) and `required_distance_m`.
+fn acceleration_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
+    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
+    let decay = |s: Signal| {
+        move |r: &CaseRow| {
+            res(r)
+                .and_then(|c| c.signal(s))
+                .and_then(|x| x.decay.clone().ok())
+        }
+    };
+    cols.push(column_f64(
+        "peak_acc_body_ms2",
+        per_row(rows, peak(Signal::BodyAcc)),
+    ));
+    cols.push(column_f64(
+        "peak_acc_pitch_rads2",
+        per_row(rows, peak(Signal::PitchAcc)),
+    ));
     for i in 0..n_axles {
         let name = format!("peak_acc_axle{}_ms2", i + 1);
-        cols.push(column_f64(&name, per_row_f64(&peak(Signal::AxleAcc(i)))));
+        cols.push(column_f64(&name, per_row(rows, peak(Signal::AxleAcc(i)))));
     }
     cols.push(column_f64(
         "decay_body_s",
-        per_row_f64(&decay(Signal::BodyAcc)),
+        per_row(rows, decay(Signal::BodyAcc)),
     ));
     cols.push(column_f64(
         "decay_pitch_s",
-        per_row_f64(&decay(Signal::PitchAcc)),
+        per_row(rows, decay(Signal::PitchAcc)),
     ));
     for i in 0..n_axles {
         let name = format!("decay_axle{}_s", i + 1);
-        cols.push(column_f64(&name, per_row_f64(&decay(Signal::AxleAcc(i)))));
+        cols.push(column_f64(&name, per_row(rows, decay(Signal::AxleAcc(i)))));
     }
     cols.push(column_f64(
         "required_distance_m",
-        per_row_f64(&|r| res(r).and_then(|c| c.required_distance.clone().ok())),
+        per_row(rows, |r| {
+            res(r).and_then(|c| c.required_distance.clone().ok())
+        }),
     ));
+}
+
+/// A column per override path the study sets, named by the path: the value of each case's
+/// vehicle variant.
+fn override_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
     for (p, name) in study.params.iter().enumerate() {
         cols.push(column_f64(
             name,
-            per_row_f64(&|r| Some(study.param_values[r.case.vehicle][p])),
+            per_row(rows, |r| Some(study.param_values[r.case.vehicle][p])),
         ));
     }
-    cols.push(column_f64(
-        "bump_ramp_m",
-        per_row_f64(&|r| match bump(r).profile {
-            crate::road::Profile::Trapezoid { ramp, .. } => Some(ramp),
-            _ => None,
-        }),
-    ));
-    cols.push(Column::new(
-        "bump_name".into(),
-        rows.iter()
-            .map(|r| bump(r).name.clone())
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "contact".into(),
-        rows.iter()
-            .map(|r| study.contact(&r.case).name())
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "model".into(),
-        rows.iter()
-            .map(|r| study.models[r.case.model].name.clone())
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "outcome".into(),
-        rows.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "reason".into(),
-        rows.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "unsettled".into(),
-        rows.iter().map(unsettled).collect::<Vec<_>>(),
-    ));
+}
+
+/// How each case was set up beyond the fixed columns: `bump_ramp_m` (trapezoids only),
+/// `bump_name`, `contact`, `model`.
+fn label_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
+    let bump = |r: &CaseRow| &study.bumps[r.case.bump];
+    cols.extend([
+        column_f64(
+            "bump_ramp_m",
+            per_row(rows, |r| match bump(r).profile {
+                crate::road::Profile::Trapezoid { ramp, .. } => Some(ramp),
+                _ => None,
+            }),
+        ),
+        Column::new(
+            "bump_name".into(),
+            rows.iter()
+                .map(|r| bump(r).name.clone())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "contact".into(),
+            rows.iter()
+                .map(|r| study.contact(&r.case).name())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "model".into(),
+            rows.iter()
+                .map(|r| study.models[r.case.model].name.clone())
+                .collect::<Vec<_>>(),
+        ),
+    ]);
+}
+
+/// How each case ended: `outcome`, `reason`, `unsettled` (the signals that never settle) and
+/// `min_tyre_force_axle{i}_n` (below zero where a tyre would pull).
+fn outcome_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
+    cols.extend([
+        Column::new(
+            "outcome".into(),
+            rows.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "reason".into(),
+            rows.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "unsettled".into(),
+            rows.iter().map(unsettled).collect::<Vec<_>>(),
+        ),
+    ]);
     for i in 0..n_axles {
         let name = format!("min_tyre_force_axle{}_n", i + 1);
         let f = move |r: &CaseRow| res(r).and_then(|c| c.min_tyre_force.get(i).copied());
-        cols.push(column_f64(&name, per_row_f64(&f)));
+        cols.push(column_f64(&name, per_row(rows, f)));
     }
-    tyre_columns(&mut cols, rows, n_axles);
-    decay_columns(&mut cols, study, rows, n_axles);
-    cols.push(column_f64(
-        "t_exit_s",
-        per_row_f64(&|r| res(r).map(|c| c.t_exit)),
-    ));
-    if study.settings.scale.is_some() {
-        weighing_columns(&mut cols, rows, n_axles);
-    }
-    if study.comfort {
-        comfort_columns(&mut cols, rows);
-    }
-    DataFrame::new_infer_height(cols)
 }
 
 /// A table as CSV bytes.
