@@ -6,6 +6,7 @@
 use std::fmt::Write;
 
 use crate::model::Signal;
+use crate::sim::CaseResult;
 use crate::study::{CaseOutcome, CaseRow, Study};
 
 /// Renders the run as text tables.
@@ -27,11 +28,37 @@ pub fn render(study: &Study, rows: &[CaseRow]) -> String {
     out
 }
 
+/// Width of a signal's column, characters.
+const COLUMN: usize = 8;
+
+/// One (vehicle, load, model, bump) group: its heading, the column headers, a line per speed,
+/// and a note on the signals that never settle.
 fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
+    let c = rows[0].case;
+    heading(study, rows, out);
+    let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
+    signals.extend((0..study.vehicles[c.vehicle].n_axles()).map(Signal::AxleAcc));
+    column_headers(study, &signals, out);
+    let mut unsettled = Vec::new();
+    for r in rows {
+        let line = speed_line(study, r, &signals, &mut unsettled);
+        let _ = writeln!(out, "{line}");
+    }
+    if let Some(first) = unsettled.first() {
+        let _ = writeln!(
+            out,
+            "  never = does not settle ({} signal-cases), e.g. {first}",
+            unsettled.len()
+        );
+    }
+}
+
+/// What the group is: vehicle, load, model, bump, contact and tyres, and the overrides of its
+/// vehicle variant.
+fn heading(study: &Study, rows: &[CaseRow], out: &mut String) {
     let c = rows[0].case;
     let v = &study.vehicles[c.vehicle];
     let b = &study.bumps[c.bump];
-    let n = v.n_axles();
     let model = &study.models[c.model];
     let named = if study.compares_models() {
         format!(" · model `{}`", model.name)
@@ -65,14 +92,16 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
             .collect();
         let _ = writeln!(out, "  overrides: {}", set.join(", "));
     }
-    let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
-    signals.extend((0..n).map(Signal::AxleAcc));
+}
+
+/// The two header lines: the blocks (peaks, decay times, distances) and each column's name or
+/// unit.
+fn column_headers(study: &Study, signals: &[Signal], out: &mut String) {
     let names: Vec<String> = signals.iter().map(Signal::name).collect();
-    let w = 8;
+    let w = COLUMN;
     let block = names.len() * w;
     let eps = study.settings.epsilon * 100.0;
     let chosen = study.settings.decay;
-    let other = chosen.other();
     let comfort = if study.comfort {
         format!(" {:>9} {:>9}", "VDV seat", "MTVV")
     } else {
@@ -85,7 +114,7 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
         "peak acceleration (m/s², pitch rad/s²)",
         format!("decay to {eps:.0} % of peak, {} (s)", chosen.name()),
         "distance",
-        other.name(),
+        chosen.other().name(),
     );
     let mut header = format!("{:>7} ", "km/h");
     for _ in 0..2 {
@@ -100,61 +129,68 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
         String::new()
     };
     let _ = writeln!(out, "{header} {:>9} {:>9}{units}", "m", "m");
-    let mut unsettled = Vec::new();
-    for r in rows {
-        let mut line = format!("{:>7.2} ", r.case.speed_kmh);
-        match &r.result {
-            Some(res) => {
-                for s in &signals {
-                    let p = res.signal(*s).map_or(f64::NAN, |x| x.peak);
-                    let _ = write!(line, "{p:>w$.3}");
-                }
-                line.push_str(" │");
-                for s in &signals {
-                    match res.signal(*s).map(|x| &x.decay) {
-                        Some(Ok(t)) => {
-                            let _ = write!(line, "{t:>w$.3}");
-                        }
-                        Some(Err(e)) => {
-                            let _ = write!(line, "{:>w$}", "never");
-                            unsettled.push(format!("{} km/h: {e}", r.case.speed_kmh));
-                        }
-                        None => {
-                            let _ = write!(line, "{:>w$}", "");
-                        }
+}
+
+/// One speed's line: peaks, decay times, the distance by both criteria, comfort, outcome. A
+/// signal that never settles is written `never` and its reason pushed onto `unsettled`.
+fn speed_line(
+    study: &Study,
+    r: &CaseRow,
+    signals: &[Signal],
+    unsettled: &mut Vec<String>,
+) -> String {
+    let w = COLUMN;
+    let mut line = format!("{:>7.2} ", r.case.speed_kmh);
+    match &r.result {
+        Some(res) => {
+            for s in signals {
+                let p = res.signal(*s).map_or(f64::NAN, |x| x.peak);
+                let _ = write!(line, "{p:>w$.3}");
+            }
+            line.push_str(" │");
+            for s in signals {
+                match res.signal(*s).map(|x| &x.decay) {
+                    Some(Ok(t)) => {
+                        let _ = write!(line, "{t:>w$.3}");
+                    }
+                    Some(Err(e)) => {
+                        let _ = write!(line, "{:>w$}", "never");
+                        unsettled.push(format!("{} km/h: {e}", r.case.speed_kmh));
+                    }
+                    None => {
+                        let _ = write!(line, "{:>w$}", "");
                     }
                 }
-                line.push_str(" │");
-                let by_other = res.distance_by(other, study.settings.criterion);
-                for d in [&res.required_distance, &by_other] {
-                    match d {
-                        Ok(d) => {
-                            let _ = write!(line, " {d:>9.2}");
-                        }
-                        Err(_) => {
-                            let _ = write!(line, " {:>9}", "—");
-                        }
-                    }
-                }
-                if let Some(c) = &res.comfort {
-                    let _ = write!(line, " {:>9.3} {:>9.3}", c.vdv, c.mtvv);
-                }
             }
-            None => {
-                let _ = write!(line, "{:^width$}", "", width = 2 * block + 24);
+            line.push_str(" │");
+            distances(study, res, &mut line);
+            if let Some(c) = &res.comfort {
+                let _ = write!(line, " {:>9.3} {:>9.3}", c.vdv, c.mtvv);
             }
         }
-        let _ = write!(line, "  {}", r.outcome.as_str());
-        if r.outcome != CaseOutcome::Ok {
-            let _ = write!(line, ": {}", r.reason);
+        None => {
+            let block = signals.len() * w;
+            let _ = write!(line, "{:^width$}", "", width = 2 * block + 24);
         }
-        let _ = writeln!(out, "{line}");
     }
-    if let Some(first) = unsettled.first() {
-        let _ = writeln!(
-            out,
-            "  never = does not settle ({} signal-cases), e.g. {first}",
-            unsettled.len()
-        );
+    let _ = write!(line, "  {}", r.outcome.as_str());
+    if r.outcome != CaseOutcome::Ok {
+        let _ = write!(line, ": {}", r.reason);
+    }
+    line
+}
+
+/// The required distance by the study's decay criterion and by the other, `—` where none.
+fn distances(study: &Study, res: &CaseResult, line: &mut String) {
+    let by_other = res.distance_by(study.settings.decay.other(), study.settings.criterion);
+    for d in [&res.required_distance, &by_other] {
+        match d {
+            Ok(d) => {
+                let _ = write!(line, " {d:>9.2}");
+            }
+            Err(_) => {
+                let _ = write!(line, " {:>9}", "—");
+            }
+        }
     }
 }
