@@ -268,6 +268,17 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 
 fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
     let _ = writeln!(s, "## Summary\n");
+    let listed = listed_rows(s, rows);
+    summary_header(s, study);
+    for r in listed {
+        summary_row(s, study, r);
+    }
+    let _ = writeln!(s);
+}
+
+/// The rows the summary lists: every row, or past [`MAX_TABLE_ROWS`] the 20 valid cases that
+/// need the longest distance, with a line saying so.
+fn listed_rows<'a>(s: &mut String, rows: &'a [CaseRow]) -> Vec<&'a CaseRow> {
     let mut listed: Vec<&CaseRow> = rows.iter().collect();
     if rows.len() > MAX_TABLE_ROWS {
         listed.retain(|r| r.outcome == CaseOutcome::Ok);
@@ -288,6 +299,11 @@ fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
             rows.len()
         );
     }
+    listed
+}
+
+/// The summary's header and alignment lines.
+fn summary_header(s: &mut String, study: &Study) {
     let models = study.compares_models();
     let (chosen, other) = (study.settings.decay, study.settings.decay.other());
     let comfort = study.comfort;
@@ -311,45 +327,47 @@ fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
         if models { "---|" } else { "" },
         if comfort { "---:|" } else { "" }
     );
-    for r in listed {
-        let b = &study.bumps[r.case.bump];
-        let res = r.result.as_ref();
-        let peak = |sig| res.and_then(|c| c.signal(sig)).map(|x| x.peak);
-        let decay = res
-            .and_then(|c| c.signal(Signal::BodyAcc))
-            .and_then(|x| x.decay.clone().ok());
-        let model = if models {
-            format!(" {} |", study.models[r.case.model].name)
-        } else {
-            String::new()
-        };
-        let by_other = res.and_then(|c| c.distance_by(other, study.settings.criterion).ok());
-        let airborne = res.map(|c| c.airborne.iter().copied().fold(0.0, f64::max));
-        let vdv = if comfort {
-            let v = res.and_then(|c| c.comfort.as_ref()).map(|c| c.vdv);
-            format!(" {} |", fmt_opt(v, 3))
-        } else {
-            String::new()
-        };
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |{model} {} | {} | {} | {} | {} | {} | {} | {} | {} |{vdv} {} |",
-            r.case.index,
-            study.vehicles[r.case.vehicle].name,
-            study.loads[r.case.load].name,
-            b.label(),
-            r.case.speed_kmh,
-            fmt_opt(res.map(|c| c.critical_speed * 3.6), 2),
-            fmt_opt(peak(Signal::BodyAcc), 3),
-            fmt_opt(peak(Signal::PitchAcc), 3),
-            fmt_opt(decay, 3),
-            fmt_opt(res.and_then(|c| c.required_distance.clone().ok()), 2),
-            fmt_opt(by_other, 2),
-            fmt_opt(airborne, 3),
-            r.outcome.as_str()
-        );
-    }
-    let _ = writeln!(s);
+}
+
+/// One case's line of the summary.
+fn summary_row(s: &mut String, study: &Study, r: &CaseRow) {
+    let other = study.settings.decay.other();
+    let b = &study.bumps[r.case.bump];
+    let res = r.result.as_ref();
+    let peak = |sig| res.and_then(|c| c.signal(sig)).map(|x| x.peak);
+    let decay = res
+        .and_then(|c| c.signal(Signal::BodyAcc))
+        .and_then(|x| x.decay.clone().ok());
+    let model = if study.compares_models() {
+        format!(" {} |", study.models[r.case.model].name)
+    } else {
+        String::new()
+    };
+    let by_other = res.and_then(|c| c.distance_by(other, study.settings.criterion).ok());
+    let airborne = res.map(|c| c.airborne.iter().copied().fold(0.0, f64::max));
+    let vdv = if study.comfort {
+        let v = res.and_then(|c| c.comfort.as_ref()).map(|c| c.vdv);
+        format!(" {} |", fmt_opt(v, 3))
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        s,
+        "| {} | {} | {} |{model} {} | {} | {} | {} | {} | {} | {} | {} | {} |{vdv} {} |",
+        r.case.index,
+        study.vehicles[r.case.vehicle].name,
+        study.loads[r.case.load].name,
+        b.label(),
+        r.case.speed_kmh,
+        fmt_opt(res.map(|c| c.critical_speed * 3.6), 2),
+        fmt_opt(peak(Signal::BodyAcc), 3),
+        fmt_opt(peak(Signal::PitchAcc), 3),
+        fmt_opt(decay, 3),
+        fmt_opt(res.and_then(|c| c.required_distance.clone().ok()), 2),
+        fmt_opt(by_other, 2),
+        fmt_opt(airborne, 3),
+        r.outcome.as_str()
+    );
 }
 
 fn list_cases(s: &mut String, title: &str, cases: &[(usize, String)]) {
@@ -536,7 +554,6 @@ fn comfort(s: &mut String, study: &Study, rows: &[CaseRow]) {
 pub const CHEAT_AX: [f64; 7] = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
 
 fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, rows: &[CaseRow]) {
-    use crate::sim::weigh::OIML_CLASSES;
     let _ = writeln!(s, "## Weighing at the scale\n");
     let _ = writeln!(
         s,
@@ -552,6 +569,17 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, row
             .planned
             .map_or("each case's v·t_s".to_string(), |d| format!("{d} m"))
     );
+    weighing_header(s, study);
+    for r in rows.iter().take(MAX_TABLE_ROWS) {
+        weighing_row(s, study, r);
+    }
+    let _ = writeln!(s);
+    cheating(s, study);
+}
+
+/// The weighing table's header and alignment lines: a `d_class` column per OIML class.
+fn weighing_header(s: &mut String, study: &Study) {
+    use crate::sim::weigh::OIML_CLASSES;
     let models = study.compares_models();
     let _ = write!(
         s,
@@ -568,38 +596,44 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, row
         if models { "---|" } else { "" },
         "---:|".repeat(OIML_CLASSES.len())
     );
-    for r in rows.iter().take(MAX_TABLE_ROWS) {
-        let Some(c) = &r.result else { continue };
-        let Some(w) = &c.weighing else { continue };
-        let model = if models {
-            format!(" {} |", study.models[r.case.model].name)
-        } else {
-            String::new()
-        };
+}
+
+/// One case's line of the weighing table; nothing for a case without a weighing.
+fn weighing_row(s: &mut String, study: &Study, r: &CaseRow) {
+    let Some(c) = &r.result else { return };
+    let Some(w) = &c.weighing else { return };
+    let model = if study.compares_models() {
+        format!(" {} |", study.models[r.case.model].name)
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        s,
+        "| {} | {} |{model} {} | {} | {} |",
+        r.case.index,
+        study.loads[r.case.load].name,
+        study.bumps[r.case.bump].name,
+        r.case.speed_kmh,
+        fmt_opt(c.required_distance.clone().ok(), 2)
+    );
+    for d in &w.d_class_all {
         let _ = write!(
             s,
-            "| {} | {} |{model} {} | {} | {} |",
-            r.case.index,
-            study.loads[r.case.load].name,
-            study.bumps[r.case.bump].name,
-            r.case.speed_kmh,
-            fmt_opt(c.required_distance.clone().ok(), 2)
-        );
-        for d in &w.d_class_all {
-            let _ = write!(
-                s,
-                " {} |",
-                d.map_or("> search".into(), |d| format!("{d:.2}"))
-            );
-        }
-        let _ = writeln!(
-            s,
-            " {} | {} |",
-            fmt_opt(Some(100.0 * w.error_vehicle).filter(|x| x.is_finite()), 3),
-            fmt_opt(w.dlc.first().copied().filter(|x| x.is_finite()), 4)
+            " {} |",
+            d.map_or("> search".into(), |d| format!("{d:.2}"))
         );
     }
-    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        " {} | {} |",
+        fmt_opt(Some(100.0 * w.error_vehicle).filter(|x| x.is_finite()), 3),
+        fmt_opt(w.dlc.first().copied().filter(|x| x.is_finite()), 4)
+    );
+}
+
+/// The cheating tables: for the study's first vehicle in each load state, each axle's error and
+/// the vehicle's under the cheat at each acceleration of [`CHEAT_AX`].
+fn cheating(s: &mut String, study: &Study) {
     let _ = writeln!(
         s,
         "**Cheating, shown.** A steady longitudinal acceleration a_x on the platform moves load \
