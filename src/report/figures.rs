@@ -311,6 +311,13 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
     let file = PathBuf::from(format!("plots/case{}_time_histories.png", r.case.index));
     let mut panels = vec![road_panel(study, r, c, s)];
     panels.extend(signal_panels(study, r, c, s));
+    if let Some(end) = time_axis_end(&panels, c.t_exit) {
+        for p in &mut panels {
+            for (_, points) in &mut p.traces {
+                points.retain(|q| q.0 <= end);
+            }
+        }
+    }
     let title = format!(
         "case {}: {}, {}, {} at {} km/h",
         r.case.index,
@@ -334,6 +341,31 @@ fn time_histories(dir: &Path, study: &Study, r: &CaseRow) -> Result<Figure, Char
             r.case.index
         ),
     })
+}
+
+/// How far past the last decay time drawn a time-history chart runs, as a fraction of it.
+///
+/// The horizon the free-response bound proves (32 s for the seed study's laden case at
+/// 5.4 km/h) runs long after everything of interest is over (by 10 s there). A decay time is
+/// measured from the front tyre meeting the bump, so a fraction of it scales with the
+/// crossing: for the shipped time histories (last decay times 5 to 9 s) 15 % is 0.8 to 1.3 s,
+/// one to two periods of the body's bounce (1.5 to 1.8 Hz), enough to see every signal stay in
+/// its band after its line. A number of periods would need the modes, which a case's result
+/// does not carry.
+const TIME_AXIS_MARGIN: f64 = 0.15;
+
+/// Where a time-history chart's traces end, s: [`TIME_AXIS_MARGIN`] past the largest finite
+/// decay time its panels mark, and never before the last tyre leaves the bump (`t_exit`, s), so
+/// no road input is cut. `None` (the whole horizon) when no signal drawn settles.
+fn time_axis_end(panels: &[Panel], t_exit: f64) -> Option<f64> {
+    let last_decay = panels
+        .iter()
+        .filter_map(|p| match p.decay {
+            Some(Ok(t)) if t.is_finite() => Some(t),
+            _ => None,
+        })
+        .reduce(f64::max)?;
+    Some(((1.0 + TIME_AXIS_MARGIN) * last_decay).max(t_exit))
 }
 
 /// `(t, scale·y)` at each sample time `t`.
