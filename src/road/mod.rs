@@ -26,7 +26,7 @@ mod profile;
 
 pub use cam::{CURVATURE_BASE, Cam};
 pub use contact::Contact;
-pub use critical::critical_height;
+pub use critical::{critical_contour, critical_contour_on_grid, critical_height};
 pub use error::ProfileError;
 pub use profile::{Profile, Shape};
 
