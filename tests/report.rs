@@ -251,6 +251,7 @@ committed_results_are_fresh! {
     committed_comfort_results_are_fresh: "comfort",
     committed_optimize_comfort_results_are_fresh: "optimize_comfort",
     committed_optimize_results_are_fresh: "optimize",
+    committed_fleet_results_are_fresh: "fleet",
 }
 
 /// Every study in `studies/` has its freshness test above (a new study needs its line).

@@ -417,14 +417,14 @@ fn road_panel(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Panel {
 /// comfort plant the seat's, each but the seat's with its band and decay time.
 fn signal_panels(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Vec<Panel> {
     let eps = study.settings.epsilon;
-    let n = study.vehicles[r.case.vehicle].n_axles();
-    let mut signals: Vec<Signal> = (0..n).map(Signal::AxleAcc).collect();
-    signals.extend([
-        Signal::BodyAcc,
-        Signal::PitchAcc,
-        Signal::SeatAcc,
-        Signal::SeatWeighted,
-    ]);
+    let v = &study.vehicles[r.case.vehicle];
+    let mut signals: Vec<Signal> = (0..v.n_axles()).map(Signal::AxleAcc).collect();
+    // Every body, the root's first: a semitrailer's bounce and pitch beside the tractor's.
+    signals.extend([Signal::BodyAcc, Signal::PitchAcc]);
+    for k in 1..v.bodies.len() {
+        signals.extend([Signal::BodyAccOf(k), Signal::PitchAccOf(k)]);
+    }
+    signals.extend([Signal::SeatAcc, Signal::SeatWeighted]);
     signals
         .into_iter()
         .filter_map(|sig| {
@@ -438,7 +438,7 @@ fn signal_panels(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Vec<
             Some(Panel {
                 title: format!(
                     "{} (peak {:.3} {})",
-                    signal_words(sig, c),
+                    signal_words(sig, c, v),
                     res.peak,
                     sig.unit()
                 ),
@@ -454,8 +454,17 @@ fn signal_panels(study: &Study, r: &CaseRow, c: &CaseResult, s: &Series) -> Vec<
 }
 
 /// What a signal's panel shows, in words; the weighted seat's with its VDV and MTVV.
-fn signal_words(sig: Signal, c: &CaseResult) -> String {
+fn signal_words(sig: Signal, c: &CaseResult, v: &crate::model::Vehicle) -> String {
+    let body = |k: usize| {
+        v.bodies
+            .get(k)
+            .map_or(String::new(), |b| format!("{} ", b.name))
+    };
     match sig {
+        Signal::BodyAcc if v.is_articulated() => format!("{}vertical acceleration", body(0)),
+        Signal::PitchAcc if v.is_articulated() => format!("{}pitch angular acceleration", body(0)),
+        Signal::BodyAccOf(k) => format!("{}vertical acceleration", body(k)),
+        Signal::PitchAccOf(k) => format!("{}pitch angular acceleration", body(k)),
         Signal::BodyAcc => "body vertical acceleration".to_string(),
         Signal::PitchAcc => "pitch angular acceleration".to_string(),
         Signal::AxleAcc(i) => format!("axle {} vertical acceleration", i + 1),

@@ -156,6 +156,10 @@ fn decay_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow], n_axle
         (Signal::BodyAcc, "body".to_string()),
         (Signal::PitchAcc, "pitch".into()),
     ];
+    for k in 1..study.max_bodies() {
+        signals.push((Signal::BodyAccOf(k), format!("body{}", k + 1)));
+        signals.push((Signal::PitchAccOf(k), format!("pitch{}", k + 1)));
+    }
     signals.extend((0..n_axles).map(|i| (Signal::AxleAcc(i), format!("axle{}", i + 1))));
     for (signal, name) in signals {
         for (which, by) in [("crossing", Crossing), ("envelope", Envelope)] {
@@ -200,6 +204,7 @@ pub fn summary_frame(study: &Study, rows: &[CaseRow]) -> PolarsResult<DataFrame>
     case_columns(&mut cols, study, rows);
     validity_columns(&mut cols, rows);
     acceleration_columns(&mut cols, rows, n_axles);
+    body_columns(&mut cols, rows, study.max_bodies());
     override_columns(&mut cols, study, rows);
     label_columns(&mut cols, study, rows);
     outcome_columns(&mut cols, rows, n_axles);
@@ -328,6 +333,40 @@ fn acceleration_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize
             res(r).and_then(|c| c.required_distance.clone().ok())
         }),
     ));
+}
+
+/// Each further body's figures (docs/physics.md section 13), for k = 2 to `n_bodies` in file
+/// order: `peak_acc_body{k}_ms2`, `peak_acc_pitch{k}_rads2`, `decay_body{k}_s`, `decay_pitch{k}_s`
+/// (by the study's decay criterion). None for a study of rigid vehicles.
+fn body_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_bodies: usize) {
+    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
+    let decay = |s: Signal| {
+        move |r: &CaseRow| {
+            res(r)
+                .and_then(|c| c.signal(s))
+                .and_then(|x| x.decay.clone().ok())
+        }
+    };
+    for k in 1..n_bodies {
+        let (bounce, pitch) = (Signal::BodyAccOf(k), Signal::PitchAccOf(k));
+        let n = k + 1;
+        cols.push(column_f64(
+            &format!("peak_acc_body{n}_ms2"),
+            per_row(rows, peak(bounce)),
+        ));
+        cols.push(column_f64(
+            &format!("peak_acc_pitch{n}_rads2"),
+            per_row(rows, peak(pitch)),
+        ));
+        cols.push(column_f64(
+            &format!("decay_body{n}_s"),
+            per_row(rows, decay(bounce)),
+        ));
+        cols.push(column_f64(
+            &format!("decay_pitch{n}_s"),
+            per_row(rows, decay(pitch)),
+        ));
+    }
 }
 
 /// A column per override path the study sets, named by the path: the value of each case's

@@ -285,6 +285,15 @@ impl Study {
             .unwrap_or(0)
     }
 
+    /// Most bodies of any vehicle (`body{k}`, `pitch{k}` columns for k >= 2).
+    pub fn max_bodies(&self) -> usize {
+        self.vehicles
+            .iter()
+            .map(|v| v.bodies.len())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Number of cases.
     pub fn n_cases(&self) -> usize {
         self.vehicles.len()
