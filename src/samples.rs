@@ -191,6 +191,16 @@ pub fn sx3255dr434c() -> Vehicle {
     }
 }
 
+/// A plain suspension on axle `i`: stiffness `k` (N/m), damping `c` (N·s/m).
+fn plain(name: &str, i: usize, k: f64, c: f64) -> Suspension {
+    Suspension {
+        name: name.into(),
+        mount: Mount::Axle(i),
+        stiffness: k,
+        damping: c,
+    }
+}
+
 /// The reference 40 t tractor-semitrailer of docs/physics.md section 13, curb: a 4x2 tractor
 /// and a three-axle semitrailer on a fifth wheel at 3.00 m, every axle on a plain suspension
 /// (`studies/vehicles/tractor_semitrailer.toml` with its sources). Laden with its rated
@@ -224,12 +234,6 @@ pub fn tractor_semitrailer() -> Vehicle {
         l_s: 0.0,
     };
     let trailer = (0.511, 0.2589, trailer_cam);
-    let plain = |name: &str, i: usize, k: f64, c: f64| Suspension {
-        name: name.into(),
-        mount: Mount::Axle(i),
-        stiffness: k,
-        damping: c,
-    };
     Vehicle {
         name: "tractor_semitrailer".into(),
         bodies: vec![

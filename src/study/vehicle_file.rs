@@ -48,26 +48,7 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
     let names = unique_names(raw, src)?;
     let mut bodies = resolve_bodies(raw, src)?;
     resolve_pins(raw, src, &mut bodies)?;
-    let body_names: Vec<String> = bodies.iter().map(|b| b.name.clone()).collect();
-    let body_of =
-        |key: KeyPath, name: &Option<String>| -> Result<usize, InputError> {
-            match (name, bodies.len()) {
-            (None, 1) => Ok(0),
-            (None, _) => Err(src.error(
-                key,
-                format!(
-                    "name the body it belongs to (`body = \"...\"`): the vehicle has several, {}",
-                    body_names.join(", ")
-                ),
-            )),
-            (Some(n), _) => body_names.iter().position(|b| b == n).ok_or_else(|| {
-                src.error(
-                    key.key("body"),
-                    format!("no body is named `{n}`; bodies are: {}", body_names.join(", ")),
-                )
-            }),
-        }
-        };
+    let body_of = |key: KeyPath, name: &Option<String>| body_index(src, &bodies, key, name);
     let axle_bodies = raw
         .axle
         .iter()
@@ -75,50 +56,7 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
         .map(|(i, a)| body_of(KeyPath::root().key("axle").index(i), &a.body))
         .collect::<Result<Vec<_>, _>>()?;
     let payload_body = body_of(KeyPath::root().key("payload"), &raw.payload.body)?;
-    let axle_index = |s: usize, name: &str| -> Result<usize, InputError> {
-        raw.axle.iter().position(|a| a.name == name).ok_or_else(|| {
-            src.error(
-                KeyPath::root().key("suspension").index(s).key("axles"),
-                format!("no axle is named `{name}`; axles are: {}", names.join(", ")),
-            )
-        })
-    };
-    let mut suspensions = Vec::with_capacity(raw.suspension.len());
-    for (s, rs) in raw.suspension.iter().enumerate() {
-        let key = KeyPath::root().key("suspension").index(s).key("axles");
-        let mount = match (rs.kind, rs.axles.as_slice()) {
-            (RawSuspensionKind::Plain, [a]) => Mount::Axle(axle_index(s, a)?),
-            (RawSuspensionKind::WalkingBeam, [a, b]) => {
-                Mount::WalkingBeam(axle_index(s, a)?, axle_index(s, b)?)
-            }
-            (RawSuspensionKind::Plain, _) => {
-                return Err(src.error(key, "a `plain` suspension names exactly one axle"));
-            }
-            (RawSuspensionKind::WalkingBeam, _) => {
-                return Err(src.error(key, "a `walking_beam` names exactly two adjacent axles"));
-            }
-        };
-        let carried = match mount {
-            Mount::Axle(i) | Mount::WalkingBeam(i, _) => axle_bodies[i],
-        };
-        if let Some(b) = &rs.body
-            && *b != bodies[carried].name
-        {
-            return Err(src.error(
-                KeyPath::root().key("suspension").index(s).key("body"),
-                format!(
-                    "a suspension acts on its axles' body, `{}`, not `{b}`",
-                    bodies[carried].name
-                ),
-            ));
-        }
-        suspensions.push(Suspension {
-            name: rs.name.clone(),
-            mount,
-            stiffness: rs.stiffness,
-            damping: rs.damping,
-        });
-    }
+    let suspensions = resolve_suspensions(raw, src, &names, &bodies, &axle_bodies)?;
     Ok(Vehicle {
         name: raw.name.clone(),
         bodies,
@@ -153,6 +91,93 @@ fn resolve(raw: &RawVehicle, src: &Source) -> Result<Vehicle, InputError> {
         seat: raw.seat.map(|s| Seat { x: s.x }),
         payload: 0.0,
     })
+}
+
+/// The body an axle or the payload at `key` names: the one body of a rigid vehicle when it
+/// names none, else the named one.
+fn body_index(
+    src: &Source,
+    bodies: &[Body],
+    key: KeyPath,
+    name: &Option<String>,
+) -> Result<usize, InputError> {
+    let list = || {
+        let names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
+        names.join(", ")
+    };
+    match (name, bodies.len()) {
+        (None, 1) => Ok(0),
+        (None, _) => Err(src.error(
+            key,
+            format!(
+                "name the body it belongs to (`body = \"...\"`): the vehicle has several, {}",
+                list()
+            ),
+        )),
+        (Some(n), _) => bodies.iter().position(|b| b.name == *n).ok_or_else(|| {
+            src.error(
+                key.key("body"),
+                format!("no body is named `{n}`; bodies are: {}", list()),
+            )
+        }),
+    }
+}
+
+/// The suspensions, each on the axle(s) it names and on their body.
+fn resolve_suspensions(
+    raw: &RawVehicle,
+    src: &Source,
+    names: &[String],
+    bodies: &[Body],
+    axle_bodies: &[usize],
+) -> Result<Vec<Suspension>, InputError> {
+    let axle_index = |s: usize, name: &str| -> Result<usize, InputError> {
+        raw.axle.iter().position(|a| a.name == name).ok_or_else(|| {
+            src.error(
+                KeyPath::root().key("suspension").index(s).key("axles"),
+                format!("no axle is named `{name}`; axles are: {}", names.join(", ")),
+            )
+        })
+    };
+    let mut suspensions = Vec::with_capacity(raw.suspension.len());
+    for (s, rs) in raw.suspension.iter().enumerate() {
+        let key = KeyPath::root().key("suspension").index(s);
+        let mount = match (rs.kind, rs.axles.as_slice()) {
+            (RawSuspensionKind::Plain, [a]) => Mount::Axle(axle_index(s, a)?),
+            (RawSuspensionKind::WalkingBeam, [a, b]) => {
+                Mount::WalkingBeam(axle_index(s, a)?, axle_index(s, b)?)
+            }
+            (RawSuspensionKind::Plain, _) => {
+                let why = "a `plain` suspension names exactly one axle";
+                return Err(src.error(key.key("axles"), why));
+            }
+            (RawSuspensionKind::WalkingBeam, _) => {
+                let why = "a `walking_beam` names exactly two adjacent axles";
+                return Err(src.error(key.key("axles"), why));
+            }
+        };
+        let carried = match mount {
+            Mount::Axle(i) | Mount::WalkingBeam(i, _) => axle_bodies[i],
+        };
+        if let Some(b) = &rs.body
+            && *b != bodies[carried].name
+        {
+            return Err(src.error(
+                key.key("body"),
+                format!(
+                    "a suspension acts on its axles' body, `{}`, not `{b}`",
+                    bodies[carried].name
+                ),
+            ));
+        }
+        suspensions.push(Suspension {
+            name: rs.name.clone(),
+            mount,
+            stiffness: rs.stiffness,
+            damping: rs.damping,
+        });
+    }
+    Ok(suspensions)
 }
 
 /// The bodies as written: a rigid vehicle's one `[body]` (named `body` unless it says), or the
