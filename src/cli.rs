@@ -16,7 +16,7 @@ use crate::export::ExportError;
 use crate::model::{ModelError, Vehicle, static_loads};
 use crate::optimize::{self, OptimizeError};
 use crate::pipeline::{self, PipelineError, Run};
-use crate::report::{self, output, summary, table};
+use crate::report::{self, MergeError, output, table};
 use crate::road::ProfileError;
 use crate::sim::Plant;
 use crate::study::{self, CaseOutcome, InputError, Par, Shard, StudyError};
@@ -143,11 +143,6 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     Shard::new(k, n).ok_or_else(|| format!("{k}/{n} is out of range: 0 <= K < N"))
 }
 
-/// A problem with the command's own arguments or folders (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
 /// How a command that did its work ended, mapped to the exit code by the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -160,12 +155,12 @@ pub enum Outcome {
 
 /// Whether an error is the user's input (exit code 2) rather than the machine's (3): a study,
 /// vehicle or calibration file that cannot be used, a model or bump it describes that cannot be
-/// built, an argument, or an error of a later stage that says its input caused it.
+/// built, shard parts that do not make one set, or an error of a later stage that says its
+/// input caused it.
 pub fn is_input_error(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<StudyError>()
             || c.is::<InputError>()
-            || c.is::<UsageError>()
             || c.is::<ModelError>()
             || c.is::<ProfileError>()
             || c.downcast_ref::<PipelineError>()
@@ -174,6 +169,8 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
                 .is_some_and(OptimizeError::is_input)
             || c.downcast_ref::<ExportError>()
                 .is_some_and(ExportError::is_input)
+            || c.downcast_ref::<MergeError>()
+                .is_some_and(MergeError::is_input)
     })
 }
 
@@ -402,85 +399,12 @@ fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
 }
 
 fn run_merge(dir: &Path) -> anyhow::Result<Outcome> {
-    let parts_dir = dir.join("parts");
-    let entries = std::fs::read_dir(&parts_dir).map_err(|e| {
-        UsageError(format!(
-            "cannot read {}: {e} (run the shards first)",
-            parts_dir.display()
-        ))
-    })?;
-    let mut parts: Vec<(usize, usize, PathBuf)> = Vec::new();
-    for e in entries {
-        let path = e?.path();
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let Some(kn) = name
-            .strip_prefix("part-")
-            .and_then(|n| n.strip_suffix(".parquet"))
-        else {
-            continue;
-        };
-        if let Some((k, n)) = kn.split_once("-of-")
-            && let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>())
-        {
-            parts.push((k, n, path));
-        }
-    }
-    parts.sort();
-    let n = parts.first().map(|p| p.1).ok_or_else(|| {
-        UsageError(format!(
-            "no part-K-of-N.parquet files in {}",
-            parts_dir.display()
-        ))
-    })?;
-    let have: Vec<usize> = parts.iter().filter(|p| p.1 == n).map(|p| p.0).collect();
-    if parts.iter().any(|p| p.1 != n) || have != (0..n).collect::<Vec<_>>() {
-        let missing: Vec<String> = (0..n)
-            .filter(|k| !have.contains(k))
-            .map(|k| k.to_string())
-            .collect();
-        return Err(UsageError(format!(
-            "{}: the parts do not make one set of {n} (missing shards: {}; or parts of different N)",
-            parts_dir.display(),
-            if missing.is_empty() { "none".into() } else { missing.join(", ") }
-        ))
-        .into());
-    }
-    let mut merged: Option<polars::prelude::DataFrame> = None;
-    for (_, _, path) in &parts {
-        let df =
-            summary::read_parquet(path).with_context(|| format!("reading {}", path.display()))?;
-        match merged.as_mut() {
-            None => merged = Some(df),
-            Some(m) => {
-                m.vstack_mut(&df).with_context(|| {
-                    format!("{} has other columns than the first part", path.display())
-                })?;
-            }
-        }
-    }
-    let mut df = merged
-        .expect("at least one part")
-        .sort(["case"], Default::default())
-        .context("sorting by case")?;
-    let rows = df.height();
-    let cases = df.column("case")?.u64()?.clone();
-    if cases.iter().enumerate().any(|(i, c)| c != Some(i as u64)) {
-        return Err(UsageError(format!(
-            "{}: the parts' case numbers are not 0..{rows} exactly once",
-            parts_dir.display()
-        ))
-        .into());
-    }
-    let csv = summary::to_csv(&mut df)?;
-    let parquet = summary::to_parquet(&mut df)?;
-    output::write_atomic(&dir.join("summary.parquet"), &parquet)?;
-    output::write_atomic(&dir.join("summary.csv"), &csv)?;
+    let merged = report::merge(dir)?;
     println!(
-        "merged {n} parts, {rows} cases, into {}",
-        dir.join("summary.parquet").display()
+        "merged {} parts, {} cases, into {}",
+        merged.parts,
+        merged.cases,
+        merged.path.display()
     );
     Ok(Outcome::Ok)
 }

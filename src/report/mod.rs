@@ -1,7 +1,8 @@
 //! What a study leaves behind: the summary table (docs/physics.md section 8) and its console form,
 //! the time series, the charts and the Markdown report, written as one results folder
-//! ([`write_results`]); the files and sections of an optimisation and of a screening; and a
-//! calibration's folder ([`write_calibration`]).
+//! ([`write_results`]), or a shard's part of it joined later by [`merge`]; the files and
+//! sections of an optimisation and of a screening; and a calibration's folder
+//! ([`write_calibration`]).
 //!
 //! References: docs/physics.md section 8 (the summary's columns).
 
@@ -9,6 +10,7 @@ pub mod calibration;
 pub mod charts;
 pub mod figures;
 pub mod markdown;
+pub mod merge;
 pub mod optimization;
 pub mod output;
 pub mod results;
@@ -16,8 +18,9 @@ pub mod summary;
 pub mod table;
 
 pub use calibration::write_calibration;
+pub use merge::{MergeError, merge, part_path};
 pub use output::WriteError;
-pub use results::{Written, part_path, write_results};
+pub use results::{Written, write_results};
 
 use polars::error::PolarsError;
 

@@ -3,12 +3,14 @@
 //! series), the charts in `plots/`, `report.md`, and the optimisation's and the screening's
 //! files and sections. The folder is staged and swapped in whole (`output::write_folder`), so
 //! an interrupted or failed write leaves the previous complete folder or none. A shard writes
-//! only its rows, `parts/part-K-of-N.parquet`, for `speedbump merge` to join.
+//! only its rows, `parts/part-K-of-N.parquet` ([`super::merge::PartFile`]), for `speedbump merge`
+//! to join.
 //!
 //! References: docs/physics.md section 8 (the summary's columns).
 
 use std::path::{Path, PathBuf};
 
+use super::merge::part_path;
 use super::output::{self, WriteError};
 use super::{ReportError, figures, markdown, optimization, summary, table_error};
 use crate::pipeline::Run;
@@ -30,16 +32,6 @@ pub fn write_results(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> 
         Some(shard) => write_part(dir, run, shard),
         None => write_folder(dir, run),
     }
-}
-
-/// Where shard `K/N` of the results folder `dir` writes its rows:
-/// `dir/parts/part-K-of-N.parquet`.
-pub fn part_path(dir: &Path, shard: Shard) -> PathBuf {
-    dir.join("parts").join(format!(
-        "part-{}-of-{}.parquet",
-        shard.index(),
-        shard.count()
-    ))
 }
 
 fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, ReportError> {
