@@ -15,11 +15,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use crate::export::ExportError;
 use crate::model::{ModelError, Vehicle, static_loads};
 use crate::optimize::{self, OptimizeError};
-use crate::pipeline::{self, PipelineError, Run};
-use crate::report::{self, MergeError, output, table};
+use crate::pipeline::{self, PipelineError};
+use crate::report::{self, MergeError, console, output, table};
 use crate::road::ProfileError;
 use crate::sim::Plant;
-use crate::study::{self, CaseOutcome, InputError, Par, Shard, StudyError};
+use crate::study::{self, InputError, Par, Shard, StudyError};
 
 /// The exit statuses, for the --help of `speedbump` and of `speedbump study`.
 const EXIT_STATUS: &str = "Exit status: 0 when the command has done its work (a study's flagged \
@@ -263,7 +263,9 @@ fn run_study(
     let run = pipeline::run_with(&study, shard, Par::Threads(threads), &|| bar.inc(1))?;
     bar.finish_and_clear();
     let written = report::write_results(&out_dir, &run)?;
-    print_decisions(&run);
+    for line in console::decision_lines(&run) {
+        println!("{line}");
+    }
     if !quiet && run.rows.len() <= MAX_PRINTED_CASES {
         print!("{}", table::render(&study, &run.rows));
         println!();
@@ -274,127 +276,16 @@ fn run_study(
         );
     }
     println!("wrote {}", written.path.display());
-    print_short_summary(&study, &run.rows);
+    println!("{}", console::Headline::new(&study, &run.rows));
     Ok(run.flagged() > 0)
-}
-
-/// One line each for the optimum and the parameter the distance hangs on most.
-fn print_decisions(run: &Run<'_>) {
-    if let Some(r) = &run.design {
-        println!(
-            "optimum: {} (worst distance {}, critical speed {}{}; {} evaluations)",
-            r.best
-                .params
-                .iter()
-                .map(|x| format!("{:.1} mm", x * 1e3))
-                .collect::<Vec<_>>()
-                .join(" × "),
-            r.best
-                .objective
-                .map_or("none".into(), |d| format!("{d:.2} m")),
-            report::optimization::critical_speeds(&r.best),
-            if r.best.violations.is_empty() {
-                ""
-            } else {
-                ", infeasible"
-            },
-            r.evaluations
-        );
-    }
-    if let Some(r) = &run.sensitivity
-        && let Some(top) = r.elasticities.first()
-    {
-        println!(
-            "sensitivity: largest elasticity of the distance: {} ({})",
-            top.factor.name,
-            top.distance.map_or("—".into(), |e| format!("{e:+.3}"))
-        );
-    }
 }
 
 /// Largest run whose tables are printed; beyond it they would bury the summary.
 const MAX_PRINTED_CASES: usize = 200;
 
-/// One line: the cases, how many are flagged and why, and the valid cases' range of distances.
-fn print_short_summary(study: &study::Study, rows: &[study::CaseRow]) {
-    let flagged = rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count();
-    let mut by_outcome: Vec<(CaseOutcome, usize)> = Vec::new();
-    for r in rows.iter().filter(|r| r.outcome != CaseOutcome::Ok) {
-        match by_outcome.iter_mut().find(|(o, _)| *o == r.outcome) {
-            Some((_, n)) => *n += 1,
-            None => by_outcome.push((r.outcome, 1)),
-        }
-    }
-    let flagged_detail: Vec<String> = by_outcome
-        .iter()
-        .map(|(o, n)| format!("{n} {}", o.as_str()))
-        .collect();
-    let flagged = if flagged == 0 {
-        "0 flagged".to_string()
-    } else {
-        format!("{flagged} flagged ({})", flagged_detail.join(", "))
-    };
-    // Flagged cases' distances are not valid figures: the range and the worst case are of the
-    // valid ones.
-    let distances: Vec<(f64, usize)> = rows
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.outcome == CaseOutcome::Ok)
-        .filter_map(|(i, r)| Some((r.result.as_ref()?.required_distance.clone().ok()?, i)))
-        .collect();
-    let min = distances.iter().min_by(|a, b| a.0.total_cmp(&b.0));
-    let max = distances.iter().max_by(|a, b| a.0.total_cmp(&b.0));
-    let (Some(min), Some(max)) = (min, max) else {
-        println!("{} cases, {flagged}; no case gave a distance", rows.len());
-        return;
-    };
-    let worst = &rows[max.1];
-    println!(
-        "{} cases, {flagged}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \
-         {}bump `{}`, {} km/h)",
-        rows.len(),
-        min.0,
-        max.0,
-        worst.case.index,
-        study.vehicles[worst.case.vehicle].name,
-        study.loads[worst.case.load].name,
-        model_text(study, &worst.case),
-        study.bumps[worst.case.bump].name,
-        worst.case.speed_kmh,
-    );
-}
-
-/// `model `name`, ` when the study compares models, else nothing.
-fn model_text(study: &study::Study, c: &study::Case) -> String {
-    if study.compares_models() {
-        format!("model `{}`, ", study.models[c.model].name)
-    } else {
-        String::new()
-    }
-}
-
 fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
     let s = study::load_study_with(file, force)?;
-    println!(
-        "{}: ok, {} cases = {} vehicle variants × {} loads × {} models × {} bumps × {} speeds",
-        file.display(),
-        s.n_cases(),
-        s.vehicles.len(),
-        s.loads.len(),
-        s.models.len(),
-        s.bumps.len(),
-        s.speeds_kmh.len()
-    );
-    if !s.params.is_empty() {
-        println!("overrides: {}", s.params.join(", "));
-    }
-    if s.compares_models() {
-        let names: Vec<&str> = s.models.iter().map(|m| m.name.as_str()).collect();
-        println!("models: {}", names.join(", "));
-    }
-    if !s.series_cases.is_empty() {
-        println!("time series kept for {} cases", s.series_cases.len());
-    }
+    print!("{}", console::check_text(file, &s));
     Ok(Outcome::Ok)
 }
 

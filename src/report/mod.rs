@@ -8,6 +8,7 @@
 
 pub mod calibration;
 pub mod charts;
+pub mod console;
 pub mod figures;
 pub mod markdown;
 pub mod merge;
