@@ -13,12 +13,11 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::export::ExportError;
-use crate::model::{ModelError, Vehicle, static_loads};
+use crate::model::ModelError;
 use crate::optimize::{self, OptimizeError};
 use crate::pipeline::{self, PipelineError};
 use crate::report::{self, MergeError, console, output, table};
 use crate::road::ProfileError;
-use crate::sim::Plant;
 use crate::study::{self, InputError, Par, Shard, StudyError};
 
 /// The exit statuses, for the --help of `speedbump` and of `speedbump study`.
@@ -301,115 +300,10 @@ fn run_merge(dir: &Path) -> anyhow::Result<Outcome> {
 }
 
 fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
-    let src = study::Source::read(file).map_err(StudyError::from)?;
-    let is_study = src
-        .text
-        .lines()
-        .any(|l| l.trim_start().starts_with("vehicles"));
-    let states: Vec<(Vehicle, String)> = if is_study {
-        let s = study::load_study(file)?;
-        let mut out = Vec::new();
-        for v in &s.vehicles {
-            // Each model's tyres once: models whose tyres are alike share a block.
-            let mut tyred: Vec<(Vec<&str>, Vehicle)> = Vec::new();
-            for m in &s.models {
-                let with = m.vehicle(v);
-                match tyred.iter_mut().find(|(_, o)| *o == with) {
-                    Some((names, _)) => names.push(&m.name),
-                    None => tyred.push((vec![&m.name], with)),
-                }
-            }
-            let named = tyred.len() > 1;
-            for l in &s.loads {
-                for (names, with) in &tyred {
-                    let label = if named {
-                        format!("{}, tyres of model {}", l.name, names.join(", "))
-                    } else {
-                        l.name.clone()
-                    };
-                    out.push((with.with_payload(l.payload.kg(with)), label));
-                }
-            }
-        }
-        out
-    } else {
-        let v = study::vehicle_file::vehicle_from_source(&src).map_err(StudyError::from)?;
-        let rated = v.payload_bay.rated;
-        vec![
-            (v.clone(), "curb".into()),
-            (v.with_payload(rated), "rated payload".into()),
-        ]
-    };
-    for (v, load) in states {
-        print!("{}", describe_modes(&v, &load, dt)?);
+    for state in report::modes::loaded_vehicles(file)? {
+        let text = report::modes::modes_text(&state.vehicle, &state.label, dt)
+            .context("building the model")?;
+        print!("{text}");
     }
     Ok(Outcome::Ok)
-}
-
-/// Text block: static axle loads and modes of one vehicle in one load state.
-pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String> {
-    use std::fmt::Write;
-    let plant = Plant::new(v.clone(), dt).context("building the model")?;
-    let w = static_loads(v);
-    let mut s = String::new();
-    writeln!(
-        s,
-        "\n{} · {load}: payload {:.0} kg, total {:.0} kg, CoG {:.3} m behind the front axle, {:.2} m high",
-        v.name,
-        v.payload,
-        v.total_mass(),
-        (v.body.mass * v.body.cog_x + v.axles.iter().map(|a| a.mass * a.x).sum::<f64>())
-            / v.total_mass(),
-        v.cog_height()
-    )?;
-    writeln!(s, "  static axle loads:")?;
-    for (a, f) in v.axles.iter().zip(&w.tyre_force) {
-        writeln!(
-            s,
-            "    {:<10} x = {:>5.2} m  {:>9.1} kg  {:>7.2} kN",
-            a.name,
-            a.x,
-            f / crate::G,
-            f / 1e3
-        )?;
-    }
-    writeln!(s, "    {:<10} {:>22.1} kg", "total", w.total() / crate::G)?;
-    let mut dofs = vec!["z_b".to_string(), "theta".to_string()];
-    dofs.extend(v.axles.iter().map(|a| format!("z_{}", a.name)));
-    writeln!(s, "  modes:")?;
-    writeln!(
-        s,
-        "    {:>8} {:>9} {:>9}  {:<14} shape [{}]",
-        "f_n Hz",
-        "ζ",
-        "f_d Hz",
-        "dominant",
-        dofs.join(", ")
-    )?;
-    for m in &plant.modes {
-        // ζ of an undamped mode comes back as ±1e-16; print it as the 0 it is.
-        let zeta = if m.damping_ratio.abs() < 1e-9 {
-            0.0
-        } else {
-            m.damping_ratio
-        };
-        let shape: Vec<String> = m.shape.iter().map(|x| format!("{x:+.3}")).collect();
-        let note = if zeta == 0.0 {
-            "  undamped"
-        } else if m.damping_ratio >= 1.0 {
-            "  overdamped"
-        } else {
-            ""
-        };
-        writeln!(
-            s,
-            "    {:>8.3} {:>9.4} {:>9.3}  {:<14} [{}]{note}",
-            m.frequency_hz,
-            zeta,
-            m.damped_frequency_hz,
-            dofs[m.dominant_dof()],
-            shape.join(", ")
-        )?;
-    }
-    Ok(s)
 }

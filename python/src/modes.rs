@@ -2,17 +2,18 @@
 //! static axle loads at a payload, as `speedbump modes` prints them for a vehicle file.
 //!
 //! The model is built at the command's default time step (1 ms; only the discretisation depends
-//! on it, not the modes). A damping ratio below the engine's undamped threshold (`1e-9`, the
-//! round-off of an undamped mode's eigenvalue) is given as the 0 it is, as the command prints it.
+//! on it, not the modes). The rows are the engine's (`speedbump::report::modes`), so a damping
+//! ratio below its undamped threshold is given as the 0 it is, as the command prints it.
 //!
-//! References: docs/physics.md sections 1 (static loads) and 5 (modes); `src/cli.rs`
-//! (`describe_modes`).
+//! References: docs/physics.md sections 1.7 (static loads) and 5 (modes);
+//! `src/report/modes.rs`.
 
 use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use speedbump::keypath::KeyPath;
+use speedbump::report::modes::{AxleLoads, ModeRow, coordinates, mode_rows};
 use speedbump::sim::Plant;
 use speedbump::study::check::Range;
 use speedbump::study::{self, InputError, Source};
@@ -21,9 +22,6 @@ use crate::errors::{self, detached, guarded, input_error};
 
 /// The time step the model is built at, s: the command's default.
 const DT: f64 = 1e-3;
-
-/// Damping ratios below this are an undamped mode's round-off.
-const UNDAMPED: f64 = 1e-9;
 
 /// The modes and static loads of the vehicle file `vehicle` carrying `payload_kg`, as a dict of
 /// lists.
@@ -49,40 +47,41 @@ fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<B
     let plant = detached(py, || Plant::new(laden, DT))?
         .map_err(|e| errors::input_message(py, format!("{}: {e}", vehicle.display())))?;
     let v = &plant.vehicle;
-    let mut dofs = vec!["z_b".to_string(), "theta".to_string()];
-    dofs.extend(v.axles.iter().map(|a| format!("z_{}", a.name)));
+    let dofs = coordinates(v);
+    let loads = AxleLoads::new(v, &plant.static_loads);
+    let rows = mode_rows(&plant.modes);
     let out = PyDict::new(py);
     out.set_item("vehicle", &v.name)?;
     out.set_item("payload_kg", v.payload)?;
     out.set_item("total_mass_kg", v.total_mass())?;
     out.set_item(
         "axles",
-        v.axles.iter().map(|a| a.name.clone()).collect::<Vec<_>>(),
-    )?;
-    out.set_item("static_load_n", plant.static_loads.tyre_force.clone())?;
-    out.set_item("static_load_kg", plant.static_loads.axle_mass())?;
-    let m = &plant.modes;
-    out.set_item(
-        "frequency_hz",
-        m.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
-    )?;
-    let zeta = |z: f64| if z.abs() < UNDAMPED { 0.0 } else { z };
-    out.set_item(
-        "damping_ratio",
-        m.iter().map(|m| zeta(m.damping_ratio)).collect::<Vec<_>>(),
+        loads
+            .axles
+            .iter()
+            .map(|a| a.name.clone())
+            .collect::<Vec<_>>(),
     )?;
     out.set_item(
-        "damped_frequency_hz",
-        m.iter().map(|m| m.damped_frequency_hz).collect::<Vec<_>>(),
+        "static_load_n",
+        loads.axles.iter().map(|a| a.force_n).collect::<Vec<_>>(),
     )?;
+    out.set_item(
+        "static_load_kg",
+        loads.axles.iter().map(|a| a.kg()).collect::<Vec<_>>(),
+    )?;
+    let column = |f: fn(&ModeRow) -> f64| rows.iter().map(f).collect::<Vec<_>>();
+    out.set_item("frequency_hz", column(|r| r.frequency_hz))?;
+    out.set_item("damping_ratio", column(|r| r.damping_ratio))?;
+    out.set_item("damped_frequency_hz", column(|r| r.damped_frequency_hz))?;
     out.set_item(
         "shapes",
-        m.iter().map(|m| m.shape.clone()).collect::<Vec<_>>(),
+        rows.iter().map(|r| r.shape.clone()).collect::<Vec<_>>(),
     )?;
     out.set_item(
         "dominant",
-        m.iter()
-            .map(|m| dofs[m.dominant_dof()].clone())
+        rows.iter()
+            .map(|r| dofs[r.dominant].clone())
             .collect::<Vec<_>>(),
     )?;
     out.set_item("dofs", dofs)?;

@@ -5,8 +5,9 @@
 use std::fmt::Write;
 
 use super::figures::Figure;
+use super::modes::{AxleLoads, Damping, mode_rows, tyre_groups};
 use crate::model::statics::cheating_errors;
-use crate::model::{Signal, Vehicle, static_loads};
+use crate::model::{Signal, Vehicle};
 use crate::sim::{DecayCriterion, Plant, TyreLaw};
 use crate::study::{CaseOutcome, CaseRow, Study};
 
@@ -149,24 +150,18 @@ fn models(s: &mut String, study: &Study) {
 /// Each vehicle variant with the tyres of each model (models whose tyres are alike share one),
 /// named by its models when the study compares models.
 fn tyred_vehicles(study: &Study, vi: usize) -> Vec<(String, Vehicle)> {
-    let mut out: Vec<(Vec<&str>, Vehicle)> = Vec::new();
-    for m in &study.models {
-        let v = m.vehicle(&study.vehicles[vi]);
-        match out.iter_mut().find(|(_, o)| *o == v) {
-            Some((names, _)) => names.push(&m.name),
-            None => out.push((vec![&m.name], v)),
-        }
-    }
-    let named = out.len() > 1;
-    out.into_iter()
-        .map(|(names, v)| {
+    let groups = tyre_groups(study, vi);
+    let named = groups.len() > 1;
+    groups
+        .into_iter()
+        .map(|g| {
             let label = if named {
-                let quoted: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+                let quoted: Vec<String> = g.models.iter().map(|n| format!("`{n}`")).collect();
                 format!(" · tyres of model {}", quoted.join(", "))
             } else {
                 String::new()
             };
-            (label, v)
+            (label, g.vehicle)
         })
         .collect()
 }
@@ -218,44 +213,43 @@ fn vehicle_tables(
         let _ = write!(s, " · {}", set.join(", "));
     }
     let _ = writeln!(s, "\n");
-    let w = static_loads(loaded);
+    let loads = AxleLoads::of(loaded);
     let _ = writeln!(s, "| axle | x (m) | static load (kg) | static load (kN) |");
     let _ = writeln!(s, "|---|---:|---:|---:|");
-    for (a, f) in loaded.axles.iter().zip(&w.tyre_force) {
+    for a in &loads.axles {
         let _ = writeln!(
             s,
             "| {} | {:.2} | {:.1} | {:.2} |",
             a.name,
-            a.x,
-            f / crate::G,
-            f / 1e3
+            a.x_m,
+            a.kg(),
+            a.kn()
         );
     }
     let _ = writeln!(
         s,
         "| total | | {:.1} | {:.2} |\n",
-        w.total() / crate::G,
-        w.total() / 1e3
+        loads.total_kg(),
+        loads.total_kn()
     );
     if let Ok(plant) = Plant::new(loaded.clone(), study.settings.dt) {
         let _ = writeln!(s, "| mode | f_n (Hz) | ζ | dominant |");
         let _ = writeln!(s, "|---:|---:|---:|---|");
         let mut dofs = vec!["bounce z_b".to_string(), "pitch θ".to_string()];
         dofs.extend(loaded.axles.iter().map(|a| format!("axle `{}`", a.name)));
-        for (k, m) in plant.modes.iter().enumerate() {
-            let zeta = if m.damping_ratio.abs() < 1e-9 {
-                0.0
+        for (k, m) in mode_rows(&plant.modes).iter().enumerate() {
+            let note = if m.damping == Damping::Undamped {
+                " (undamped)"
             } else {
-                m.damping_ratio
+                ""
             };
-            let note = if zeta == 0.0 { " (undamped)" } else { "" };
             let _ = writeln!(
                 s,
                 "| {} | {:.3} | {:.4}{note} | {} |",
                 k + 1,
                 m.frequency_hz,
-                zeta,
-                dofs[m.dominant_dof()]
+                m.damping_ratio,
+                dofs[m.dominant]
             );
         }
         let _ = writeln!(s);

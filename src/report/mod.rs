@@ -12,6 +12,7 @@ pub mod console;
 pub mod figures;
 pub mod markdown;
 pub mod merge;
+pub mod modes;
 pub mod optimization;
 pub mod output;
 pub mod results;
