@@ -3,13 +3,11 @@
 // The doc comments below are the commands' --help texts, where `<name>` means a placeholder.
 #![allow(rustdoc::invalid_html_tags)]
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-
-use std::io::IsTerminal;
-
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::export::ExportError;
@@ -200,31 +198,33 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
             case,
             out,
             repeats,
-        } => {
-            let study = study::load_study(&file)?;
-            let e = crate::export::export(&study, case, repeats)
-                .with_context(|| file.display().to_string())?;
-            let json = serde_json::to_vec(&e).context("formatting the export")?;
-            output::write_atomic(&out, &json)?;
-            println!(
-                "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
-                out.display(),
-                e.description,
-                e.t.len(),
-                e.engine_ms,
-                e.repeats
-            );
-            Ok(Outcome::Ok)
-        }
+        } => run_export(&file, case, &out, repeats),
         Command::Modes { file, dt } => run_modes(&file, dt),
     }
+}
+
+fn run_export(file: &Path, case: usize, out: &Path, repeats: usize) -> anyhow::Result<Outcome> {
+    let study = study::load_study(file)?;
+    let e =
+        crate::export::export(&study, case, repeats).with_context(|| file.display().to_string())?;
+    let json = serde_json::to_vec(&e).context("formatting the export")?;
+    output::write_atomic(out, &json)?;
+    println!(
+        "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
+        out.display(),
+        e.description,
+        e.t.len(),
+        e.engine_ms,
+        e.repeats
+    );
+    Ok(Outcome::Ok)
 }
 
 fn run_calibrate(file: &Path, out: Option<PathBuf>, threads: usize) -> anyhow::Result<Outcome> {
     use optimize::calibrate;
     let c = calibrate::load_calibration(file)?;
     let r = calibrate::run_calibration_with(&c, Par::Threads(threads))?;
-    let dir = out.unwrap_or_else(|| Path::new("results").join(c.name()));
+    let dir = out.unwrap_or_else(|| report::default_dir(c.name()));
     report::write_calibration(&c, &r, &dir)?;
     print!("{}", report::calibration::summary(&r));
     println!("wrote {}", dir.display());
@@ -256,7 +256,7 @@ fn run_study(
     shard: Option<Shard>,
 ) -> anyhow::Result<bool> {
     let study = study::load_study_with(file, force)?;
-    let out_dir = out.unwrap_or_else(|| Path::new("results").join(&study.name));
+    let out_dir = out.unwrap_or_else(|| report::default_dir(&study.name));
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
     let run = pipeline::run_with(&study, shard, Par::Threads(threads), &|| bar.inc(1))?;

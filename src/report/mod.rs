@@ -22,7 +22,7 @@ pub mod table;
 pub use calibration::write_calibration;
 pub use merge::{MergeError, merge, part_path};
 pub use output::WriteError;
-pub use results::{Written, write_results};
+pub use results::{Written, default_dir, write_results};
 
 use polars::error::PolarsError;
 

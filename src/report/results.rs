@@ -25,6 +25,16 @@ pub struct Written {
     pub files: Vec<PathBuf>,
 }
 
+/// Where the results of a study or a calibration named `name` go unless told otherwise:
+/// `results/<name>`, beside the `studies/` folder the shipped files are in.
+///
+/// ```
+/// assert_eq!(speedbump::report::default_dir("paper"), std::path::Path::new("results/paper"));
+/// ```
+pub fn default_dir(name: &str) -> PathBuf {
+    Path::new("results").join(name)
+}
+
 /// Writes `run` into the results folder `dir`: the whole folder, replaced as one, or for a
 /// shard its part file in `dir/parts/`.
 pub fn write_results(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
