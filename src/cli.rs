@@ -1,4 +1,8 @@
 //! The command line: `speedbump study`, `check`, `merge`, `calibrate`, `export` and `modes`.
+//! Each command parses its arguments, calls the library, and prints what it returns; the texts
+//! and every decision a library user would want too are the library's (`report::console`,
+//! `report::merge`, `report::modes`). [`is_input_error`] tells the binary which exit code an
+//! error gets.
 
 // The doc comments below are the commands' --help texts, where `<name>` means a placeholder.
 #![allow(rustdoc::invalid_html_tags)]

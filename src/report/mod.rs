@@ -1,7 +1,8 @@
-//! What a study leaves behind: the summary table (docs/physics.md section 8) and its console form,
-//! the time series, the charts and the Markdown report, written as one results folder
-//! ([`write_results`]), or a shard's part of it joined later by [`merge`]; the files and
-//! sections of an optimisation and of a screening; and a calibration's folder
+//! What a study leaves behind: the summary table (docs/physics.md section 8), its console form
+//! and the lines printed around it ([`console`]), the vehicles' static loads and modes
+//! ([`modes`]), the time series, the charts and the Markdown report, written as one results
+//! folder ([`write_results`]), or a shard's part of it joined later by [`merge()`]; the files
+//! and sections of an optimisation and of a screening; and a calibration's folder
 //! ([`write_calibration`]).
 //!
 //! References: docs/physics.md section 8 (the summary's columns).
