@@ -1,25 +1,26 @@
 //! The command line: `speedbump study`, `check`, `merge`, `calibrate`, `export` and `modes`.
+//! Each command parses its arguments, calls the library, and prints what it returns; the texts
+//! and every decision a library user would want too are the library's (`report::console`,
+//! `report::merge`, `report::modes`). [`is_input_error`] tells the binary which exit code an
+//! error gets.
 
 // The doc comments below are the commands' --help texts, where `<name>` means a placeholder.
 #![allow(rustdoc::invalid_html_tags)]
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-
-use std::io::IsTerminal;
-
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::export::ExportError;
-use crate::model::{ModelError, Vehicle, static_loads};
+use crate::model::ModelError;
 use crate::optimize::{self, OptimizeError};
-use crate::pipeline::{self, PipelineError, Run};
-use crate::report::{self, output, summary, table};
+use crate::pipeline::{self, PipelineError};
+use crate::report::{self, MergeError, console, output, table};
 use crate::road::ProfileError;
-use crate::run::{self, CaseOutcome, Par, Shard};
-use crate::sim::Plant;
+use crate::run::{Par, Shard};
 use crate::study::{self, InputError, StudyError};
 
 /// The exit statuses, for the --help of `speedbump` and of `speedbump study`.
@@ -144,11 +145,6 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     Shard::new(k, n).ok_or_else(|| format!("{k}/{n} is out of range: 0 <= K < N"))
 }
 
-/// A problem with the command's own arguments or folders (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
 /// How a command that did its work ended, mapped to the exit code by the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -161,12 +157,12 @@ pub enum Outcome {
 
 /// Whether an error is the user's input (exit code 2) rather than the machine's (3): a study,
 /// vehicle or calibration file that cannot be used, a model or bump it describes that cannot be
-/// built, an argument, or an error of a later stage that says its input caused it.
+/// built, shard parts that do not make one set, or an error of a later stage that says its
+/// input caused it.
 pub fn is_input_error(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<StudyError>()
             || c.is::<InputError>()
-            || c.is::<UsageError>()
             || c.is::<ModelError>()
             || c.is::<ProfileError>()
             || c.downcast_ref::<PipelineError>()
@@ -175,6 +171,8 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
                 .is_some_and(OptimizeError::is_input)
             || c.downcast_ref::<ExportError>()
                 .is_some_and(ExportError::is_input)
+            || c.downcast_ref::<MergeError>()
+                .is_some_and(MergeError::is_input)
     })
 }
 
@@ -205,31 +203,33 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
             case,
             out,
             repeats,
-        } => {
-            let study = study::load_study(&file)?;
-            let e = crate::export::export(&study, case, repeats)
-                .with_context(|| file.display().to_string())?;
-            let json = serde_json::to_vec(&e).context("formatting the export")?;
-            output::write_atomic(&out, &json)?;
-            println!(
-                "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
-                out.display(),
-                e.description,
-                e.t.len(),
-                e.engine_ms,
-                e.repeats
-            );
-            Ok(Outcome::Ok)
-        }
+        } => run_export(&file, case, &out, repeats),
         Command::Modes { file, dt } => run_modes(&file, dt),
     }
+}
+
+fn run_export(file: &Path, case: usize, out: &Path, repeats: usize) -> anyhow::Result<Outcome> {
+    let study = study::load_study(file)?;
+    let e =
+        crate::export::export(&study, case, repeats).with_context(|| file.display().to_string())?;
+    let json = serde_json::to_vec(&e).context("formatting the export")?;
+    output::write_atomic(out, &json)?;
+    println!(
+        "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
+        out.display(),
+        e.description,
+        e.t.len(),
+        e.engine_ms,
+        e.repeats
+    );
+    Ok(Outcome::Ok)
 }
 
 fn run_calibrate(file: &Path, out: Option<PathBuf>, threads: usize) -> anyhow::Result<Outcome> {
     use optimize::calibrate;
     let c = calibrate::load_calibration(file)?;
     let r = calibrate::run_calibration_with(&c, Par::Threads(threads))?;
-    let dir = out.unwrap_or_else(|| Path::new("results").join(c.name()));
+    let dir = out.unwrap_or_else(|| report::default_dir(c.name()));
     report::write_calibration(&c, &r, &dir)?;
     print!("{}", report::calibration::summary(&r));
     println!("wrote {}", dir.display());
@@ -261,13 +261,15 @@ fn run_study(
     shard: Option<Shard>,
 ) -> anyhow::Result<bool> {
     let study = study::load_study_with(file, force)?;
-    let out_dir = out.unwrap_or_else(|| Path::new("results").join(&study.name));
+    let out_dir = out.unwrap_or_else(|| report::default_dir(&study.name));
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
     let run = pipeline::run_with(&study, shard, Par::Threads(threads), &|| bar.inc(1))?;
     bar.finish_and_clear();
     let written = report::write_results(&out_dir, &run)?;
-    print_decisions(&run);
+    for line in console::decision_lines(&run) {
+        println!("{line}");
+    }
     if !quiet && run.rows.len() <= MAX_PRINTED_CASES {
         print!("{}", table::render(&study, &run.rows));
         println!();
@@ -278,328 +280,35 @@ fn run_study(
         );
     }
     println!("wrote {}", written.path.display());
-    print_short_summary(&study, &run.rows);
+    println!("{}", console::Headline::new(&study, &run.rows));
     Ok(run.flagged() > 0)
-}
-
-/// One line each for the optimum and the parameter the distance hangs on most, and the
-/// traffic's distance at the fastest speed.
-fn print_decisions(run: &Run<'_>) {
-    if let Some(needs) = &run.traffic {
-        for line in report::traffic::traffic_lines(run.study, needs) {
-            println!("{line}");
-        }
-    }
-    if let Some(r) = &run.design {
-        println!(
-            "optimum: {} (worst distance {}, critical speed {}{}; {} evaluations)",
-            r.best
-                .params
-                .iter()
-                .map(|x| format!("{:.1} mm", x * 1e3))
-                .collect::<Vec<_>>()
-                .join(" × "),
-            r.best
-                .objective
-                .map_or("none".into(), |d| format!("{d:.2} m")),
-            report::optimization::critical_speeds(&r.best),
-            if r.best.violations.is_empty() {
-                ""
-            } else {
-                ", infeasible"
-            },
-            r.evaluations
-        );
-    }
-    if let Some(r) = &run.sensitivity
-        && let Some(top) = r.elasticities.first()
-    {
-        println!(
-            "sensitivity: largest elasticity of the distance: {} ({})",
-            top.factor.name,
-            top.distance.map_or("—".into(), |e| format!("{e:+.3}"))
-        );
-    }
 }
 
 /// Largest run whose tables are printed; beyond it they would bury the summary.
 const MAX_PRINTED_CASES: usize = 200;
 
-/// One line: the cases, how many are flagged and why, and the valid cases' range of distances.
-fn print_short_summary(study: &study::Study, rows: &[run::CaseRow]) {
-    let flagged = rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count();
-    let mut by_outcome: Vec<(CaseOutcome, usize)> = Vec::new();
-    for r in rows.iter().filter(|r| r.outcome != CaseOutcome::Ok) {
-        match by_outcome.iter_mut().find(|(o, _)| *o == r.outcome) {
-            Some((_, n)) => *n += 1,
-            None => by_outcome.push((r.outcome, 1)),
-        }
-    }
-    let flagged_detail: Vec<String> = by_outcome
-        .iter()
-        .map(|(o, n)| format!("{n} {}", o.as_str()))
-        .collect();
-    let flagged = if flagged == 0 {
-        "0 flagged".to_string()
-    } else {
-        format!("{flagged} flagged ({})", flagged_detail.join(", "))
-    };
-    // Flagged cases' distances are not valid figures: the range and the worst case are of the
-    // valid ones.
-    let distances: Vec<(f64, usize)> = rows
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.outcome == CaseOutcome::Ok)
-        .filter_map(|(i, r)| Some((r.result.as_ref()?.required_distance.clone().ok()?, i)))
-        .collect();
-    let min = distances.iter().min_by(|a, b| a.0.total_cmp(&b.0));
-    let max = distances.iter().max_by(|a, b| a.0.total_cmp(&b.0));
-    let (Some(min), Some(max)) = (min, max) else {
-        println!("{} cases, {flagged}; no case gave a distance", rows.len());
-        return;
-    };
-    let worst = &rows[max.1];
-    println!(
-        "{} cases, {flagged}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \
-         {}bump `{}`, {} km/h)",
-        rows.len(),
-        min.0,
-        max.0,
-        worst.case.index,
-        study.vehicles[worst.case.vehicle].name,
-        study.loads[worst.case.load].name,
-        model_text(study, &worst.case),
-        study.bumps[worst.case.bump].name,
-        worst.case.speed_kmh,
-    );
-}
-
-/// `model `name`, ` when the study compares models, else nothing.
-fn model_text(study: &study::Study, c: &study::Case) -> String {
-    if study.compares_models() {
-        format!("model `{}`, ", study.models[c.model].name)
-    } else {
-        String::new()
-    }
-}
-
 fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
     let s = study::load_study_with(file, force)?;
-    println!(
-        "{}: ok, {} cases = {} vehicle variants × {} loads × {} models × {} bumps × {} speeds",
-        file.display(),
-        s.n_cases(),
-        s.vehicles.len(),
-        s.loads.len(),
-        s.models.len(),
-        s.bumps.len(),
-        s.speeds_kmh.len()
-    );
-    if !s.params.is_empty() {
-        println!("overrides: {}", s.params.join(", "));
-    }
-    if s.compares_models() {
-        let names: Vec<&str> = s.models.iter().map(|m| m.name.as_str()).collect();
-        println!("models: {}", names.join(", "));
-    }
-    if !s.series_cases.is_empty() {
-        println!("time series kept for {} cases", s.series_cases.len());
-    }
+    print!("{}", console::check_text(file, &s));
     Ok(Outcome::Ok)
 }
 
 fn run_merge(dir: &Path) -> anyhow::Result<Outcome> {
-    let parts_dir = dir.join("parts");
-    let entries = std::fs::read_dir(&parts_dir).map_err(|e| {
-        UsageError(format!(
-            "cannot read {}: {e} (run the shards first)",
-            parts_dir.display()
-        ))
-    })?;
-    let mut parts: Vec<(usize, usize, PathBuf)> = Vec::new();
-    for e in entries {
-        let path = e?.path();
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let Some(kn) = name
-            .strip_prefix("part-")
-            .and_then(|n| n.strip_suffix(".parquet"))
-        else {
-            continue;
-        };
-        if let Some((k, n)) = kn.split_once("-of-")
-            && let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>())
-        {
-            parts.push((k, n, path));
-        }
-    }
-    parts.sort();
-    let n = parts.first().map(|p| p.1).ok_or_else(|| {
-        UsageError(format!(
-            "no part-K-of-N.parquet files in {}",
-            parts_dir.display()
-        ))
-    })?;
-    let have: Vec<usize> = parts.iter().filter(|p| p.1 == n).map(|p| p.0).collect();
-    if parts.iter().any(|p| p.1 != n) || have != (0..n).collect::<Vec<_>>() {
-        let missing: Vec<String> = (0..n)
-            .filter(|k| !have.contains(k))
-            .map(|k| k.to_string())
-            .collect();
-        return Err(UsageError(format!(
-            "{}: the parts do not make one set of {n} (missing shards: {}; or parts of different N)",
-            parts_dir.display(),
-            if missing.is_empty() { "none".into() } else { missing.join(", ") }
-        ))
-        .into());
-    }
-    let mut merged: Option<polars::prelude::DataFrame> = None;
-    for (_, _, path) in &parts {
-        let df =
-            summary::read_parquet(path).with_context(|| format!("reading {}", path.display()))?;
-        match merged.as_mut() {
-            None => merged = Some(df),
-            Some(m) => {
-                m.vstack_mut(&df).with_context(|| {
-                    format!("{} has other columns than the first part", path.display())
-                })?;
-            }
-        }
-    }
-    let mut df = merged
-        .expect("at least one part")
-        .sort(["case"], Default::default())
-        .context("sorting by case")?;
-    let rows = df.height();
-    let cases = df.column("case")?.u64()?.clone();
-    if cases.iter().enumerate().any(|(i, c)| c != Some(i as u64)) {
-        return Err(UsageError(format!(
-            "{}: the parts' case numbers are not 0..{rows} exactly once",
-            parts_dir.display()
-        ))
-        .into());
-    }
-    let csv = summary::to_csv(&mut df)?;
-    let parquet = summary::to_parquet(&mut df)?;
-    output::write_atomic(&dir.join("summary.parquet"), &parquet)?;
-    output::write_atomic(&dir.join("summary.csv"), &csv)?;
+    let merged = report::merge(dir)?;
     println!(
-        "merged {n} parts, {rows} cases, into {}",
-        dir.join("summary.parquet").display()
+        "merged {} parts, {} cases, into {}",
+        merged.parts,
+        merged.cases,
+        merged.path.display()
     );
     Ok(Outcome::Ok)
 }
 
 fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
-    let src = study::Source::read(file).map_err(StudyError::from)?;
-    let is_study = src
-        .text
-        .lines()
-        .any(|l| l.trim_start().starts_with("vehicles"));
-    let states: Vec<(Vehicle, String)> = if is_study {
-        let s = study::load_study(file)?;
-        let mut out = Vec::new();
-        for vi in 0..s.vehicles.len() {
-            // Each model's tyres once: models whose tyres are alike share a block.
-            let mut tyred: Vec<(Vec<&str>, Vehicle)> = Vec::new();
-            for (mi, m) in s.models.iter().enumerate() {
-                let with = run::setup::tyred_vehicle(&s, vi, mi);
-                match tyred.iter_mut().find(|(_, o)| *o == with) {
-                    Some((names, _)) => names.push(&m.name),
-                    None => tyred.push((vec![&m.name], with)),
-                }
-            }
-            let named = tyred.len() > 1;
-            for l in &s.loads {
-                for (names, with) in &tyred {
-                    let label = if named {
-                        format!("{}, tyres of model {}", l.name, names.join(", "))
-                    } else {
-                        l.name.clone()
-                    };
-                    out.push((with.with_payload(l.payload.kg(with)), label));
-                }
-            }
-        }
-        out
-    } else {
-        let v = study::vehicle_file::vehicle_from_source(&src).map_err(StudyError::from)?;
-        let rated = v.payload_bay.rated;
-        vec![
-            (v.clone(), "curb".into()),
-            (v.with_payload(rated), "rated payload".into()),
-        ]
-    };
-    for (v, load) in states {
-        print!("{}", describe_modes(&v, &load, dt)?);
+    for state in report::modes::loaded_vehicles(file)? {
+        let text = report::modes::modes_text(&state.vehicle, &state.label, dt)
+            .context("building the model")?;
+        print!("{text}");
     }
     Ok(Outcome::Ok)
-}
-
-/// Text block: static axle loads and modes of one vehicle in one load state.
-pub fn describe_modes(v: &Vehicle, load: &str, dt: f64) -> anyhow::Result<String> {
-    use std::fmt::Write;
-    let plant = Plant::new(v.clone(), dt).context("building the model")?;
-    let w = static_loads(v);
-    let mut s = String::new();
-    writeln!(
-        s,
-        "\n{} · {load}: payload {:.0} kg, total {:.0} kg, CoG {:.3} m behind the front axle, {:.2} m high",
-        v.name,
-        v.payload,
-        v.total_mass(),
-        v.cog_x(),
-        v.cog_height()
-    )?;
-    writeln!(s, "  static axle loads:")?;
-    for (a, f) in v.axles.iter().zip(&w.tyre_force) {
-        writeln!(
-            s,
-            "    {:<10} x = {:>5.2} m  {:>9.1} kg  {:>7.2} kN",
-            a.name,
-            a.x,
-            f / crate::G,
-            f / 1e3
-        )?;
-    }
-    writeln!(s, "    {:<10} {:>22.1} kg", "total", w.total() / crate::G)?;
-    let dofs = v.dof_names();
-    writeln!(s, "  modes:")?;
-    writeln!(
-        s,
-        "    {:>8} {:>9} {:>9}  {:<14} shape [{}]",
-        "f_n Hz",
-        "ζ",
-        "f_d Hz",
-        "dominant",
-        dofs.join(", ")
-    )?;
-    for m in &plant.modes {
-        // ζ of an undamped mode comes back as ±1e-16; print it as the 0 it is.
-        let zeta = if m.damping_ratio.abs() < 1e-9 {
-            0.0
-        } else {
-            m.damping_ratio
-        };
-        let shape: Vec<String> = m.shape.iter().map(|x| format!("{x:+.3}")).collect();
-        let note = if zeta == 0.0 {
-            "  undamped"
-        } else if m.damping_ratio >= 1.0 {
-            "  overdamped"
-        } else {
-            ""
-        };
-        writeln!(
-            s,
-            "    {:>8.3} {:>9.4} {:>9.3}  {:<14} [{}]{note}",
-            m.frequency_hz,
-            zeta,
-            m.damped_frequency_hz,
-            dofs[m.dominant_dof()],
-            shape.join(", ")
-        )?;
-    }
-    Ok(s)
 }

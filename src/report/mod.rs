@@ -1,14 +1,19 @@
-//! What a study leaves behind: the summary table (docs/physics.md section 8) and its console form,
-//! the time series, the charts and the Markdown report, written as one results folder
-//! ([`write_results`]); the files and sections of an optimisation and of a screening; and a
-//! calibration's folder ([`write_calibration`]).
+//! What a study leaves behind: the summary table (docs/physics.md section 8), its console form
+//! and the lines printed around it ([`console`]), the vehicles' static loads and modes
+//! ([`modes`]), the time series, the charts and the Markdown report, written as one results
+//! folder ([`write_results`]), or a shard's part of it joined later by [`merge()`]; the files
+//! and sections of an optimisation and of a screening; and a calibration's folder
+//! ([`write_calibration`]).
 //!
 //! References: docs/physics.md section 8 (the summary's columns).
 
 pub mod calibration;
 pub mod charts;
+pub mod console;
 pub mod figures;
 pub mod markdown;
+pub mod merge;
+pub mod modes;
 pub mod optimization;
 pub mod output;
 pub mod results;
@@ -17,8 +22,9 @@ pub mod table;
 pub mod traffic;
 
 pub use calibration::write_calibration;
+pub use merge::{MergeError, merge, part_path};
 pub use output::WriteError;
-pub use results::{Written, part_path, write_results};
+pub use results::{Written, default_dir, write_results};
 
 use polars::error::PolarsError;
 
