@@ -146,11 +146,11 @@ fn pitch_moments(v: &Vehicle, ax: f64) -> Vec<f64> {
     }
     // The mass each pin pulls: its body's and everything that hangs behind it.
     let mut towed = mass.clone();
-    for k in 0..nb {
+    for (k, &m) in mass.iter().enumerate() {
         let mut at = k;
         while let Some(pin) = &v.bodies[at].pin {
             at = pin.carrier;
-            towed[at] += mass[k];
+            towed[at] += m;
         }
     }
     let mut out = moment;

@@ -380,10 +380,27 @@ impl Vehicle {
         }
         self.check_pin_chain()?;
         for (k, b) in self.bodies.iter().enumerate() {
-            if !self.axles.iter().any(|a| a.body == k) && b.pin.is_none() {
+            let on_axles = self.axles.iter().any(|a| a.body == k);
+            let carries = self
+                .bodies
+                .iter()
+                .any(|o| o.pin.as_ref().is_some_and(|p| p.carrier == k));
+            if !on_axles && b.pin.is_none() {
                 return Err(ModelError::Invalid {
                     key: self.body_key(k),
                     reason: format!("body `{}` stands on no axle and hangs on no pin", b.name),
+                });
+            }
+            // A pin is one support: with no axle under it and no body hung on it, nothing
+            // holds the body's pitch (its stiffness matrix would be singular).
+            if !on_axles && !carries && b.pin.is_some() {
+                return Err(ModelError::Invalid {
+                    key: self.body_key(k),
+                    reason: format!(
+                        "body `{}` hangs on its pin alone: nothing holds its pitch (give it an \
+                         axle, or hang another body on it)",
+                        b.name
+                    ),
                 });
             }
         }
