@@ -5,9 +5,9 @@ use common::*;
 
 use std::path::{Path, PathBuf};
 
-/// Issue 2: the CLI on `studies/paper.toml` writes `results/paper/summary.csv` with the
-/// docs/physics.md section 8 columns; the paper's trend holds (distance grows with speed in each load
-/// state), and each distance is v·t_s of the body's decay time.
+/// The CLI on `studies/paper.toml` writes `results/paper/summary.csv` with the docs/physics.md
+/// section 8 columns; the paper's trend holds (distance grows with speed in each load state), and
+/// each distance is v·t_s of the body's decay time.
 #[test]
 fn paper_study_end_to_end() {
     let dir = workdir();
@@ -171,8 +171,8 @@ fn assert_rejected(b: &Broken) {
     assert!(err.contains(b.hint), "expected `{}` in: {err}", b.hint);
 }
 
-/// Issue 2, bad input: each gives exit code 2, names file, line and key and the valid range,
-/// and writes nothing under results/.
+/// Bad values in study and vehicle files: each gives exit code 2, names file, line and key and
+/// the valid range, and writes nothing under results/.
 #[test]
 fn bad_inputs_are_rejected_with_file_line_key_and_range() {
     let study = shipped("paper.toml");
@@ -434,7 +434,8 @@ fn bad_polyline_point_names_the_csv_line() {
     assert!(err.contains("`bump[3].file`"), "{err}");
 }
 
-/// Issue 3, bad input in sweeps: exit code 2, file, line and key, no results folder.
+/// Bad sweeps (ranges, `zip` groups, overrides): exit code 2, file, line and key, no results
+/// folder.
 #[test]
 fn bad_sweeps_are_rejected_with_file_line_and_key() {
     let study = shipped("paper.toml");
@@ -536,8 +537,8 @@ fn missing_polyline_file_is_an_input_error() {
     );
 }
 
-/// Issue 5: `speedbump calibrate` on the shipped file meets the paper's 11.30 m, and a bad
-/// parameter path is an input error naming its key.
+/// `speedbump calibrate` (docs/physics.md section C) on the shipped file meets the paper's
+/// 11.30 m, and a bad parameter path is an input error naming its key.
 #[test]
 fn calibrate_command_fits_and_rejects_bad_files() {
     let dir = workdir();

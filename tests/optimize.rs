@@ -1,4 +1,6 @@
-//! Issue 5: bump design optimisation and sensitivity.
+//! Decisions built on the model (docs/physics.md sections A and B): bump design optimisation
+//! against a brute-force grid, its penalties and constraints, the robust optimum, and the
+//! sensitivity screening against hand finite differences.
 
 mod common;
 use common::*;
@@ -259,9 +261,9 @@ fn bad_sections_name_the_key() {
     }
 }
 
-/// Issue 6: the weighing-class distance is an objective: the optimum needs no longer a
-/// distance for the class than the study's own grid points do, and asking for it without a
-/// scale names the key.
+/// The weighing-class distance (docs/physics.md section 9) is an objective: the optimum needs
+/// no longer a distance for the class than the study's own grid points do, and asking for it
+/// without a scale names the key.
 #[test]
 fn d_class_is_an_optimisation_objective() {
     let text = problem_text("method = \"grid_nelder_mead\"\ngrid = 4\niterations = 10")

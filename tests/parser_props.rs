@@ -1,5 +1,5 @@
-//! Issue 3: random and mutated study files never make the parser panic, and every rejection
-//! names a key and a line.
+//! The study parser under random input (README "Study files"): random and mutated study files
+//! never make it panic, and every rejection names a key and a line.
 
 mod common;
 use common::*;

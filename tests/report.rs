@@ -1,4 +1,7 @@
-//! Issue 4: charts and the report.
+//! Charts and the report (README "Charts and report"): the PNG charts decode at their sizes,
+//! the report names only files that exist, degenerate series draw without panicking, every
+//! shipped study's committed results equal a fresh run, and the library's pipeline writes what
+//! `speedbump study` writes.
 
 mod common;
 use common::*;

@@ -1,4 +1,7 @@
-//! Issue 3: study expansion, overrides, parallel runs, table formats, shards, interruption.
+//! Sweeps (README "Study files"): a study's grid expanded in its documented order, overrides
+//! as a grid and `zip` groups that move together, parallel runs equal to sequential ones, an
+//! invalid combination kept as an outcome, the Parquet table equal to the CSV, merged shards
+//! equal to a single run, and a run killed or stopped part-way that leaves no partial file.
 
 mod common;
 use common::*;

@@ -1,4 +1,6 @@
-//! Issue 6: weighing error, the distance each class needs, the load-transfer table.
+//! Weighing at the scale (docs/physics.md section 9): the weighing error of the platform's
+//! window mean, the distance each OIML R 134 class needs (`d_class`, proven between the grid
+//! points too), and the load-transfer table of section 1.8.
 
 mod common;
 
