@@ -3,8 +3,10 @@
 //! has them (with `speedbump` being this build's binary), and the merged `summary.csv` equals a
 //! single run's, row by row.
 //!
-//! `tests/slurm/start.sh` starts (or reuses) a private munged, slurmctld and slurmd. Where they
-//! cannot start the test is skipped, saying why, except under `CI=true`, where it fails instead.
+//! `tests/slurm/start.sh` starts (or reuses) a private munged, slurmctld and slurmd; the test
+//! stops the daemons it started when it ends, passed or failed, and leaves running those it found
+//! running. Where they cannot start the test is skipped, saying why, except under `CI=true`, where
+//! it fails instead.
 
 mod common;
 use common::*;
@@ -34,14 +36,51 @@ fn slurm(program: &str) -> Command {
     c
 }
 
+/// The daemons `tests/slurm/start.sh` started for this test (its `started NAME` lines). Dropping
+/// it stops them, and only them, with `tests/slurm/stop.sh`, so they end with the test even when
+/// it panics; daemons the script found running were not started here and keep running.
+struct Cluster {
+    started: Vec<String>,
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        if self.started.is_empty() {
+            return;
+        }
+        let stop = Command::new("bash")
+            .arg(manifest().join("tests/slurm/stop.sh"))
+            .args(&self.started)
+            .stdin(Stdio::null())
+            .output();
+        match stop {
+            Ok(out) if out.status.success() => {}
+            Ok(out) => eprintln!(
+                "tests/slurm/stop.sh {} exited with {}:\n{}",
+                self.started.join(" "),
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            ),
+            Err(e) => eprintln!("cannot run bash tests/slurm/stop.sh: {e}"),
+        }
+    }
+}
+
 /// Starts the cluster, or finds it running (the script returns at once then); `Err` says why
-/// it cannot run here.
-fn start_cluster() -> Result<(), String> {
+/// it cannot run here, having stopped again whatever the failed start had started.
+fn start_cluster() -> Result<Cluster, String> {
     let out = Command::new("bash")
         .arg(manifest().join("tests/slurm/start.sh"))
         .stdin(Stdio::null())
         .output()
         .map_err(|e| format!("cannot run bash tests/slurm/start.sh: {e}"))?;
+    let cluster = Cluster {
+        started: String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter_map(|l| l.strip_prefix("started "))
+            .map(|name| name.trim().to_owned())
+            .collect(),
+    };
     if !out.status.success() {
         return Err(format!(
             "tests/slurm/start.sh exited with {}:\n{}",
@@ -57,7 +96,7 @@ fn start_cluster() -> Result<(), String> {
     if !sinfo.status.success() || state != "idle" && state != "mixed" {
         return Err(format!("sinfo shows the node as `{state}`, not idle"));
     }
-    Ok(())
+    Ok(cluster)
 }
 
 /// The first fenced code block after `after` in `text` that contains `marker`.
@@ -109,7 +148,8 @@ fn field<'a>(line: &'a str, key: &str) -> &'a str {
         .unwrap_or("")
 }
 
-/// Cancels the submitted jobs if the test ends before they do, so none is left pending.
+/// Cancels the submitted jobs if the test ends before they do, so none is left pending; made
+/// after the `Cluster`, it is dropped before it, while the controller still runs.
 struct Jobs(Vec<String>);
 
 impl Drop for Jobs {
@@ -196,14 +236,17 @@ fn assert_ran(out: &Output, what: &str) {
 
 #[test]
 fn readme_slurm_recipe_merges_what_a_single_run_writes() {
-    if let Err(why) = start_cluster() {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "Slurm did not start, and with CI=true this test may not be skipped: {why}"
-        );
-        eprintln!("skipped: Slurm did not start: {why}");
-        return;
-    }
+    let _cluster = match start_cluster() {
+        Ok(cluster) => cluster,
+        Err(why) => {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "Slurm did not start, and with CI=true this test may not be skipped: {why}"
+            );
+            eprintln!("skipped: Slurm did not start: {why}");
+            return;
+        }
+    };
     let readme = std::fs::read_to_string(manifest().join("README.md")).unwrap();
     let section = "### Larger than one machine";
     let array_sh = code_block(&readme, section, "#SBATCH --array");

@@ -7,8 +7,13 @@
 # Idempotent: daemons that already answer are kept, so a second run reuses them; a daemon of this
 # folder that does not answer is stopped (found by its command line, which names the folder, not
 # by a PID file that may be stale) and started again.
-# Clients reach this cluster with SLURM_CONF=$SPEEDBUMP_SLURM_DIR/slurm.conf; tests/slurm/stop.sh
-# stops it. Exits 0 once `sinfo` shows the node idle, 1 with the daemons' logs otherwise.
+# Clients reach this cluster with SLURM_CONF=$SPEEDBUMP_SLURM_DIR/slurm.conf.
+#
+# Prints `started NAME` on stdout (and nothing else there) for each daemon it launches, munged,
+# slurmctld or slurmd, before waiting for it to answer, and nothing for a daemon it reuses: the
+# caller stops what this run started, and only that, with `tests/slurm/stop.sh NAME...`, whether
+# the start succeeded or not. Exits 0 once `sinfo` shows the node idle, 1 with the daemons' logs
+# otherwise.
 set -euo pipefail
 
 dir="${SPEEDBUMP_SLURM_DIR:-/tmp/speedbump-slurm}"
@@ -18,6 +23,12 @@ export SLURM_CONF="$dir/slurm.conf"
 sock="$dir/munge/munge.socket"
 
 log() { echo "slurm: $*" >&2; }
+
+# Said before the launch, so that a daemon that starts but never answers is still stopped.
+started() {
+    log "starting $1"
+    echo "started $1"
+}
 
 fail() {
     log "$*"
@@ -111,7 +122,7 @@ start_munge() {
         mungekey --create --keyfile="$dir/munge/munge.key" >&2 || fail "mungekey failed"
     fi
     chmod 0600 "$dir/munge/munge.key"
-    log "starting munged"
+    started munged
     munged --socket="$sock" --key-file="$dir/munge/munge.key" \
         --pid-file="$dir/munge/munged.pid" --log-file="$dir/log/munged.log" \
         --seed-file="$dir/munge/munged.seed" </dev/null >>"$dir/log/munged.log" 2>&1 ||
@@ -126,7 +137,7 @@ start_munge() {
 start_slurmctld() {
     controller_up && return 0
     stop_daemon slurmctld "$dir/slurmctld.pid"
-    log "starting slurmctld"
+    started slurmctld
     # -i: state files left by a daemon that was killed are read as far as they can be.
     slurmctld -i -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmctld.log" 2>&1 ||
         fail "slurmctld did not start"
@@ -140,7 +151,7 @@ start_slurmctld() {
 start_slurmd() {
     [ -n "$(our_pids slurmd)" ] && return 0
     rm -f "$dir/slurmd.pid"
-    log "starting slurmd"
+    started slurmd
     slurmd -N "$host" -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmd.log" 2>&1 ||
         fail "slurmd did not start"
 }
