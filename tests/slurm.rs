@@ -4,13 +4,15 @@
 //! single run's, row by row.
 //!
 //! `tests/slurm/start.sh` starts (or reuses) a private munged, slurmctld and slurmd; the test
-//! stops the daemons it started when it ends, passed or failed, and leaves running those it found
-//! running. Where they cannot start the test is skipped, saying why, except under `CI=true`, where
-//! it fails instead.
+//! stops the daemons it started when it ends, passed or failed, once no other run uses them, and
+//! leaves running those it found running. Where they cannot start the test is skipped, saying
+//! why, except under `CI=true`, where it fails instead.
 
 mod common;
 use common::*;
 
+use std::fs::File;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -22,11 +24,15 @@ fn manifest() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The configuration `tests/slurm/start.sh` writes, in the folder it is given.
+/// The folder `tests/slurm/start.sh` keeps the cluster in.
+fn slurm_dir() -> PathBuf {
+    std::env::var_os("SPEEDBUMP_SLURM_DIR")
+        .map_or_else(|| PathBuf::from("/tmp/speedbump-slurm"), PathBuf::from)
+}
+
+/// The configuration `tests/slurm/start.sh` writes, in its folder.
 fn slurm_conf() -> PathBuf {
-    let dir = std::env::var_os("SPEEDBUMP_SLURM_DIR")
-        .map_or_else(|| PathBuf::from("/tmp/speedbump-slurm"), PathBuf::from);
-    dir.join("slurm.conf")
+    slurm_dir().join("slurm.conf")
 }
 
 /// A Slurm client command (sbatch, scontrol, ...) that talks to the test cluster.
@@ -36,17 +42,37 @@ fn slurm(program: &str) -> Command {
     c
 }
 
+/// `flock(2)` with operation `op` on `file`.
+fn flock(file: &File, op: libc::c_int) -> std::io::Result<()> {
+    // SAFETY: flock reads nothing but the descriptor, which `file` keeps open for the call.
+    match unsafe { libc::flock(file.as_raw_fd(), op) } {
+        0 => Ok(()),
+        _ => Err(std::io::Error::last_os_error()),
+    }
+}
+
 /// The daemons `tests/slurm/start.sh` started for this test (its `started NAME` lines). Dropping
 /// it stops them, and only them, with `tests/slurm/stop.sh`, so they end with the test even when
 /// it panics; daemons the script found running were not started here and keep running.
+///
+/// Every run holds `users.lock` in the cluster's folder shared from before its start until it
+/// ends, and stops its daemons under the lock held exclusively: a run that reuses a cluster
+/// another run started is not left without it, and a start waits for a stop to finish.
 struct Cluster {
     started: Vec<String>,
+    users: File,
 }
 
 impl Drop for Cluster {
     fn drop(&mut self) {
         if self.started.is_empty() {
             return;
+        }
+        let _ = flock(&self.users, libc::LOCK_UN);
+        if flock(&self.users, libc::LOCK_EX | libc::LOCK_NB).is_err() {
+            eprintln!("another run uses the Slurm daemons this test started: waiting for it");
+            // Stopped whatever the lock says: they were started here.
+            let _ = flock(&self.users, libc::LOCK_EX);
         }
         let stop = Command::new("bash")
             .arg(manifest().join("tests/slurm/stop.sh"))
@@ -69,6 +95,11 @@ impl Drop for Cluster {
 /// Starts the cluster, or finds it running (the script returns at once then); `Err` says why
 /// it cannot run here, having stopped again whatever the failed start had started.
 fn start_cluster() -> Result<Cluster, String> {
+    let dir = slurm_dir();
+    let users = std::fs::create_dir_all(&dir)
+        .and_then(|()| File::create(dir.join("users.lock")))
+        .and_then(|users| flock(&users, libc::LOCK_SH).map(|()| users))
+        .map_err(|e| format!("cannot lock {}/users.lock: {e}", dir.display()))?;
     let out = Command::new("bash")
         .arg(manifest().join("tests/slurm/start.sh"))
         .stdin(Stdio::null())
@@ -80,6 +111,7 @@ fn start_cluster() -> Result<Cluster, String> {
             .filter_map(|l| l.strip_prefix("started "))
             .map(|name| name.trim().to_owned())
             .collect(),
+        users,
     };
     if !out.status.success() {
         return Err(format!(

@@ -125,7 +125,7 @@ start_munge() {
     started munged
     munged --socket="$sock" --key-file="$dir/munge/munge.key" \
         --pid-file="$dir/munge/munged.pid" --log-file="$dir/log/munged.log" \
-        --seed-file="$dir/munge/munged.seed" </dev/null >>"$dir/log/munged.log" 2>&1 ||
+        --seed-file="$dir/munge/munged.seed" </dev/null >>"$dir/log/munged.log" 2>&1 9>&- ||
         fail "munged did not start"
     for _ in $(seq 50); do
         munge_answers && return 0
@@ -139,7 +139,7 @@ start_slurmctld() {
     stop_daemon slurmctld "$dir/slurmctld.pid"
     started slurmctld
     # -i: state files left by a daemon that was killed are read as far as they can be.
-    slurmctld -i -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmctld.log" 2>&1 ||
+    slurmctld -i -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmctld.log" 2>&1 9>&- ||
         fail "slurmctld did not start"
     for _ in $(seq 100); do
         controller_up && return 0
@@ -152,7 +152,7 @@ start_slurmd() {
     [ -n "$(our_pids slurmd)" ] && return 0
     rm -f "$dir/slurmd.pid"
     started slurmd
-    slurmd -N "$host" -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmd.log" 2>&1 ||
+    slurmd -N "$host" -f "$SLURM_CONF" </dev/null >>"$dir/log/slurmd.log" 2>&1 9>&- ||
         fail "slurmd did not start"
 }
 
@@ -175,6 +175,12 @@ wait_idle() {
     done
     fail "node $host is ${state:-unknown} after 30 s, not idle"
 }
+
+# One start at a time: two runs starting at once would each start daemons of their own. The
+# daemons are started with descriptor 9 closed, so that they do not hold the lock.
+mkdir -p "$dir"
+exec 9>"$dir/start.lock"
+flock 9
 
 # The controller goes on calling a node idle for minutes after its slurmd died: look for it too.
 if controller_up && [ -n "$(our_pids slurmd)" ] && munge_answers; then
