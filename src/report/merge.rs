@@ -34,7 +34,7 @@ pub fn part_path(dir: &Path, shard: Shard) -> PathBuf {
 ///
 /// ```
 /// use speedbump::report::merge::PartFile;
-/// use speedbump::study::Shard;
+/// use speedbump::run::Shard;
 /// let name = PartFile::name(Shard::new(2, 5).unwrap());
 /// assert_eq!(name, "part-2-of-5.parquet");
 /// assert_eq!(PartFile::parse(&name), Some(PartFile { index: 2, count: 5 }));

@@ -190,7 +190,7 @@ impl Shared {
 
 /// A case's row. Under the linear tyre law a jump or a lift-off puts the case outside the model;
 /// under the unilateral law both are simulated events and the case keeps its figures.
-pub(super) fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
+fn row(case: Case, payload_kg: f64, r: CaseResult) -> CaseRow {
     let events = r.tyre == TyreLaw::Unilateral;
     let (outcome, reason) = if r.jumps && !events {
         (

@@ -16,7 +16,6 @@
 //! References: docs/physics.md sections 1 (the vehicle and its load state), 2 and 10 (contact),
 //! 3 (the time step), 11 (the seat's filter).
 
-use super::cases::CaseRow;
 use crate::model::{ModelError, Vehicle};
 use crate::road::{ProfileError, RoadPath};
 use crate::sim::{CaseResult, Plant, Settings, Workspace, run_case};
@@ -153,11 +152,6 @@ impl CaseSetup {
     /// Simulates the crossing.
     pub fn run(&self, ws: &mut Workspace) -> CaseResult {
         run_case(&self.plant, &self.paths, self.speed(), &self.settings, ws)
-    }
-
-    /// Simulates the crossing and reduces it to the case's row, as the runner does.
-    pub fn row(&self, ws: &mut Workspace) -> CaseRow {
-        super::cases::row(self.case, self.vehicle.payload_kg, self.run(ws))
     }
 }
 
