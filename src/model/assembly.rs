@@ -183,37 +183,33 @@ impl Matrices {
     }
 }
 
-/// `M` and the generalised force of gravity. One body: `diag(m_b, J, m_i)` and
-/// `[-g·m_b, 0, -g·m_i]` (gravity acts through the CoG: no pitch moment); several:
-/// `Lᵀ·diag(m_k, J_k)·L` in the bodies' block and `Lᵀ·[-g·m_k, 0]` there.
+/// `M` and the generalised force of gravity: `Lᵀ·diag(m_k, J_k)·L` and `Lᵀ·[-g·m_k, 0]` in the
+/// bodies' block (gravity acts through each CoG: no pitch moment), `m_i` and `-g·m_i` on each
+/// axle.
 fn mass_and_gravity(v: &Vehicle, bodies: &BodyMap) -> (Mat<f64>, Vec<f64>) {
     let nd = v.n_dof();
     let mut m = Mat::<f64>::zeros(nd, nd);
     let mut gravity = vec![0.0; nd];
-    if let [one] = v.bodies.as_slice() {
-        m[(0, 0)] = one.mass;
-        m[(1, 1)] = one.pitch_inertia;
-        gravity[0] = -crate::G * one.mass;
-    } else {
-        let l = &bodies.l;
-        let inertia: Vec<f64> = v
-            .bodies
-            .iter()
-            .flat_map(|b| [b.mass, b.pitch_inertia])
-            .collect();
-        let weight: Vec<f64> = v
-            .bodies
-            .iter()
-            .flat_map(|b| [-crate::G * b.mass, 0.0])
-            .collect();
-        for r in 0..l.ncols() {
-            for c in 0..l.ncols() {
-                m[(r, c)] = (0..l.nrows())
-                    .map(|k| l[(k, r)] * inertia[k] * l[(k, c)])
-                    .sum();
-            }
-            gravity[r] = (0..l.nrows()).map(|k| l[(k, r)] * weight[k]).sum();
+    // With one body `L = I`: every product below is by 1 or 0, so `M` and `f_g` come out exactly
+    // `diag(m_b, J)` and `[-g·m_b, 0]`.
+    let l = &bodies.l;
+    let inertia: Vec<f64> = v
+        .bodies
+        .iter()
+        .flat_map(|b| [b.mass, b.pitch_inertia])
+        .collect();
+    let weight: Vec<f64> = v
+        .bodies
+        .iter()
+        .flat_map(|b| [-crate::G * b.mass, 0.0])
+        .collect();
+    for r in 0..l.ncols() {
+        for c in 0..l.ncols() {
+            m[(r, c)] = (0..l.nrows())
+                .map(|k| l[(k, r)] * inertia[k] * l[(k, c)])
+                .sum();
         }
+        gravity[r] = (0..l.nrows()).map(|k| l[(k, r)] * weight[k]).sum();
     }
     for (i, a) in v.axles.iter().enumerate() {
         let d = v.axle_dof(i);

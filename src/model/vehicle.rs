@@ -243,19 +243,13 @@ impl Vehicle {
 
     /// Whole vehicle mass (sprung, unsprung and payload), kg.
     pub fn total_mass(&self) -> f64 {
-        let sprung = match self.bodies.as_slice() {
-            [one] => one.mass,
-            many => many.iter().map(|b| b.mass).sum(),
-        };
+        let sprung: f64 = self.bodies.iter().map(|b| b.mass).sum();
         sprung + self.axles.iter().map(|a| a.mass).sum::<f64>()
     }
 
     /// Distance of the whole vehicle's CoG behind the front axle, m.
     pub fn cog_x(&self) -> f64 {
-        let sprung = match self.bodies.as_slice() {
-            [one] => one.mass * one.cog_x,
-            many => many.iter().map(|b| b.mass * b.cog_x).sum(),
-        };
+        let sprung: f64 = self.bodies.iter().map(|b| b.mass * b.cog_x).sum();
         (sprung + self.axles.iter().map(|a| a.mass * a.x).sum::<f64>()) / self.total_mass()
     }
 

@@ -291,18 +291,24 @@ fn validity_columns(cols: &mut Vec<Column>, rows: &[CaseRow]) {
     ]);
 }
 
+/// A case's peak of signal `s`.
+fn peak(s: Signal) -> impl Fn(&CaseRow) -> Option<f64> {
+    move |r| res(r).and_then(|c| c.signal(s)).map(|x| x.peak)
+}
+
+/// A case's decay time of signal `s` by the study's criterion (`None`: it never settles).
+fn decay(s: Signal) -> impl Fn(&CaseRow) -> Option<f64> {
+    move |r| {
+        res(r)
+            .and_then(|c| c.signal(s))
+            .and_then(|x| x.decay.clone().ok())
+    }
+}
+
 /// The figures of docs/physics.md section 8: `peak_acc_body_ms2`, `peak_acc_pitch_rads2`,
 /// `peak_acc_axle{i}_ms2`, `decay_body_s`, `decay_pitch_s`, `decay_axle{i}_s` (by the study's
 /// decay criterion, empty where a signal never settles) and `required_distance_m`.
 fn acceleration_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
-    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
-    let decay = |s: Signal| {
-        move |r: &CaseRow| {
-            res(r)
-                .and_then(|c| c.signal(s))
-                .and_then(|x| x.decay.clone().ok())
-        }
-    };
     cols.push(column_f64(
         "peak_acc_body_ms2",
         per_row(rows, peak(Signal::BodyAcc)),
@@ -339,14 +345,6 @@ fn acceleration_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize
 /// order: `peak_acc_body{k}_ms2`, `peak_acc_pitch{k}_rads2`, `decay_body{k}_s`, `decay_pitch{k}_s`
 /// (by the study's decay criterion). None for a study of rigid vehicles.
 fn body_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_bodies: usize) {
-    let peak = |s: Signal| move |r: &CaseRow| res(r).and_then(|c| c.signal(s)).map(|x| x.peak);
-    let decay = |s: Signal| {
-        move |r: &CaseRow| {
-            res(r)
-                .and_then(|c| c.signal(s))
-                .and_then(|x| x.decay.clone().ok())
-        }
-    };
     for k in 1..n_bodies {
         let (bounce, pitch) = (Signal::BodyAccOf(k), Signal::PitchAccOf(k));
         let n = k + 1;

@@ -143,15 +143,12 @@ weighed within the class, each axle as it crosses the platform (docs/physics.md 
 /// and which vehicle sets it.
 pub fn traffic_lines(study: &Study, needs: &[TrafficNeed]) -> Vec<String> {
     let mut out = Vec::new();
-    for n in needs {
-        let fastest = study
-            .speeds_kmh
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        if n.speed_kmh != fastest {
-            continue;
-        }
+    let fastest = study
+        .speeds_kmh
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    for n in needs.iter().filter(|n| n.speed_kmh == fastest) {
         let models = if study.compares_models() {
             format!("model `{}`, ", study.models[n.model].name)
         } else {

@@ -115,8 +115,8 @@ pub fn run_cases_until(
 /// paths of every (vehicle, model, bump), each with why it cannot be built until a case's row
 /// says so, and the settings of every model.
 struct Shared {
-    /// `vehicles[(vehicle · loads + load) · models + model]`, with its plant.
-    vehicles: Vec<(VehicleSetup, Result<Plant, ModelError>)>,
+    /// `plants[(vehicle · loads + load) · models + model]`, with its payload (kg).
+    plants: Vec<(f64, Result<Plant, ModelError>)>,
     /// `paths[(vehicle · models + model) · bumps + bump]`, one path per axle.
     paths: Vec<Result<Vec<RoadPath>, ProfileError>>,
     /// The settings of each model, and the same with the time series kept (for `series_cases`).
@@ -129,10 +129,9 @@ impl Shared {
         let triples: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
             .flat_map(|v| (0..nl).flat_map(move |l| (0..nm).map(move |m| (v, l, m))))
             .collect();
-        let vehicles = map_items(parallel, &triples, |&(v, l, m)| {
+        let plants = map_items(parallel, &triples, |&(v, l, m)| {
             let setup = VehicleSetup::of(study, v, l, m);
-            let plant = setup.plant();
-            (setup, plant)
+            (setup.payload_kg, setup.plant())
         });
         // An effective road's tables take about 0.4 ms per cam: built on the pool too.
         let path_keys: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
@@ -152,7 +151,7 @@ impl Shared {
             })
             .collect();
         Self {
-            vehicles,
+            plants,
             paths,
             settings,
         }
@@ -166,10 +165,10 @@ impl Shared {
             plain
         };
         let (nm, nb) = (study.models.len(), study.bumps.len());
-        let (setup, plant) =
-            &self.vehicles[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
+        let (payload_kg, plant) =
+            &self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
         let path = &self.paths[(case.vehicle * nm + case.model) * nb + case.bump];
-        let payload_kg = setup.payload_kg;
+        let payload_kg = *payload_kg;
         let invalid = |reason: String| CaseRow {
             case: *case,
             payload_kg,

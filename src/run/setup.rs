@@ -50,11 +50,6 @@ impl VehicleSetup {
         }
     }
 
-    /// The same vehicle with `payload_kg` instead.
-    pub fn with_payload(self, payload_kg: f64) -> Self {
-        Self { payload_kg, ..self }
-    }
-
     /// The variant with the model's tyres, without payload.
     pub fn unladen(&self) -> Vehicle {
         with_tyre_damping(&self.variant, self.tyre_damping)
