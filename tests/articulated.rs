@@ -111,6 +111,63 @@ fn mode_frequencies_match_the_check_values() {
     }
 }
 
+/// `modes` names the part that holds most of each mode's kinetic energy. Checked here against
+/// the energy split without the engine's map `L`: `φᵀ·M·φ` with the engine's full mass matrix,
+/// less the tractor's `m·z² + J·θ²` (its own coordinates are the first two) and each axle's
+/// `m_i·φ_i²`, leaves the semitrailer's. The laden preset's lowest mode is a bounce of the
+/// tractor's coordinate (its shape's largest entry) that is mostly the semitrailer's energy.
+#[test]
+fn modes_name_the_part_that_holds_the_energy() {
+    use speedbump::report::modes::{mode_rows, parts};
+    let plant = Plant::new(tractor_semitrailer().with_payload(RATED), 1e-3).unwrap();
+    let v = &plant.vehicle;
+    let m = &plant.matrices.mass_matrix;
+    let rows = mode_rows(v, &plant.modes);
+    let names = parts(v);
+    for (mode, row) in plant.modes.iter().zip(&rows) {
+        let phi = &mode.shape;
+        let n = phi.len();
+        let total: f64 = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| phi[i] * m[(i, j)] * phi[j])
+            .sum();
+        let tractor = &v.bodies[0];
+        let mut energy = vec![
+            tractor.mass * phi[0].powi(2) + tractor.pitch_inertia * phi[1].powi(2),
+            0.0,
+        ];
+        energy.extend(
+            v.axles
+                .iter()
+                .enumerate()
+                .map(|(i, a)| a.mass * phi[v.axle_dof(i)].powi(2)),
+        );
+        energy[1] = total - energy.iter().sum::<f64>();
+        let (best, top) = energy
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::MIN), |b, (i, e)| if e > b.1 { (i, e) } else { b });
+        assert_eq!(
+            names[row.dominant_part], names[best],
+            "{} Hz",
+            mode.frequency_hz
+        );
+        assert!(
+            (row.energy_share - top / total).abs() < 1e-9,
+            "{} Hz: {} vs {}",
+            mode.frequency_hz,
+            row.energy_share,
+            top / total
+        );
+    }
+    assert_eq!(
+        rows[0].dominant, 0,
+        "the lowest mode's largest entry is z_tractor"
+    );
+    assert_eq!(names[rows[0].dominant_part], "semitrailer");
+}
+
 /// The two bodies as four free coordinates `[z_1, θ_1, z_2, θ_2]`, then the axles, joined by a
 /// vertical spring of stiffness `spring` between their points at the pin, with no dampers:
 /// `M` (diagonal) and `K`, written here from the elements (docs/physics.md section 1), not the
@@ -947,4 +1004,75 @@ fn a_body_whose_pitch_nothing_holds_is_refused_by_name() {
     );
     let message = assert_refused_at_the_mark("statically unstable", &text, "body[1]");
     assert!(message.contains("`semitrailer`"), "{message}");
+}
+
+/// The default time step under the default model (envelope contact, unilateral damped tyres)
+/// on both tractor-semitrailers of the library, empty and laden, at 3, 5 and 7 km/h, against
+/// `dt/4`. The distance and every decay time are within 0.1 % (measured: 7e-5 at worst); body
+/// and pitch peaks within 0.2 % (1.4e-3); the axles' peaks within 0.5 % (2.5e-3): with damped
+/// tyres an axle's acceleration carries `ct·u̇/m_i`, which jumps where the effective road's
+/// slope has a kink, and the sampled maximum of a jump converges only as `O(dt)`
+/// (docs/physics.md section 3.3).
+#[test]
+fn default_dt_is_converged_for_the_distance_under_the_defaults() {
+    let text = |dt: f64| {
+        format!(
+            r#"name = "t"
+vehicles = ["vehicles/tractor_semitrailer.toml", "vehicles/tractor_semitrailer_6x4_49t.toml"]
+speeds_kmh = [3.0, 5.0, 7.0]
+[[load]]
+name = "empty"
+payload = 0.0
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+[settings]
+dt = {dt}
+"#
+        )
+    };
+    let run = |dt: f64| {
+        speedbump::run::run_study(&common::study(&text(dt)), speedbump::run::Par::Threads(0))
+            .unwrap()
+    };
+    let (coarse, fine) = (run(1e-3), run(2.5e-4));
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-12);
+    for (ra, rb) in coarse.iter().zip(&fine) {
+        let (a, b) = (ra.result.as_ref().unwrap(), rb.result.as_ref().unwrap());
+        let at = format!(
+            "vehicle {} at {} km/h with {} kg",
+            ra.case.vehicle, ra.case.speed_kmh, ra.payload_kg
+        );
+        let (da, db) = (
+            a.required_distance.clone().unwrap(),
+            b.required_distance.clone().unwrap(),
+        );
+        assert!(rel(da, db) < 1e-3, "{at}: distance {da} vs {db}");
+        for (sa, sb) in a.signals.iter().zip(&b.signals) {
+            if let (Ok(ta), Ok(tb)) = (&sa.decay, &sb.decay) {
+                assert!(
+                    rel(*ta, *tb) < 1e-3,
+                    "{at} {:?}: decay {ta} vs {tb}",
+                    sa.signal
+                );
+            }
+            let tol = match sa.signal {
+                Signal::AxleAcc(_) => 5e-3,
+                s if s.is_acceleration() => 2e-3,
+                _ => continue,
+            };
+            assert!(
+                rel(sa.peak, sb.peak) < tol,
+                "{at} {:?}: peak {} vs {}",
+                sa.signal,
+                sa.peak,
+                sb.peak
+            );
+        }
+    }
 }

@@ -102,7 +102,8 @@ class StudyRun:
     def tables(self) -> Dict[str, pl.DataFrame]:
         """The decision tables beside the summary, by name: ``optimize_history`` and
         ``optimum`` (the optimum's summary rows) for a study with ``[optimize]``,
-        ``sensitivity`` and ``morris`` for one with ``[sensitivity]``; empty for a plain sweep.
+        ``sensitivity`` and ``morris`` for one with ``[sensitivity]``, ``traffic`` (each
+        vehicle's and the mix's distances) for one with traffic shares; empty for a plain sweep.
         The results folder holds each as ``<name>.csv``."""
         if self._tables is None:
             self._tables = {
@@ -256,6 +257,8 @@ class Modes:
         damped_frequency_hz: damped natural frequency of each mode, Hz.
         shapes: mode shapes, one row per mode (``shapes[i][j]`` is dof j in mode i).
         dominant: the degree of freedom each mode moves most.
+        energy_in: the body or axle that holds most of each mode's kinetic energy.
+        energy_share: that part's share of the mode's kinetic energy, 0 to 1.
     """
 
     vehicle: str
@@ -270,15 +273,20 @@ class Modes:
     damped_frequency_hz: np.ndarray
     shapes: np.ndarray
     dominant: List[str]
+    energy_in: List[str]
+    energy_share: np.ndarray
 
     def frame(self) -> pl.DataFrame:
-        """One row per mode: frequency, damping ratio, damped frequency, dominant dof."""
+        """One row per mode: frequency, damping ratio, damped frequency, dominant dof, and the
+        part holding most of its kinetic energy with its share."""
         return pl.DataFrame(
             {
                 "frequency_hz": self.frequency_hz,
                 "damping_ratio": self.damping_ratio,
                 "damped_frequency_hz": self.damped_frequency_hz,
                 "dominant": self.dominant,
+                "energy_in": self.energy_in,
+                "energy_share": self.energy_share,
             }
         )
 
@@ -304,6 +312,8 @@ def modes(vehicle: PathLike, payload_kg: float = 0.0) -> Modes:
         damped_frequency_hz=np.asarray(d["damped_frequency_hz"], dtype=np.float64),
         shapes=np.asarray(d["shapes"], dtype=np.float64),
         dominant=list(d["dominant"]),
+        energy_in=list(d["energy_in"]),
+        energy_share=np.asarray(d["energy_share"], dtype=np.float64),
     )
 
 

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use speedbump::keypath::KeyPath;
-use speedbump::report::modes::{AxleLoads, ModeRow, coordinates, mode_rows};
+use speedbump::report::modes::{AxleLoads, ModeRow, coordinates, mode_rows, parts};
 use speedbump::sim::Plant;
 use speedbump::study::check::Range;
 use speedbump::study::{self, InputError, Source};
@@ -49,7 +49,8 @@ fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<B
     let v = &plant.vehicle;
     let dofs = coordinates(v);
     let loads = AxleLoads::new(v, &plant.static_loads);
-    let rows = mode_rows(&plant.modes);
+    let rows = mode_rows(v, &plant.modes);
+    let parts = parts(v);
     let out = PyDict::new(py);
     out.set_item("vehicle", &v.name)?;
     out.set_item("payload_kg", v.payload)?;
@@ -84,6 +85,13 @@ fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<B
             .map(|r| dofs[r.dominant].clone())
             .collect::<Vec<_>>(),
     )?;
+    out.set_item(
+        "energy_in",
+        rows.iter()
+            .map(|r| parts[r.dominant_part].clone())
+            .collect::<Vec<_>>(),
+    )?;
+    out.set_item("energy_share", column(|r| r.energy_share))?;
     out.set_item("dofs", dofs)?;
     Ok(out)
 }

@@ -95,6 +95,49 @@ def test_decision_tables_are_the_folders_csv_files(tmp_path: Path) -> None:
     assert speedbump.run_study("studies/paper.toml").tables == {}
 
 
+def test_traffic_table_is_the_folders_csv_and_takes_the_worst(tmp_path: Path) -> None:
+    """A study with traffic shares gives the ``traffic`` frame, equal to the ``traffic.csv`` it
+    writes; each vehicle's distance is the largest of its cases' in the summary, and the mix's
+    the largest of its vehicles'."""
+    study = tmp_path / "mix.toml"
+    root = Path("studies").resolve()
+    study.write_text(
+        f"""name = "mix"
+vehicles = ["{root}/vehicles/sx3255dr434c.toml", "{root}/vehicles/tractor_semitrailer.toml"]
+traffic_shares = [0.7, 0.3]
+speeds_kmh = [5.0]
+[[load]]
+name = "empty"
+payload = 0.0
+share = 0.5
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+share = 0.5
+[[bump]]
+name = "type-B"
+kind = "arc"
+height = 0.05
+width = 0.38
+[scale]
+platform_length = 3.0
+class = "1"
+"""
+    )
+    run = speedbump.run_study(study)
+    traffic = run.tables["traffic"]
+    out = run.write(tmp_path / "out")
+    assert_frames_identical(traffic, pl.read_csv(out / "traffic.csv", infer_schema_length=None))
+    summary = run.summary
+    vehicles = traffic.filter(pl.col("vehicle") != "mix")
+    for name, d in zip(vehicles["vehicle"], vehicles["distance_m"]):
+        worst = summary.filter(pl.col("vehicle") == name)["required_distance_m"].max()
+        assert d == worst, name
+    mix = traffic.filter(pl.col("vehicle") == "mix")
+    assert mix["distance_m"][0] == vehicles["distance_m"].max()
+    assert vehicles["share"].to_list() == [0.7, 0.3]
+
+
 def test_threads_do_not_change_the_results() -> None:
     one = speedbump.run_study("studies/sweep.toml", threads=1)
     two = speedbump.run_study("studies/sweep.toml", threads=2)

@@ -5,7 +5,7 @@
 use std::fmt::Write;
 
 use super::figures::Figure;
-use super::modes::{AxleLoads, Damping, mode_rows, tyre_groups};
+use super::modes::{AxleLoads, Damping, mode_rows, parts, tyre_groups};
 use crate::model::statics::cheating_sweep;
 use crate::model::{Signal, Vehicle};
 use crate::run::{CaseOutcome, CaseRow};
@@ -234,8 +234,12 @@ fn vehicle_tables(
         loads.total_kn()
     );
     if let Ok(plant) = Plant::new(loaded.clone(), study.settings.dt) {
-        let _ = writeln!(s, "| mode | f_n (Hz) | ζ | dominant |");
-        let _ = writeln!(s, "|---:|---:|---:|---|");
+        let _ = writeln!(
+            s,
+            "| mode | f_n (Hz) | ζ | dominant | kinetic energy mostly in |"
+        );
+        let _ = writeln!(s, "|---:|---:|---:|---|---|");
+        let parts = parts(loaded);
         let mut dofs = if loaded.is_articulated() {
             let mut d = vec![format!("bounce of `{}`", loaded.root().name)];
             d.extend(
@@ -249,7 +253,7 @@ fn vehicle_tables(
             vec!["bounce z_b".to_string(), "pitch θ".to_string()]
         };
         dofs.extend(loaded.axles.iter().map(|a| format!("axle `{}`", a.name)));
-        for (k, m) in mode_rows(&plant.modes).iter().enumerate() {
+        for (k, m) in mode_rows(loaded, &plant.modes).iter().enumerate() {
             let note = if m.damping == Damping::Undamped {
                 " (undamped)"
             } else {
@@ -257,11 +261,12 @@ fn vehicle_tables(
             };
             let _ = writeln!(
                 s,
-                "| {} | {:.3} | {:.4}{note} | {} |",
+                "| {} | {:.3} | {:.4}{note} | {} | {} |",
                 k + 1,
                 m.frequency_hz,
                 m.damping_ratio,
-                dofs[m.dominant]
+                dofs[m.dominant],
+                m.energy_text(&parts)
             );
         }
         let _ = writeln!(s);

@@ -14,7 +14,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use crate::G;
-use crate::model::{Mode, ModelError, StaticLoads, Vehicle, static_loads};
+use crate::model::{BodyMap, Mode, ModelError, StaticLoads, Vehicle, static_loads};
 use crate::sim::Plant;
 use crate::study::{self, Source, Study, StudyError};
 
@@ -43,6 +43,11 @@ pub struct ModeRow {
     pub damped_frequency_hz: f64,
     /// Index of the dominant coordinate, into [`coordinates`].
     pub dominant: usize,
+    /// The body or axle that holds the largest share of the mode's kinetic energy, into
+    /// [`parts`].
+    pub dominant_part: usize,
+    /// That share, 0 to 1.
+    pub energy_share: f64,
     /// Displacement shape over the [`coordinates`], largest entry +1.
     pub shape: Vec<f64>,
     /// Whether and how the mode is damped.
@@ -56,7 +61,7 @@ impl ModeRow {
     /// use speedbump::report::modes::{Damping, ModeRow};
     /// use speedbump::samples::{paper_tyres, sx3255dr434c};
     /// let plant = speedbump::sim::Plant::new(paper_tyres(sx3255dr434c()), 1e-3).unwrap();
-    /// let rows: Vec<ModeRow> = plant.modes.iter().map(ModeRow::of).collect();
+    /// let rows: Vec<ModeRow> = plant.modes.iter().map(|m| ModeRow::of(&plant.vehicle, m)).collect();
     /// // On undamped tyres the walking beam's anti-phase mode has no damper in it
     /// // (docs/physics.md section 1.5): its round-off ratio is reported as 0.
     /// let beam: Vec<&ModeRow> = rows.iter().filter(|r| r.damping == Damping::Undamped).collect();
@@ -65,8 +70,11 @@ impl ModeRow {
     /// // Each tandem axle bounces on its own tyre: f = sqrt(kt/m)/2π, kt = 3.5 MN/m, m = 1100 kg.
     /// let f = (3.5e6_f64 / 1100.0).sqrt() / std::f64::consts::TAU;
     /// assert!((beam[0].frequency_hz - f).abs() < 1e-9 * f);
+    /// // It moves the two tandem axles in anti-phase and nothing else: all its energy is in
+    /// // them, half in each.
+    /// assert!((beam[0].energy_share - 0.5).abs() < 1e-9);
     /// ```
-    pub fn of(m: &Mode) -> Self {
+    pub fn of(v: &Vehicle, m: &Mode) -> Self {
         let undamped = m.damping_ratio.abs() < UNDAMPED;
         let damping = if undamped {
             Damping::Undamped
@@ -75,20 +83,68 @@ impl ModeRow {
         } else {
             Damping::Underdamped
         };
+        let energy = kinetic_energy(v, &m.shape);
+        let total: f64 = energy.iter().sum();
+        let (dominant_part, top) = energy
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::MIN), |b, (i, e)| if e > b.1 { (i, e) } else { b });
         Self {
             frequency_hz: m.frequency_hz,
             damping_ratio: if undamped { 0.0 } else { m.damping_ratio },
             damped_frequency_hz: m.damped_frequency_hz,
             dominant: m.dominant_dof(),
+            dominant_part,
+            energy_share: if total > 0.0 { top / total } else { 0.0 },
             shape: m.shape.clone(),
             damping,
         }
     }
 }
 
-/// The rows of `modes`, in their order.
-pub fn mode_rows(modes: &[Mode]) -> Vec<ModeRow> {
-    modes.iter().map(ModeRow::of).collect()
+impl ModeRow {
+    /// `semitrailer (87 %)`: the part that holds most of the mode's kinetic energy, and its
+    /// share.
+    pub fn energy_text(&self, parts: &[String]) -> String {
+        format!(
+            "{} ({:.0} %)",
+            parts[self.dominant_part],
+            100.0 * self.energy_share
+        )
+    }
+}
+
+/// The rows of vehicle `v`'s `modes`, in their order.
+pub fn mode_rows(v: &Vehicle, modes: &[Mode]) -> Vec<ModeRow> {
+    modes.iter().map(|m| ModeRow::of(v, m)).collect()
+}
+
+/// The parts a mode's kinetic energy is shared among: each body by name, then each axle by
+/// name.
+pub fn parts(v: &Vehicle) -> Vec<String> {
+    v.bodies
+        .iter()
+        .map(|b| b.name.clone())
+        .chain(v.axles.iter().map(|a| a.name.clone()))
+        .collect()
+}
+
+/// Each part's kinetic energy in a mode of shape `shape` (to a common factor `ω²/2`): body k's
+/// `m_k·ż_k² + J_k·θ̇_k²` from its coordinates `r = L·φ` (docs/physics.md section 13), axle
+/// i's `m_i·φ_i²`. The parts of a shape's energy sum to `φᵀ·M·φ`.
+fn kinetic_energy(v: &Vehicle, shape: &[f64]) -> Vec<f64> {
+    let map = BodyMap::new(v);
+    let bodies = v.bodies.iter().enumerate().map(|(k, b)| {
+        let r = |row: usize| -> f64 { (0..shape.len()).map(|c| map.l[(row, c)] * shape[c]).sum() };
+        b.mass * r(2 * k).powi(2) + b.pitch_inertia * r(2 * k + 1).powi(2)
+    });
+    let axles = v
+        .axles
+        .iter()
+        .enumerate()
+        .map(|(i, a)| a.mass * shape[v.axle_dof(i)].powi(2));
+    bodies.chain(axles).collect()
 }
 
 /// The names of a vehicle's coordinates, in the order of a mode's shape: `z_b`, `theta`, then
@@ -191,20 +247,22 @@ pub fn modes_text(v: &Vehicle, load: &str, dt: f64) -> Result<String, ModelError
         );
     }
     let _ = writeln!(s, "    {:<10} {:>22.1} kg", "total", loads.total_kg());
-    modes_lines(&mut s, &coordinates(v), &mode_rows(&plant.modes));
+    modes_lines(&mut s, v, &mode_rows(v, &plant.modes));
     Ok(s)
 }
 
 /// The modes part of [`modes_text`].
-fn modes_lines(s: &mut String, dofs: &[String], rows: &[ModeRow]) {
+fn modes_lines(s: &mut String, v: &Vehicle, rows: &[ModeRow]) {
+    let (dofs, parts) = (coordinates(v), parts(v));
     let _ = writeln!(s, "  modes:");
     let _ = writeln!(
         s,
-        "    {:>8} {:>9} {:>9}  {:<14} shape [{}]",
+        "    {:>8} {:>9} {:>9}  {:<14} {:<22} shape [{}]",
         "f_n Hz",
         "ζ",
         "f_d Hz",
         "dominant",
+        "energy mostly in",
         dofs.join(", ")
     );
     for r in rows {
@@ -216,11 +274,12 @@ fn modes_lines(s: &mut String, dofs: &[String], rows: &[ModeRow]) {
         };
         let _ = writeln!(
             s,
-            "    {:>8.3} {:>9.4} {:>9.3}  {:<14} [{}]{note}",
+            "    {:>8.3} {:>9.4} {:>9.3}  {:<14} {:<22} [{}]{note}",
             r.frequency_hz,
             r.damping_ratio,
             r.damped_frequency_hz,
             dofs[r.dominant],
+            r.energy_text(&parts),
             shape.join(", ")
         );
     }

@@ -17,7 +17,7 @@ use crate::study::Study;
 use crate::study::spec::{DesignSpec, Objective};
 
 /// `df` as CSV at `path`.
-fn write_csv(path: &Path, mut df: DataFrame) -> Result<(), ReportError> {
+pub(super) fn write_csv(path: &Path, mut df: DataFrame) -> Result<(), ReportError> {
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -115,8 +115,9 @@ pub fn sensitivity_tables(r: &Sensitivity) -> Result<Vec<(&'static str, DataFram
     Ok(tables)
 }
 
-/// Every decision table of a run, as [`design_tables`] and [`sensitivity_tables`] give them:
-/// what its results folder holds beside the summary, as `<name>.csv`.
+/// Every decision table of a run, as [`design_tables`], [`sensitivity_tables`] and
+/// `traffic::traffic_table` give them: what its results folder holds beside the summary, as
+/// `<name>.csv`.
 pub fn decision_tables(run: &Run<'_>) -> Result<Vec<(&'static str, DataFrame)>, ReportError> {
     let mut tables = Vec::new();
     if let (Some(spec), Some(r)) = (&run.study.optimize, &run.design) {
@@ -124,6 +125,9 @@ pub fn decision_tables(run: &Run<'_>) -> Result<Vec<(&'static str, DataFrame)>, 
     }
     if let Some(r) = &run.sensitivity {
         tables.extend(sensitivity_tables(r)?);
+    }
+    if let Some(needs) = &run.traffic {
+        tables.push(("traffic", super::traffic::traffic_table(run.study, needs)?));
     }
     Ok(tables)
 }

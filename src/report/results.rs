@@ -112,8 +112,10 @@ fn decision_sections(staging: &Path, run: &Run<'_>) -> Result<Vec<String>, Repor
         )?);
     }
     if let Some(needs) = &run.traffic {
-        let path = staging.join("traffic.csv");
-        std::fs::write(&path, traffic::traffic_csv(study, needs)).map_err(WriteError::at(&path))?;
+        optimization::write_csv(
+            &staging.join("traffic.csv"),
+            traffic::traffic_table(study, needs)?,
+        )?;
         sections.push(traffic::traffic_section(study, needs));
     }
     Ok(sections)

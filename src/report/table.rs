@@ -1,5 +1,5 @@
 //! The console form of a run: for each vehicle, load, model and bump, a table of peak
-//! accelerations and decay times of every degree of freedom and the required distance, by speed
+//! accelerations and decay times of every body (bounce and pitch) and every axle and the required distance, by speed
 //! (the layout of the seed study's Tables 3 and 4), with the distance by the other decay
 //! criterion beside it (docs/physics.md section 12).
 
@@ -37,8 +37,10 @@ const COLUMN: usize = 8;
 fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
     let c = rows[0].case;
     heading(study, rows, out);
+    let v = &study.vehicles[c.vehicle];
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
-    signals.extend((0..study.vehicles[c.vehicle].n_axles()).map(Signal::AxleAcc));
+    signals.extend((1..v.bodies.len()).flat_map(|k| [Signal::BodyAccOf(k), Signal::PitchAccOf(k)]));
+    signals.extend((0..v.n_axles()).map(Signal::AxleAcc));
     column_headers(study, &signals, out);
     let mut unsettled = Vec::new();
     for r in rows {

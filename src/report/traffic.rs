@@ -7,6 +7,9 @@
 
 use std::fmt::Write;
 
+use polars::prelude::{Column, DataFrame};
+
+use super::{ReportError, table_error};
 use crate::optimize::traffic::TrafficNeed;
 use crate::study::Study;
 
@@ -16,9 +19,8 @@ fn m(x: Option<f64>) -> String {
 }
 
 /// A share to 12 significant digits (the sum of a few shares carries round-off beyond).
-fn share(x: f64) -> String {
-    let r: f64 = format!("{x:.11e}").parse().unwrap_or(x);
-    r.to_string()
+fn share(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
 }
 
 /// The name of traffic file `f`.
@@ -26,44 +28,110 @@ fn name(study: &Study, f: usize) -> &str {
     study.traffic.as_ref().map_or("", |t| t.files[f].as_str())
 }
 
-/// `traffic.csv`: `model, bump, speed_kmh, vehicle, share, distance_m, d_class_m,
-/// served_at_own_d_class, flagged`, then a row `vehicle = mix` per (model, bump, speed) with the
-/// traffic's design figures and the vehicle that sets each (`sets_distance`, `sets_d_class`).
-pub fn traffic_csv(study: &Study, needs: &[TrafficNeed]) -> String {
-    let mut s = String::from(
-        "model,bump,speed_kmh,vehicle,share,distance_m,d_class_m,served_at_own_d_class,flagged,\
-         sets_distance,sets_d_class\n",
-    );
-    let f = |x: Option<f64>| x.map_or(String::new(), |x| x.to_string());
+/// `traffic.csv` and the Python package's `traffic` frame: `model, bump, speed_kmh, vehicle,
+/// share, distance_m, d_class_m, served_at_own_d_class, flagged`, then a row `vehicle = mix` per
+/// (model, bump, speed) with the traffic's design figures and the vehicle that sets each
+/// (`sets_distance`, `sets_d_class`). A figure that does not exist is null (empty in the CSV).
+pub fn traffic_table(study: &Study, needs: &[TrafficNeed]) -> Result<DataFrame, ReportError> {
+    let mut t = Columns::default();
     for n in needs {
         let (model, bump) = (&study.models[n.model].name, study.bumps[n.bump].label());
         for (v, served) in n.vehicles.iter().zip(&n.served_at_own_d_class) {
-            let _ = writeln!(
-                s,
-                "{model},{bump},{},{},{},{},{},{},{},,",
-                n.speed_kmh,
-                name(study, v.file),
-                share(v.share),
-                f(v.distance_m),
-                f(v.d_class_m),
-                share(*served),
-                v.flagged
-            );
+            t.push(&Row {
+                model,
+                bump: &bump,
+                speed_kmh: n.speed_kmh,
+                vehicle: name(study, v.file),
+                share: share(v.share),
+                distance_m: v.distance_m,
+                d_class_m: v.d_class_m,
+                served: Some(share(*served)),
+                flagged: v.flagged,
+                sets: (None, None),
+            });
         }
-        let setter = |x: Option<(f64, usize)>| x.map_or(String::new(), |x| name(study, x.1).into());
-        let _ = writeln!(
-            s,
-            "{model},{bump},{},mix,1,{},{},{},{},{},{}",
-            n.speed_kmh,
-            f(n.distance.map(|d| d.0)),
-            f(n.d_class.map(|d| d.0)),
-            if n.d_class.is_some() { "1" } else { "" },
-            n.vehicles.iter().map(|v| v.flagged).sum::<usize>(),
-            setter(n.distance),
-            setter(n.d_class)
-        );
+        let setter = |x: Option<(f64, usize)>| x.map(|x| name(study, x.1));
+        t.push(&Row {
+            model,
+            bump: &bump,
+            speed_kmh: n.speed_kmh,
+            vehicle: "mix",
+            share: 1.0,
+            distance_m: n.distance.map(|d| d.0),
+            d_class_m: n.d_class.map(|d| d.0),
+            served: n.d_class.map(|_| 1.0),
+            flagged: n.vehicles.iter().map(|v| v.flagged).sum(),
+            sets: (setter(n.distance), setter(n.d_class)),
+        });
     }
-    s
+    t.frame()
+}
+
+/// One row of [`traffic_table`].
+struct Row<'a> {
+    model: &'a str,
+    bump: &'a str,
+    speed_kmh: f64,
+    vehicle: &'a str,
+    share: f64,
+    distance_m: Option<f64>,
+    d_class_m: Option<f64>,
+    served: Option<f64>,
+    flagged: usize,
+    sets: (Option<&'a str>, Option<&'a str>),
+}
+
+/// The columns of [`traffic_table`], filled row by row.
+#[derive(Default)]
+struct Columns {
+    text: [Vec<String>; 3],
+    speed: Vec<f64>,
+    share: Vec<f64>,
+    figures: [Vec<Option<f64>>; 3],
+    flagged: Vec<u32>,
+    sets: [Vec<Option<String>>; 2],
+}
+
+impl Columns {
+    fn push(&mut self, r: &Row<'_>) {
+        for (col, v) in self.text.iter_mut().zip([r.model, r.bump, r.vehicle]) {
+            col.push(v.to_owned());
+        }
+        self.speed.push(r.speed_kmh);
+        self.share.push(r.share);
+        for (col, v) in self
+            .figures
+            .iter_mut()
+            .zip([r.distance_m, r.d_class_m, r.served])
+        {
+            col.push(v);
+        }
+        self.flagged
+            .push(u32::try_from(r.flagged).unwrap_or(u32::MAX));
+        for (col, v) in self.sets.iter_mut().zip([r.sets.0, r.sets.1]) {
+            col.push(v.map(str::to_owned));
+        }
+    }
+
+    fn frame(self) -> Result<DataFrame, ReportError> {
+        let [model, bump, vehicle] = self.text;
+        let [distance, d_class, served] = self.figures;
+        let [sets_distance, sets_d_class] = self.sets;
+        DataFrame::new_infer_height(vec![
+            Column::new("model".into(), model),
+            Column::new("bump".into(), bump),
+            Column::new("speed_kmh".into(), self.speed),
+            Column::new("vehicle".into(), vehicle),
+            Column::new("share".into(), self.share),
+            Column::new("distance_m".into(), distance),
+            Column::new("d_class_m".into(), d_class),
+            Column::new("served_at_own_d_class".into(), served),
+            Column::new("flagged".into(), self.flagged),
+            Column::new("sets_distance".into(), sets_distance),
+            Column::new("sets_d_class".into(), sets_d_class),
+        ])
+        .map_err(table_error("traffic.csv"))
+    }
 }
 
 /// The report's section on the traffic.

@@ -50,6 +50,10 @@ impl Cols {
             2 => mul_fixed::<2>(self, x, out),
             3 => mul_fixed::<3>(self, x, out),
             4 => mul_fixed::<4>(self, x, out),
+            5 => mul_fixed::<5>(self, x, out),
+            6 => mul_fixed::<6>(self, x, out),
+            7 => mul_fixed::<7>(self, x, out),
+            8 => mul_fixed::<8>(self, x, out),
             _ => {
                 out.fill([0.0; 4]);
                 for (c, &s) in x[..self.cols].iter().enumerate() {
