@@ -21,6 +21,7 @@ pub mod run;
 pub mod samples;
 pub mod sim;
 pub mod study;
+pub mod uq;
 
 /// Standard gravity used throughout the engine, m/s².
 pub const G: f64 = 9.81;

@@ -24,6 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::optimize::OptimizeError;
 use crate::optimize::design::{DesignResult, optimize};
+use crate::optimize::drawn::{GroupResult, analyse};
 use crate::optimize::sensitivity::{Sensitivity, screen};
 use crate::optimize::traffic::{TrafficNeed, traffic_needs};
 use crate::run::{CaseOutcome, CaseRow, Par, RunError, Shard, run_cases_until};
@@ -43,6 +44,9 @@ pub struct Run<'s> {
     pub sensitivity: Option<Sensitivity>,
     /// What the traffic needs, when the study gives a traffic mix and the whole study was run.
     pub traffic: Option<Vec<TrafficNeed>>,
+    /// What a drawn study answers, per group of its listed values, when the whole study was
+    /// run.
+    pub drawn: Option<Vec<GroupResult>>,
 }
 
 impl Run<'_> {
@@ -138,6 +142,7 @@ pub fn run_until<'s>(
     } else {
         None
     };
+    let drawn = if whole { analyse(study, &rows) } else { None };
     Ok(Run {
         study,
         shard,
@@ -145,5 +150,6 @@ pub fn run_until<'s>(
         design,
         sensitivity,
         traffic,
+        drawn,
     })
 }

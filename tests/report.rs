@@ -200,30 +200,51 @@ fn empty_and_one_point_series_do_not_panic() {
     }
 }
 
-/// The committed summary of shipped study `name` is what a fresh run gives (so results never
-/// go stale): same columns and rows, same text cells, numbers within 1e-9 relative (last-bit
+/// The committed summary of shipped study `name` (and its decision tables: traffic, drawn
+/// quantiles, design distances, Sobol indices) is what a fresh run gives (so results never go
+/// stale): same columns and rows, same text cells, numbers within 1e-9 relative (last-bit
 /// differences between processors' SIMD paths are allowed, nothing more).
 fn assert_committed_results_are_fresh(name: &str) {
     let rerun = format!(
         "rerun `cargo run --release -- study studies/{name}.toml` and commit results/{name}"
     );
-    let committed = manifest().join("results").join(name).join("summary.csv");
     let (_dir, out) = run_shipped(&format!("{name}.toml"));
-    let a = std::fs::read_to_string(&committed)
-        .unwrap_or_else(|e| panic!("results/{name}/summary.csv is committed: {e}"));
-    let b = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    let ((ha, ra), (hb, rb)) = (parse_csv(&a), parse_csv(&b));
-    assert_eq!(ha, hb, "{name}: columns differ: {rerun}");
-    assert_eq!(ra.len(), rb.len(), "{name}: row count differs: {rerun}");
-    for (ca, cb) in ra.iter().zip(&rb) {
-        assert_eq!(ca.len(), cb.len());
-        for (x, y) in ca.iter().zip(cb) {
-            match (x.parse::<f64>(), y.parse::<f64>()) {
-                (Ok(p), Ok(q)) => assert!(
-                    (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1e-300),
-                    "{name}: {p} vs {q}: {rerun}"
-                ),
-                _ => assert_eq!(x, y, "{name}: {rerun}"),
+    for file in [
+        "summary.csv",
+        "traffic.csv",
+        "quantiles.csv",
+        "design.csv",
+        "sobol.csv",
+    ] {
+        let committed = manifest().join("results").join(name).join(file);
+        let fresh = out.join(file);
+        assert_eq!(
+            committed.exists(),
+            fresh.exists(),
+            "{name}: {file} committed or written alone: {rerun}"
+        );
+        if !committed.exists() {
+            continue;
+        }
+        let a = std::fs::read_to_string(&committed).unwrap();
+        let b = std::fs::read_to_string(&fresh).unwrap();
+        let ((ha, ra), (hb, rb)) = (parse_csv(&a), parse_csv(&b));
+        assert_eq!(ha, hb, "{name}/{file}: columns differ: {rerun}");
+        assert_eq!(
+            ra.len(),
+            rb.len(),
+            "{name}/{file}: row count differs: {rerun}"
+        );
+        for (ca, cb) in ra.iter().zip(&rb) {
+            assert_eq!(ca.len(), cb.len());
+            for (x, y) in ca.iter().zip(cb) {
+                match (x.parse::<f64>(), y.parse::<f64>()) {
+                    (Ok(p), Ok(q)) => assert!(
+                        p == q || (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1e-300),
+                        "{name}/{file}: {p} vs {q}: {rerun}"
+                    ),
+                    _ => assert_eq!(x, y, "{name}/{file}: {rerun}"),
+                }
             }
         }
     }
@@ -255,6 +276,8 @@ committed_results_are_fresh! {
     committed_optimize_comfort_results_are_fresh: "optimize_comfort",
     committed_optimize_results_are_fresh: "optimize",
     committed_fleet_results_are_fresh: "fleet",
+    committed_traffic_results_are_fresh: "traffic",
+    committed_sobol_results_are_fresh: "sobol",
 }
 
 /// Every study in `studies/` has its freshness test above (a new study needs its line).

@@ -150,6 +150,7 @@ impl StudyRun {
             design: self.design.clone(),
             sensitivity: self.sensitivity.clone(),
             traffic: speedbump::optimize::traffic::traffic_needs(&self.study, &self.rows),
+            drawn: speedbump::optimize::drawn::analyse(&self.study, &self.rows),
         }
     }
 }

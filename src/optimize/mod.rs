@@ -7,6 +7,7 @@
 
 pub mod calibrate;
 pub mod design;
+pub mod drawn;
 pub mod sensitivity;
 pub mod traffic;
 

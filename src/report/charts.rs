@@ -729,12 +729,19 @@ pub struct TornadoBar {
     pub marked: bool,
 }
 
-/// A tornado chart, largest effect on top (PNG, 1200 px wide, 40 px a bar).
-pub fn tornado_chart(path: &Path, axes: &Axes<'_>, bars: &[TornadoBar]) -> Result<(), ChartError> {
+/// A tornado chart, in the order given, first on top (PNG, 1200 px wide, 40 px a bar): each
+/// row's `low` in the upper half, its `high` in the lower, named in the legend by `legend`. The
+/// axis is symmetric about 0 unless every value is >= 0 (then it starts at 0).
+pub fn tornado_chart(
+    path: &Path,
+    axes: &Axes<'_>,
+    bars: &[TornadoBar],
+    legend: [&str; 2],
+) -> Result<(), ChartError> {
     register_fonts();
     let h = 160 + 40 * bars.len().max(1) as u32;
     let root = BitMapBackend::new(path, (1200, h)).into_drawing_area();
-    draw_tornado(&root, axes, bars).map_err(|e| err(path, e))?;
+    draw_tornado(&root, axes, bars, legend).map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
 }
 
@@ -742,11 +749,14 @@ fn draw_tornado<B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
     axes: &Axes<'_>,
     bars: &[TornadoBar],
+    legend: [&str; 2],
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
     let n = bars.len().max(1);
     let (x0, x1) = range(bars.iter().flat_map(|b| [b.low, b.high]), true);
     let m = x0.abs().max(x1.abs());
+    let positive = bars.iter().all(|b| b.low >= 0.0 && b.high >= 0.0);
+    let left = if positive { 0.0 } else { -m };
     let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
     // About 9 px a character of the 18 px labels.
     let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32;
@@ -755,7 +765,7 @@ fn draw_tornado<B: DrawingBackend>(
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size((9 * longest + 20).clamp(300, 560))
-        .build_cartesian_2d(-m..m, -0.5..(n as f64 - 0.5))?;
+        .build_cartesian_2d(left..m, -0.5..(n as f64 - 0.5))?;
     chart
         .configure_mesh()
         .disable_y_mesh()
@@ -799,11 +809,11 @@ fn draw_tornado<B: DrawingBackend>(
     }
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("parameter at -δ")
+        .label(legend[0])
         .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], minus.filled()));
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("parameter at +δ")
+        .label(legend[1])
         .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], plus.filled()));
     chart
         .configure_series_labels()

@@ -111,7 +111,12 @@ impl fmt::Display for Headline<'_> {
             study.loads[worst.load].name,
             model_words(study, worst),
             study.bumps[worst.bump].name,
-            worst.speed_kmh,
+            // A drawn speed has every digit; a listed one is shown as written.
+            if worst.draw.is_some() {
+                format!("{:.2}", worst.speed_kmh)
+            } else {
+                worst.speed_kmh.to_string()
+            },
         )
     }
 }
@@ -132,6 +137,9 @@ pub fn decision_lines(run: &Run<'_>) -> Vec<String> {
     let mut lines = Vec::new();
     if let Some(needs) = &run.traffic {
         lines.extend(super::traffic::traffic_lines(run.study, needs));
+    }
+    if let Some(groups) = &run.drawn {
+        lines.extend(super::drawn::drawn_lines(run.study, groups));
     }
     if let Some(r) = &run.design {
         let dims: Vec<String> = r

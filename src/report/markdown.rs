@@ -233,6 +233,12 @@ fn vehicle_tables(
         loads.total_kg(),
         loads.total_kn()
     );
+    modes_table(s, study, loaded);
+}
+
+/// The modes of one loaded vehicle: frequency, damping ratio, the dominant coordinate and the
+/// part that holds most of the kinetic energy.
+fn modes_table(s: &mut String, study: &Study, loaded: &Vehicle) {
     if let Ok(plant) = Plant::new(loaded.clone(), study.settings.dt) {
         let _ = writeln!(
             s,

@@ -10,6 +10,7 @@
 pub mod calibration;
 pub mod charts;
 pub mod console;
+pub mod drawn;
 pub mod figures;
 pub mod markdown;
 pub mod merge;

@@ -129,6 +129,9 @@ pub fn decision_tables(run: &Run<'_>) -> Result<Vec<(&'static str, DataFrame)>, 
     if let Some(needs) = &run.traffic {
         tables.push(("traffic", super::traffic::traffic_table(run.study, needs)?));
     }
+    if let Some(groups) = &run.drawn {
+        tables.extend(super::drawn::drawn_tables(groups)?);
+    }
     Ok(tables)
 }
 
@@ -496,7 +499,12 @@ fn tornado(
         x: "change of the required distance (%)",
         y: "",
     };
-    charts::tornado_chart(&dir.join("plots/sensitivity_tornado.png"), &axes, &bars)?;
+    charts::tornado_chart(
+        &dir.join("plots/sensitivity_tornado.png"),
+        &axes,
+        &bars,
+        ["parameter at -δ", "parameter at +δ"],
+    )?;
     Ok(())
 }
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use super::merge::part_path;
 use super::output::{self, WriteError};
-use super::{ReportError, figures, markdown, optimization, summary, table_error, traffic};
+use super::{ReportError, drawn, figures, markdown, optimization, summary, table_error, traffic};
 use crate::pipeline::Run;
 use crate::run::Shard;
 use crate::study;
@@ -110,6 +110,13 @@ fn decision_sections(staging: &Path, run: &Run<'_>) -> Result<Vec<String>, Repor
         sections.push(optimization::sensitivity_outputs(
             staging, study, spec.step, spec.case, r,
         )?);
+    }
+    if let Some(groups) = &run.drawn {
+        for (name, df) in drawn::drawn_tables(groups)? {
+            optimization::write_csv(&staging.join(format!("{name}.csv")), df)?;
+        }
+        drawn::drawn_charts(staging, study, groups)?;
+        sections.push(drawn::drawn_section(study, groups));
     }
     if let Some(needs) = &run.traffic {
         optimization::write_csv(

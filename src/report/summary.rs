@@ -376,6 +376,33 @@ fn override_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
             per_row(rows, |r| Some(study.param_values[r.case.vehicle][p])),
         ));
     }
+    drawn_columns(cols, study, rows);
+}
+
+/// In a drawn study, the run of the design (`draw`) and each drawn value that no other column
+/// holds (a parameter by its path, `payload_fraction`, `road_gd_n0_m3`; the drawn speed,
+/// payload and vehicle are in their own columns).
+fn drawn_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
+    use crate::study::drawn::Target;
+    let Some(d) = &study.drawn else {
+        return;
+    };
+    cols.push(column_f64(
+        "draw",
+        per_row(rows, |r| r.case.draw.map(|j| j as f64)),
+    ));
+    for (k, inp) in d.inputs.iter().enumerate() {
+        if matches!(
+            inp.target,
+            Target::Speed | Target::PayloadKg | Target::Vehicle
+        ) {
+            continue;
+        }
+        cols.push(column_f64(
+            &inp.target.column(),
+            per_row(rows, |r| r.case.draw.map(|j| d.values(j)[k])),
+        ));
+    }
 }
 
 /// How each case was set up beyond the fixed columns: `bump_ramp_m` (trapezoids only),

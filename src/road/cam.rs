@@ -215,6 +215,71 @@ impl EffectiveRoad {
     }
 }
 
+impl EffectiveRoad {
+    /// A table of effective heights `w` at the nodes `x0 + k·step` (a difference of two
+    /// effective roads, docs/physics.md section 14), zero outside its nonzero nodes. The
+    /// effective slope `β` is taken as the table's own slope.
+    pub(super) fn from_nodes(x0: f64, step: f64, w: Vec<f64>) -> Arc<Self> {
+        let slope: Vec<f64> = w
+            .windows(2)
+            .map(|p| (p[1] - p[0]) / step)
+            .chain(std::iter::once(0.0))
+            .collect();
+        let first = w.iter().position(|v| *v != 0.0).unwrap_or(0);
+        let last = w.iter().rposition(|v| *v != 0.0).unwrap_or(0);
+        let support = (
+            x0 + first.saturating_sub(1) as f64 * step,
+            x0 + (last + 1).min(w.len().saturating_sub(1)) as f64 * step,
+        );
+        let crest_curvature = crest_curvature(&w, &slope, step);
+        let beta = central_slopes(&w, step);
+        Arc::new(Self {
+            x0,
+            step,
+            inv_step: 1.0 / step,
+            w,
+            slope,
+            beta,
+            support,
+            crest_curvature,
+        })
+    }
+}
+
+/// The effective road `w` of a tyre over a surface `h(x)` (m, any sign: a rough road, with or
+/// without a bump on it) at the `n` nodes `x0 + k·step`, as [`EffectiveRoad`] takes it over a
+/// curved bump: `Z` evaluated at both cam centres `X ± l_s/2` of every node as
+/// `max_{|m·step| <= a_e} [h(X ± l_s/2 + m·step) + z_e(m·step)] - b_e`, and
+/// `w(X) = (Z(X + l_s/2) + Z(X - l_s/2))/2`. Two surfaces that agree within a cam's reach of a
+/// node give the same `w` there, bit for bit (docs/physics.md section 14).
+pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam) -> Vec<f64> {
+    let reach = (cam.a_e / step).floor() as usize;
+    let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
+    let zc_rev: Vec<f64> = zc.iter().rev().copied().collect();
+    let half = 0.5 * cam.l_s;
+    let lift = |centre: f64| -> Vec<f64> {
+        // Samples j = 0 .. n + 2·reach at centre - reach·step + j·step: node k's cam spans
+        // samples k ..= k + 2·reach.
+        let start = x0 + centre - reach as f64 * step;
+        let samples: Vec<f64> = (0..n + 2 * reach)
+            .map(|j| h(start + j as f64 * step))
+            .collect();
+        (0..n)
+            .map(|k| {
+                let behind = max_sum(&samples[k..=k + reach], &zc_rev);
+                let ahead = max_sum(&samples[k + reach + 1..=k + 2 * reach], &zc[1..]);
+                behind.max(ahead) - cam.b_e
+            })
+            .collect()
+    };
+    let (front, rear) = (lift(half), lift(-half));
+    front
+        .iter()
+        .zip(&rear)
+        .map(|(f, r)| 0.5 * (f + r))
+        .collect()
+}
+
 /// `Z` at the `count` cam positions `x0 + k·step` over a curved profile sampled at the points
 /// `x0 + i·step` that lie on the bump (so that every cam offset is a whole number of steps).
 fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {

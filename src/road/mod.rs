@@ -21,10 +21,11 @@ mod contact;
 mod cosine;
 mod critical;
 mod error;
+pub mod iso8608;
 mod polygon;
 mod profile;
 
-pub use cam::{CURVATURE_BASE, Cam};
+pub use cam::{CURVATURE_BASE, Cam, enveloped};
 pub use contact::Contact;
 pub use critical::{critical_contour, critical_contour_on_grid, critical_height};
 pub use error::ProfileError;
@@ -88,6 +89,23 @@ impl RoadPath {
             contact,
             follower,
         })
+    }
+
+    /// A path tabulated at the nodes `x0 + k·step` (m), interpolated linearly and zero outside
+    /// its nonzero nodes: the bump's own part of an effective road over a rough road
+    /// (docs/physics.md section 14). `profile` and `contact` say what it stands for.
+    pub fn from_nodes(
+        profile: Profile,
+        contact: Contact,
+        x0: f64,
+        step: f64,
+        w: Vec<f64>,
+    ) -> RoadPath {
+        RoadPath {
+            profile,
+            contact,
+            follower: Follower::Effective(EffectiveRoad::from_nodes(x0, step, w)),
+        }
     }
 
     /// The bump profile.

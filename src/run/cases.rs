@@ -158,6 +158,9 @@ impl Shared {
     }
 
     fn run(&self, study: &Study, ws: &mut Workspace, case: &Case) -> CaseRow {
+        if case.draw.is_some() || study.road.is_some() {
+            return self.run_drawn(study, ws, case);
+        }
         let (plain, with_series) = &self.settings[case.model];
         let settings = if study.series_cases.binary_search(&case.index).is_ok() {
             with_series
@@ -183,6 +186,53 @@ impl Shared {
             }
             (Err(e), _) => invalid(e.to_string()),
             (_, Err(e)) => invalid(e.to_string()),
+        }
+    }
+}
+
+impl Shared {
+    /// A drawn case: its listed setup with its run's values, sharing the listed plant and
+    /// paths where the draw leaves them as they are.
+    fn run_drawn(&self, study: &Study, ws: &mut Workspace, case: &Case) -> CaseRow {
+        let invalid = |payload_kg: f64, reason: String| CaseRow {
+            case: *case,
+            payload_kg,
+            outcome: CaseOutcome::Invalid,
+            reason,
+            result: None,
+        };
+        let (setup, change) = match VehicleSetup::drawn(study, case) {
+            Ok(x) => x,
+            Err(e) => return invalid(f64::NAN, e.to_string()),
+        };
+        let payload_kg = setup.payload_kg;
+        let (nm, nb) = (study.models.len(), study.bumps.len());
+        let own_plant;
+        let plant = if change.plant {
+            own_plant = setup.plant();
+            &own_plant
+        } else {
+            &self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model].1
+        };
+        let own_paths;
+        let paths = if change.paths {
+            let b = &study.bumps[case.bump];
+            own_paths = b.paths_under(study.models[case.model].contact_on(b), &setup.unladen());
+            &own_paths
+        } else {
+            &self.paths[(case.vehicle * nm + case.model) * nb + case.bump]
+        };
+        let settings = &self.settings[case.model].0;
+        match (plant, paths) {
+            (Ok(plant), Ok(paths)) => {
+                let r = match &study.road {
+                    Some(road) => super::rough::run(study, road, case, plant, paths, settings, ws),
+                    None => run_case(plant, paths, case.speed_kmh / 3.6, settings, ws),
+                };
+                row(*case, payload_kg, r)
+            }
+            (Err(e), _) => invalid(payload_kg, e.to_string()),
+            (_, Err(e)) => invalid(payload_kg, e.to_string()),
         }
     }
 }

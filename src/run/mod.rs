@@ -11,6 +11,7 @@
 //! docs/physics.md for every equation.
 
 pub mod cases;
+mod rough;
 pub mod setup;
 pub mod shard;
 

@@ -81,6 +81,49 @@ impl VehicleSetup {
     }
 }
 
+/// What a drawn case changes in its listed setup (docs/physics.md section 14).
+#[derive(Debug, Clone, Default)]
+pub struct DrawnChange {
+    /// Whether the plant differs from the listed one (a drawn payload or parameter).
+    pub plant: bool,
+    /// Whether the road paths differ (a drawn tyre cam parameter).
+    pub paths: bool,
+}
+
+impl VehicleSetup {
+    /// The setup of drawn case `case` (its run's values applied to its listed setup), and what
+    /// that changed; an error names a drawn parameter value the vehicle cannot take.
+    pub fn drawn(study: &Study, case: &Case) -> Result<(Self, DrawnChange), ModelError> {
+        use crate::study::drawn::Target;
+        let mut setup = Self::of(study, case.vehicle, case.load, case.model);
+        let mut change = DrawnChange::default();
+        let (Some(d), Some(run)) = (&study.drawn, case.draw) else {
+            return Ok((setup, change));
+        };
+        for (inp, v) in d.inputs.iter().zip(d.values(run)) {
+            match &inp.target {
+                Target::PayloadKg => setup.payload_kg = v,
+                Target::PayloadFraction => {
+                    setup.payload_kg = crate::study::LoadAmount::Fraction(v).kg(&setup.variant)
+                }
+                Target::Parameter(path) => {
+                    setup
+                        .variant
+                        .set(path, v)
+                        .map_err(|e| ModelError::Invalid {
+                            key: crate::keypath::KeyPath::root().key(path),
+                            reason: format!("drawn value {v}: {e}"),
+                        })?;
+                    change.paths |= path.contains("cam");
+                }
+                Target::Speed | Target::Vehicle | Target::RoadGd => continue,
+            }
+            change.plant = true;
+        }
+        Ok((setup, change))
+    }
+}
+
 /// Vehicle variant `vehicle` of `study` with the tyres of model `model`, without payload.
 pub fn tyred_vehicle(study: &Study, vehicle: usize, model: usize) -> Vehicle {
     with_tyre_damping(&study.vehicles[vehicle], study.models[model].tyre_damping)

@@ -22,6 +22,7 @@ pub mod metrics;
 pub mod modal;
 pub mod plant;
 mod record;
+mod rough;
 mod scan;
 mod stepped;
 mod traversal;
@@ -32,6 +33,7 @@ pub use case::{Workspace, run_case, run_case_stepped};
 pub use decay_bound::Unsettled;
 pub use discretize::Discretized;
 pub use plant::Plant;
+pub use rough::{RoughCase, run_case_on_road};
 pub use traversal::{
     COMFORT_FLOOR, CaseResult, ComfortResult, DecayCriterion, LiftOff, MTVV_WINDOW, NotSettled,
     Series, Settings, SignalResult, TyreLaw, axle_groups, road_input,

@@ -636,7 +636,7 @@ pub fn axle_groups(v: &Vehicle) -> Vec<(String, Vec<usize>)> {
 
 /// The weighing of a case from the total tyre force of every axle, `force[i][k]` at sample k,
 /// N.
-fn weigh_case(
+pub(super) fn weigh_case(
     c: Traversal<'_>,
     timing: &Timing,
     force: &[Vec<f64>],
@@ -685,6 +685,10 @@ fn weigh_case(
         dlc: force
             .iter()
             .map(|f| weigh::dlc(f, timing.t_start, timing.dt, t_s.unwrap_or(f64::NAN)))
+            .collect(),
+        within: weigh::OIML_CLASSES
+            .iter()
+            .map(|(_, m)| weigh::Weigher::within(&curves, limits(*m)))
             .collect(),
         curves: c.settings.keep_series.then_some(curves),
     }

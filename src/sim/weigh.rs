@@ -352,6 +352,24 @@ impl<'a> Weigher<'a> {
         self.holds(lo, mid, (a, &m), lim) && self.holds(mid, hi, (&m, b), lim)
     }
 
+    /// Whether every error is within `lim` at each grid point of `curves`, as bits (bit `k % 64`
+    /// of word `k / 64` for point `k`).
+    pub fn within(curves: &Weighing, lim: Limits) -> Vec<u64> {
+        let n = curves.d.len();
+        let mut bits = vec![0u64; n.div_ceil(64)];
+        for (k, word) in (0..n).map(|k| (k, k / 64)) {
+            let e = Errors {
+                axles: curves.axle.iter().map(|a| a[k]).collect(),
+                groups: curves.groups.iter().map(|g| g.2[k]).collect(),
+                vehicle: curves.vehicle[k],
+            };
+            if lim.admit(&e) {
+                bits[word] |= 1 << (k % 64);
+            }
+        }
+        bits
+    }
+
     /// The smallest distance of the search grid from which every bounded error stays within its
     /// limit at every distance to the end of the range, between the grid points too; `None` if
     /// the last grid point already fails.
@@ -458,4 +476,18 @@ pub struct WeighSummary {
     pub dlc: Vec<f64>,
     /// The curves, kept with the time series.
     pub curves: Option<Weighing>,
+    /// For every built-in class, in [`OIML_CLASSES`] order, whether every error is within the
+    /// class at each distance of the search grid: bit `k % 64` of word `k / 64` for grid point
+    /// `k` (the pointwise exceedance of a drawn study, docs/physics.md section 14).
+    pub within: Vec<Vec<u64>>,
+}
+
+impl WeighSummary {
+    /// Whether every error is within built-in class `class` at grid point `k`.
+    pub fn is_within(&self, class: usize, k: usize) -> bool {
+        self.within
+            .get(class)
+            .and_then(|w| w.get(k / 64))
+            .is_some_and(|word| word >> (k % 64) & 1 == 1)
+    }
 }

@@ -23,11 +23,13 @@ pub mod check;
 pub mod common;
 pub mod copy;
 pub mod csv_file;
+pub mod drawn;
 pub mod expand;
 pub mod models;
 pub mod overrides;
 pub mod raw;
 pub mod resolve;
+pub mod road;
 pub mod series;
 pub mod settings;
 pub mod source;
@@ -228,8 +230,11 @@ pub struct Case {
     pub load: usize,
     pub model: usize,
     pub bump: usize,
-    /// Speed, km/h, as written.
+    /// Speed, km/h, as written or drawn.
     pub speed_kmh: f64,
+    /// The run of a drawn study's design this case is (`Study::drawn`), `None` in a listed
+    /// study.
+    pub draw: Option<usize>,
 }
 
 /// A resolved study.
@@ -265,6 +270,20 @@ pub struct Study {
     pub sensitivity: Option<spec::SensitivitySpec>,
     /// The traffic mix, when the study gives shares.
     pub traffic: Option<Traffic>,
+    /// The drawn inputs and their design, when the study draws its cases.
+    pub drawn: Option<drawn::Drawn>,
+    /// The rough road every case crosses, when the study gives `[road]`.
+    pub road: Option<RoadSpec>,
+}
+
+/// `[road]`: an ISO 8608 rough road from `approach` m before the bump to the end of the
+/// scale's search (docs/physics.md section 14).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoadSpec {
+    /// The roughness (a drawn `road.gd_n0` replaces its `gd_n0` case by case).
+    pub rough: crate::road::iso8608::RoughRoad,
+    /// Rough road before the bump, m.
+    pub approach: f64,
 }
 
 /// A published or measured distance at a speed.
@@ -296,36 +315,81 @@ impl Study {
 
     /// Number of cases.
     pub fn n_cases(&self) -> usize {
-        self.vehicles.len()
-            * self.loads.len()
-            * self.models.len()
-            * self.bumps.len()
-            * self.speeds_kmh.len()
+        let (vehicles, speeds, runs) = self.drawn_dims();
+        vehicles * self.loads.len() * self.models.len() * self.bumps.len() * speeds * runs
     }
 
-    /// The cases in expansion order: vehicle variant, load, model, bump variant, speed
-    /// (fastest).
+    /// The listed vehicles and speeds a case runs over (one slot each when drawn), and the
+    /// runs of the drawn design (1 in a listed study).
+    fn drawn_dims(&self) -> (usize, usize, usize) {
+        let Some(d) = &self.drawn else {
+            return (self.vehicles.len(), self.speeds_kmh.len(), 1);
+        };
+        let vehicles = if d.draws(&drawn::Target::Vehicle) {
+            1
+        } else {
+            self.vehicles.len()
+        };
+        let speeds = if d.draws(&drawn::Target::Speed) {
+            1
+        } else {
+            self.speeds_kmh.len()
+        };
+        (vehicles, speeds, d.n_runs())
+    }
+
+    /// The cases in expansion order: vehicle variant, load, model, bump variant, speed, and in
+    /// a drawn study the design's run (fastest). A drawn vehicle or speed takes its listed
+    /// dimension's place.
     pub fn cases(&self) -> Vec<Case> {
         let mut out = Vec::with_capacity(self.n_cases());
-        for vehicle in 0..self.vehicles.len() {
+        let (vehicles, speeds, runs) = self.drawn_dims();
+        for vehicle in 0..vehicles {
             for load in 0..self.loads.len() {
                 for model in 0..self.models.len() {
                     for bump in 0..self.bumps.len() {
-                        for &speed_kmh in &self.speeds_kmh {
-                            out.push(Case {
-                                index: out.len(),
-                                vehicle,
-                                load,
-                                model,
-                                bump,
-                                speed_kmh,
-                            });
+                        for s in 0..speeds {
+                            for run in 0..runs {
+                                out.push(self.case_at(
+                                    out.len(),
+                                    [vehicle, load, model, bump, s],
+                                    run,
+                                ));
+                            }
                         }
                     }
                 }
             }
         }
         out
+    }
+
+    /// Case number `index`: listed dimensions `[vehicle, load, model, bump, speed]`, drawn run
+    /// `run`.
+    fn case_at(&self, index: usize, at: [usize; 5], run: usize) -> Case {
+        let [vehicle, load, model, bump, speed] = at;
+        let mut case = Case {
+            index,
+            vehicle,
+            load,
+            model,
+            bump,
+            speed_kmh: self.speeds_kmh.get(speed).copied().unwrap_or(f64::NAN),
+            draw: None,
+        };
+        if let Some(d) = &self.drawn {
+            case.draw = Some(run);
+            let values = d.values(run);
+            for (inp, v) in d.inputs.iter().zip(values) {
+                match inp.target {
+                    drawn::Target::Speed => case.speed_kmh = v,
+                    // A discrete law's value is exactly one of the indices it was given.
+                    drawn::Target::Vehicle => case.vehicle = v as usize,
+                    _ => {}
+                }
+            }
+        }
+        case
     }
 
     /// Whether the study runs more than one model (tables and charts then name each).

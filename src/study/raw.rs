@@ -168,8 +168,10 @@ pub struct RawStudy {
     /// Groups of override paths that vary together instead of as a grid.
     #[serde(default)]
     pub zip: Vec<Vec<String>>,
-    /// Crossing speeds, km/h.
-    pub speeds_kmh: RawValues,
+    /// Crossing speeds, km/h (may be left out when the speed is drawn).
+    pub speeds_kmh: Option<RawValues>,
+    /// Load states (may be left out when the payload is drawn).
+    #[serde(default)]
     pub load: Vec<RawLoad>,
     pub bump: Vec<RawBump>,
     /// Tyre models run side by side (`[[model]]`); none: one model from the bumps' contact,
@@ -186,6 +188,61 @@ pub struct RawStudy {
     pub sensitivity: Option<RawSensitivity>,
     /// The scale: weighing error and the distance each accuracy class needs.
     pub scale: Option<RawScale>,
+    /// How a drawn study's runs are sampled.
+    pub sampling: Option<RawSampling>,
+    /// The drawn inputs.
+    #[serde(default)]
+    pub random: Vec<RawRandom>,
+    /// An ISO 8608 rough road before the bump and up to the scale.
+    pub road: Option<RawRoad>,
+}
+
+/// `[sampling]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSampling {
+    /// `sobol` (default) or `lhs`.
+    pub method: Option<String>,
+    pub n: Option<i64>,
+    pub seed: Option<i64>,
+    /// The probability of the design distance `d_p`.
+    pub p: Option<f64>,
+}
+
+/// `[[random]]`: one drawn input.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRandom {
+    /// `speed_kmh`, `payload_kg`, `payload_fraction`, `vehicle`, `road.gd_n0` or an override
+    /// path.
+    pub path: String,
+    /// `uniform`, `normal`, `lognormal` or `discrete`.
+    pub dist: String,
+    /// A uniform law's ends; for the others, truncation bounds.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub mean: Option<f64>,
+    pub sd: Option<f64>,
+    pub mu: Option<f64>,
+    pub sigma: Option<f64>,
+    pub values: Option<Vec<f64>>,
+    pub shares: Option<Vec<f64>>,
+}
+
+/// `[road]`: ISO 8608 roughness.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRoad {
+    /// Class `A` to `H`.
+    pub iso8608: Option<String>,
+    /// `G_d(n_0)`, m³, instead of a class.
+    pub gd_n0: Option<f64>,
+    /// Waviness `w` (default 2).
+    pub w: Option<f64>,
+    /// The band, cycles/m (default `[0.01, 10.0]`).
+    pub band: Option<Vec<f64>>,
+    /// Rough road before the bump, m (default 30).
+    pub approach: Option<f64>,
 }
 
 /// `[scale]`.
@@ -311,6 +368,8 @@ pub struct RawSensitivity {
     /// Relative disagreement of the full- and half-step elasticities that marks a parameter
     /// non-smooth.
     pub smoothness_tolerance: Option<f64>,
+    /// Sobol indices of a drawn study (a Saltelli design) instead of a screening.
+    pub sobol: Option<bool>,
 }
 
 /// What to write besides the summary.

@@ -13,7 +13,7 @@ use super::settings::{bump_support, check_dt, check_samples, resolve_scale, reso
 use super::source::{InputError, Source};
 use super::spec::{DesignSpec, DesignSpeeds};
 use super::{Bump, ContactKind, LoadState, Model, Study, StudyError};
-use super::{models, overrides, series, spec, traffic};
+use super::{drawn, models, overrides, road, series, spec, traffic};
 use crate::keypath::KeyPath;
 use crate::model::Vehicle;
 use crate::road::{RoadPath, Shape};
@@ -41,13 +41,16 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     check_name(src, &raw.name)?;
     let files = resolve_vehicles(src, dir, &raw.vehicles)?;
     let variants = overrides::resolve(src, &raw.overrides, &raw.zip, &files)?;
-    let loads = resolve_loads(src, &raw.load, &files)?;
+    let sobol = raw.sensitivity.as_ref().and_then(|s| s.sobol) == Some(true);
+    let drawn = drawn::resolve(src, raw.sampling.as_ref(), &raw.random, &files, sobol)?;
+    check_drawn(src, &raw, drawn.as_ref(), &variants.params)?;
+    let loads = loads_or_drawn(src, &raw, &files, drawn.as_ref())?;
     non_empty(src, root.key("bump"), raw.bump.len())?;
     let mut bumps = Vec::new();
     for (i, b) in raw.bump.iter().enumerate() {
         bumps.extend(resolve_bump(src, dir, &root.key("bump").index(i), b)?);
     }
-    let speeds_kmh = speeds(src, &root.key("speeds_kmh"), &raw.speeds_kmh)?;
+    let speeds_kmh = drawn_speeds(src, &raw, drawn.as_ref())?;
     let n_axles = files.iter().map(Vehicle::n_axles).min().unwrap_or(0);
     let n_bodies = files.iter().map(|v| v.bodies.len()).min().unwrap_or(0);
     let mut settings = resolve_settings(src, &raw.settings, n_bodies, n_axles)?;
@@ -80,6 +83,8 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         optimize: None,
         sensitivity: None,
         traffic: None,
+        drawn,
+        road: road::resolve(src, raw.road.as_ref())?,
     };
     study.traffic = traffic::resolve(src, &raw, &files, &study)?;
     check_size(src, &study, &raw, force)?;
@@ -88,7 +93,7 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         let has_scale = study.settings.scale.is_some();
         study.optimize = Some(spec::design(src, o, has_scale)?);
     }
-    if let Some(s) = &raw.sensitivity {
+    if let Some(s) = raw.sensitivity.as_ref().filter(|_| !sobol) {
         study.sensitivity = Some(spec::sensitivity(src, s, study.n_cases())?);
     }
     if study
@@ -99,8 +104,148 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         study.comfort = true;
     }
     check_seats(src, &raw, &study)?;
+    check_road(src, &study)?;
     check_study_samples(src, &study)?;
     Ok(study)
+}
+
+/// The study's load states; with a drawn payload and no `[[load]]`, one state `drawn` whose
+/// payload each case replaces.
+fn loads_or_drawn(
+    src: &Source,
+    raw: &RawStudy,
+    files: &[Vehicle],
+    drawn: Option<&drawn::Drawn>,
+) -> Result<Vec<LoadState>, InputError> {
+    let payload_drawn = drawn.is_some_and(|d| {
+        d.draws(&drawn::Target::PayloadKg) || d.draws(&drawn::Target::PayloadFraction)
+    });
+    if payload_drawn && raw.load.is_empty() {
+        return Ok(vec![LoadState {
+            name: "drawn".into(),
+            payload: super::LoadAmount::Mass(0.0),
+            share: None,
+        }]);
+    }
+    resolve_loads(src, &raw.load, files)
+}
+
+/// The speeds a study lists, or for a drawn speed its two bounds (which the time-step and
+/// sample-count checks need, so a drawn speed must be bounded).
+fn drawn_speeds(
+    src: &Source,
+    raw: &RawStudy,
+    drawn: Option<&drawn::Drawn>,
+) -> Result<Vec<f64>, InputError> {
+    let key = KeyPath::root().key("speeds_kmh");
+    let Some(bounds) = drawn.and_then(|d| d.bounds(&drawn::Target::Speed)) else {
+        return match &raw.speeds_kmh {
+            Some(values) => speeds(src, &key, values),
+            None => Err(src.error(
+                key,
+                "missing: give the crossing speeds, km/h, or draw them with a `[[random]]` \
+                 input of path \"speed_kmh\"",
+            )),
+        };
+    };
+    let k = drawn
+        .and_then(|d| d.index_of(&drawn::Target::Speed))
+        .map_or(key.clone(), |i| KeyPath::root().key("random").index(i));
+    let (Some(lo), Some(hi)) = bounds else {
+        return Err(src.error(
+            k.key("max"),
+            "a drawn speed needs both bounds (`min` and `max`, which truncate a normal or \
+             lognormal law), so that the time step and the samples per case can be checked",
+        ));
+    };
+    let range = super::check::speed_range();
+    range.check(src, k.key("min"), lo)?;
+    range.check(src, k.key("max"), hi)?;
+    Ok(vec![lo, hi])
+}
+
+/// What a drawn study cannot combine: a drawn vehicle with listed overrides (which make
+/// several variants of one file), a drawn parameter also listed, a payload drawn beside listed
+/// load states, a drawn speed beside listed speeds, a drawn roughness without `[road]`.
+fn check_drawn(
+    src: &Source,
+    raw: &RawStudy,
+    drawn: Option<&drawn::Drawn>,
+    params: &[String],
+) -> Result<(), InputError> {
+    let Some(d) = drawn else {
+        if raw.sensitivity.as_ref().and_then(|s| s.sobol) == Some(true) {
+            return Err(src.error(
+                KeyPath::root().key("sensitivity").key("sobol"),
+                "Sobol indices need a drawn study: give `[sampling]` and `[[random]]` inputs",
+            ));
+        }
+        return Ok(());
+    };
+    for (i, inp) in d.inputs.iter().enumerate() {
+        let k = KeyPath::root().key("random").index(i).key("path");
+        let clash = match &inp.target {
+            drawn::Target::Vehicle if !params.is_empty() => Some(
+                "a drawn vehicle cannot be combined with listed `overrides`: draw the \
+                 overridden parameters instead"
+                    .to_string(),
+            ),
+            drawn::Target::Parameter(p) if params.contains(p) => Some(format!(
+                "`{p}` is both listed in `overrides` and drawn: keep one"
+            )),
+            drawn::Target::PayloadKg | drawn::Target::PayloadFraction if !raw.load.is_empty() => {
+                Some("the payload is drawn: leave out the `[[load]]` tables".to_string())
+            }
+            drawn::Target::Speed if raw.speeds_kmh.is_some() => {
+                Some("the speed is drawn: leave out `speeds_kmh`".to_string())
+            }
+            drawn::Target::RoadGd if raw.road.is_none() => Some(
+                "a drawn roughness needs `[road]` (its band, waviness and approach)".to_string(),
+            ),
+            _ => None,
+        };
+        if let Some(message) = clash {
+            return Err(src.error(k, message));
+        }
+    }
+    Ok(())
+}
+
+/// A rough road is simulated by exact superposition, which holds under linear tyres (docs/physics.md
+/// section 14), under point or envelope contact: any other model is refused at `[road]`.
+fn check_road(src: &Source, study: &Study) -> Result<(), InputError> {
+    if study.road.is_none() {
+        return Ok(());
+    }
+    let key = KeyPath::root().key("road");
+    for m in &study.models {
+        if m.tyre != crate::sim::TyreLaw::Linear {
+            return Err(src.error(
+                key,
+                format!(
+                    "a rough road is simulated under linear tyres, where the bump's own \
+                     response and the road's add exactly, and model `{}` has unilateral ones: \
+                     set `tyre = \"linear\"` in `[settings]` (or in each `[[model]]`); \
+                     unilateral tyres on a rough road are not supported yet",
+                    m.name
+                ),
+            ));
+        }
+        for b in &study.bumps {
+            if m.contact_on(b) == ContactKind::Rolling {
+                return Err(src.error(
+                    key,
+                    format!(
+                        "a rough road is simulated under point or envelope contact, and bump \
+                         `{}` under model `{}` has rolling contact: set `contact = \"point\"` \
+                         or `\"envelope\"` on the bump (or the model)",
+                        b.name, m.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Envelope contact needs a cam on every axle of every vehicle (docs/physics.md section 10): a
@@ -265,7 +410,9 @@ fn check_size(src: &Source, study: &Study, raw: &RawStudy, force: bool) -> Resul
     if force || n <= MAX_CASES {
         return Ok(());
     }
-    let key = if study.speeds_kmh.len() >= study.bumps.len() && raw.speeds_kmh.is_sweep() {
+    let key = if study.speeds_kmh.len() >= study.bumps.len()
+        && raw.speeds_kmh.as_ref().is_some_and(|s| s.is_sweep())
+    {
         KeyPath::root().key("speeds_kmh")
     } else {
         KeyPath::root().key("bump")

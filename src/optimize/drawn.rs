@@ -1,0 +1,327 @@
+//! What a drawn study answers (docs/physics.md section 14): for each combination of its listed
+//! values (a group of `n_runs` consecutive cases), the quantiles of the distance, of `d_class`,
+//! of the weighing error and of the comfort figures with their confidence intervals; the design
+//! distance `d_p` of every OIML class at the study's probability `p`; the exceedance curves; each quantile's convergence with the number of runs; and with a Saltelli
+//! design the Sobol indices of the distance and of `d_class` for every drawn input.
+//!
+//! A case whose figure does not exist (a distance that never settles, a class never reached
+//! within the search) counts as `+∞`: it is a crossing the distance does not serve. `d_p` is the
+//! smallest distance that serves at least a fraction `p` of the crossings, `P(d_class <= d_p) >=
+//! p`, which is the `p`-quantile of `d_class` (so `d_p` is non-decreasing in `p`, and a crossing
+//! served at `d_p` stays within its class at every longer distance too, by section 9's
+//! definition of `d_class`).
+//!
+//! References: docs/physics.md sections 9 and 14; `crate::uq` for the estimators.
+
+use crate::run::CaseRow;
+use crate::sim::weigh::{OIML_CLASSES, Scale};
+use crate::study::Study;
+use crate::uq::{Indices, Quantile, quantile, sobol_indices};
+
+/// The probabilities of the quantiles reported.
+pub const PROBABILITIES: [f64; 4] = [0.5, 0.9, 0.95, 0.99];
+/// Confidence level of every interval.
+pub const CONFIDENCE: f64 = 0.95;
+/// Bootstrap resamples of the Sobol indices' intervals.
+pub const RESAMPLES: usize = 500;
+
+/// One output of a group's cases, sorted, with `+∞` for a case where it does not exist.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// Column name of the summary.
+    pub name: &'static str,
+    /// The quantile at each of [`PROBABILITIES`] (and the study's `p`).
+    pub quantiles: Vec<Quantile>,
+    /// Each quantile against the number of runs: `(n, value)` at n = 2^k.
+    pub convergence: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
+/// `d_p` of one class.
+#[derive(Debug, Clone)]
+pub struct DesignDistance {
+    pub class: &'static str,
+    pub quantile: Quantile,
+}
+
+/// The Sobol indices of one output for one input.
+#[derive(Debug, Clone)]
+pub struct SobolRow {
+    pub output: &'static str,
+    pub input: String,
+    pub indices: Indices,
+}
+
+/// What one group of a drawn study answers.
+#[derive(Debug, Clone)]
+pub struct GroupResult {
+    /// The group's listed values, such as `model default, bump type-B`.
+    pub label: String,
+    /// Cases in the group, and how many are not `ok`.
+    pub n: usize,
+    pub flagged: usize,
+    pub outputs: Vec<Output>,
+    /// `d_p` of every OIML class at the study's `p`.
+    pub design: Vec<DesignDistance>,
+    /// The fraction of crossings with some error beyond each class's limit at each of
+    /// `distances` (a case without a weighing counts as beyond).
+    pub distances: Vec<f64>,
+    pub exceedance: Vec<(&'static str, Vec<f64>)>,
+    /// Sobol indices, with a Saltelli design.
+    pub sobol: Vec<SobolRow>,
+    /// Why an output has no Sobol indices (a case where it does not exist).
+    pub sobol_missing: Vec<String>,
+}
+
+/// The analysis of a drawn study's rows, `None` for a listed study.
+pub fn analyse(study: &Study, rows: &[CaseRow]) -> Option<Vec<GroupResult>> {
+    let d = study.drawn.as_ref()?;
+    let n_runs = d.n_runs();
+    Some(
+        rows.chunks(n_runs)
+            .map(|group| analyse_group(study, group))
+            .collect(),
+    )
+}
+
+/// A figure of a row, `+∞` where it does not exist.
+type Figure = fn(&CaseRow) -> Option<f64>;
+
+/// The outputs whose quantiles are reported.
+fn figures(study: &Study) -> Vec<(&'static str, Figure)> {
+    let mut out: Vec<(&'static str, Figure)> = vec![("required_distance_m", |r| {
+        r.result.as_ref()?.required_distance.clone().ok()
+    })];
+    if study.settings.scale.is_some() {
+        out.push(("d_class_m", |r| {
+            r.result.as_ref()?.weighing.as_ref()?.d_class
+        }));
+        out.push(("abs_error_vehicle_pct", |r| {
+            let e = r.result.as_ref()?.weighing.as_ref()?.error_vehicle;
+            e.is_finite().then(|| 100.0 * e.abs())
+        }));
+    }
+    if study.comfort {
+        out.push(("vdv_seat_ms175", |r| {
+            Some(r.result.as_ref()?.comfort.as_ref()?.vdv)
+        }));
+        out.push(("mtvv_seat_ms2", |r| {
+            Some(r.result.as_ref()?.comfort.as_ref()?.mtvv)
+        }));
+    }
+    out
+}
+
+fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+fn analyse_group(study: &Study, group: &[CaseRow]) -> GroupResult {
+    let d = study.drawn.as_ref().expect("a drawn study");
+    let c = group[0].case;
+    let mut label = format!("bump {}", study.bumps[c.bump].name);
+    if study.compares_models() {
+        label = format!("model {}, {label}", study.models[c.model].name);
+    }
+    let mut probabilities = PROBABILITIES.to_vec();
+    if !probabilities.contains(&d.p) {
+        probabilities.push(d.p);
+        probabilities.sort_by(f64::total_cmp);
+    }
+    let outputs = figures(study)
+        .into_iter()
+        .map(|(name, f)| {
+            let values: Vec<f64> = group
+                .iter()
+                .map(|r| f(r).unwrap_or(f64::INFINITY))
+                .collect();
+            output(name, &values, &probabilities)
+        })
+        .collect();
+    let mut result = GroupResult {
+        label,
+        n: group.len(),
+        flagged: crate::pipeline::flagged(group),
+        outputs,
+        design: Vec::new(),
+        distances: Vec::new(),
+        exceedance: Vec::new(),
+        sobol: Vec::new(),
+        sobol_missing: Vec::new(),
+    };
+    if let Some(scale) = &study.settings.scale {
+        weighing(&mut result, group, d.p, scale);
+    }
+    if d.is_saltelli() {
+        sobol(study, &mut result, group);
+    }
+    result
+}
+
+/// An output's quantiles and their convergence over the first 2^k runs.
+fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
+    let all = sorted(values.iter().copied());
+    let quantiles = probabilities
+        .iter()
+        .filter_map(|&p| quantile(&all, p, CONFIDENCE))
+        .collect();
+    let mut sizes = Vec::new();
+    let mut n = 16;
+    while n < values.len() {
+        sizes.push(n);
+        n *= 2;
+    }
+    sizes.push(values.len());
+    let convergence = probabilities
+        .iter()
+        .map(|&p| {
+            let points = sizes
+                .iter()
+                .filter_map(|&n| {
+                    let q = quantile(&sorted(values[..n].iter().copied()), p, CONFIDENCE)?;
+                    q.value.is_finite().then_some((n as f64, q.value))
+                })
+                .collect();
+            (p, points)
+        })
+        .collect();
+    Output {
+        name,
+        quantiles,
+        convergence,
+    }
+}
+
+/// `d_p` and the pointwise exceedance curve of every class: at each distance of the search
+/// grid, the fraction of the crossings with some error beyond the class's limit there.
+fn weighing(result: &mut GroupResult, group: &[CaseRow], p: f64, scale: &Scale) {
+    // The grid every case's verdicts are on.
+    result.distances = scale.grid();
+    let summaries: Vec<_> = group
+        .iter()
+        .map(|r| r.result.as_ref().and_then(|x| x.weighing.as_ref()))
+        .collect();
+    let n = summaries.len();
+    for (k, (class, _)) in OIML_CLASSES.iter().enumerate() {
+        let within: Vec<usize> = (0..result.distances.len())
+            .map(|j| {
+                summaries
+                    .iter()
+                    .filter(|w| w.is_some_and(|w| w.is_within(k, j)))
+                    .count()
+            })
+            .collect();
+        let quantile = design_distance(&result.distances, &within, n, p);
+        result.design.push(DesignDistance { class, quantile });
+        let beyond = within
+            .iter()
+            .map(|w| (n - w) as f64 / n.max(1) as f64)
+            .collect();
+        result.exceedance.push((class, beyond));
+    }
+}
+
+/// `d_p`: the smallest distance of the grid from which, at every distance to the end of the
+/// search, at least a fraction `p` of the `n` crossings are weighed within the class
+/// (`within[j]` of them at `distances[j]`); `+∞` if the fraction never stays at `p`. Its
+/// interval takes the same rule with the fraction's Wilson score bounds at the confidence
+/// level: `lo` where the upper bound first stays at `p`, `hi` where the lower bound does.
+fn design_distance(distances: &[f64], within: &[usize], n: usize, p: f64) -> Quantile {
+    let z = crate::uq::dist::phi_inv(0.5 + 0.5 * CONFIDENCE);
+    let settled = |holds: &dyn Fn(usize) -> bool| -> f64 {
+        let mut first = f64::INFINITY;
+        for j in (0..distances.len()).rev() {
+            if !holds(within[j]) {
+                break;
+            }
+            first = distances[j];
+        }
+        first
+    };
+    let frac = |w: usize| w as f64 / n.max(1) as f64;
+    Quantile {
+        p,
+        value: settled(&|w| frac(w) >= p),
+        lo: settled(&|w| wilson(frac(w), n, z).1 >= p),
+        hi: settled(&|w| wilson(frac(w), n, z).0 >= p),
+    }
+}
+
+/// The Wilson score interval of a proportion `f` of `n` at the normal quantile `z`.
+fn wilson(f: f64, n: usize, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let n = n as f64;
+    let z2 = z * z;
+    let centre = (f + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z / (1.0 + z2 / n) * (f * (1.0 - f) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Sobol indices of the distance and of `d_class` for every drawn input.
+fn sobol(study: &Study, result: &mut GroupResult, group: &[CaseRow]) {
+    let d = study.drawn.as_ref().expect("a drawn study");
+    let dims = d.inputs.len();
+    for (name, f) in figures(study).into_iter().take(2) {
+        let y: Option<Vec<f64>> = group.iter().map(f).collect();
+        let Some(y) = y else {
+            result.sobol_missing.push(format!(
+                "{name}: some cases have none (not settled, or the class not reached within the \
+                 search), so its variance is not defined"
+            ));
+            continue;
+        };
+        match sobol_indices(&y, dims, RESAMPLES, CONFIDENCE, d.seed) {
+            Ok(indices) => {
+                for (inp, ix) in d.inputs.iter().zip(indices) {
+                    result.sobol.push(SobolRow {
+                        output: name,
+                        input: inp.target.column(),
+                        indices: ix,
+                    });
+                }
+            }
+            Err(e) => result.sobol_missing.push(format!("{name}: {e}")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Wilson interval of 50 of 100 at z = 1.96: 0.5 ± 0.0962 (Wilson 1927; Agresti and
+    /// Coull 1998, table 1's form), and its ends stay in [0, 1].
+    #[test]
+    fn wilson_interval_matches_the_closed_form() {
+        let (lo, hi) = wilson(0.5, 100, 1.96);
+        assert!(
+            (lo - 0.403_8).abs() < 1e-4 && (hi - 0.596_2).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        let (lo, hi) = wilson(1.0, 20, 1.96);
+        assert!(hi == 1.0 && (lo - 0.838_9).abs() < 1e-4, "{lo}");
+    }
+
+    /// `d_p` is where the fraction weighed within the class settles at or above `p` for good,
+    /// not its first visit there; never settling is `+∞`; a larger `p` never gives a shorter
+    /// distance.
+    #[test]
+    fn design_distance_is_where_the_fraction_settles() {
+        let d: Vec<f64> = (0..8).map(|k| k as f64).collect();
+        let within = [10, 96, 90, 97, 98, 99, 99, 100];
+        let q = design_distance(&d, &within, 100, 0.95);
+        assert_eq!(q.value, 3.0);
+        assert!(q.lo <= q.value && q.value <= q.hi);
+        assert_eq!(design_distance(&d, &within, 100, 0.995).value, 7.0);
+        assert_eq!(design_distance(&d, &[0; 8], 100, 0.5).value, f64::INFINITY);
+        let mut last = 0.0;
+        for p in [0.1, 0.5, 0.9, 0.95, 0.99, 1.0] {
+            let v = design_distance(&d, &within, 100, p).value;
+            assert!(v >= last, "{p}: {v} < {last}");
+            last = v;
+        }
+    }
+}

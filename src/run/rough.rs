@@ -1,0 +1,176 @@
+//! A case on the study's rough road: its realisation, reproducible from the study's seed and
+//! the case's number alone, each axle's road under the case's contact, and the crossing on it
+//! (docs/physics.md section 14).
+//!
+//! Under envelope contact each distinct cam of the vehicle's tyres envelops the road alone (on
+//! the road's 1 cm grid: the input the road alone gives) and, near the bump, road and bump
+//! together and the road alone on a 1 mm grid: their difference is the bump's own part of the
+//! tyre's road, zero wherever the cam does not reach the bump.
+
+use crate::road::iso8608::{DEFAULT_DX, RoughProfile};
+use crate::road::{Cam, Contact, RoadPath, enveloped};
+use crate::sim::{CaseResult, Plant, RoughCase, Settings, Workspace, run_case_on_road};
+use crate::study::drawn::Target;
+use crate::study::{Bump, Case, ContactKind, RoadSpec, Study};
+
+/// The grid of the bump's own part of an effective road, m (as the flat road's tables, adjusted
+/// so that the bump's width is a whole number of steps).
+const FINE: f64 = 1e-3;
+
+/// Case `case` of `study` on `road`, with its plant, paths and settings.
+pub(super) fn run(
+    study: &Study,
+    road: &RoadSpec,
+    case: &Case,
+    plant: &Plant,
+    paths: &[RoadPath],
+    settings: &Settings,
+    ws: &mut Workspace,
+) -> CaseResult {
+    let mut rough = road.rough;
+    let drawn = study.drawn.as_ref();
+    if let Some(gd) = drawn.and_then(|d| d.value_of(case.draw?, &Target::RoadGd)) {
+        rough.gd_n0 = gd;
+    }
+    let seed = drawn.map_or(0, |d| d.seed);
+    let x_last = plant.vehicle.axles.iter().map(|a| a.x).fold(0.0, f64::max);
+    let far = settings
+        .scale
+        .as_ref()
+        .map_or(0.0, |s| s.d_max + s.platform);
+    // From behind the last axle at the approach's start to past the front axle at the search's
+    // end, a metre spare at each end.
+    let x0 = -(road.approach + x_last) - 1.0;
+    let length = far + x_last + 1.0 - x0;
+    let profile = rough.realise(seed, case.index as u64, x0, length, DEFAULT_DX);
+    let speed = case.speed_kmh / 3.6;
+    if study.contact(case) != ContactKind::Envelope {
+        let on = RoughCase {
+            roads: vec![&profile; paths.len()],
+            approach: road.approach,
+        };
+        return run_case_on_road(plant, paths, speed, settings, ws, &on);
+    }
+    let bump = &study.bumps[case.bump];
+    let cams: Vec<Cam> = paths
+        .iter()
+        .map(|p| match p.contact() {
+            Contact::Envelope { cam } => cam,
+            _ => unreachable!("envelope contact gives every axle a cam"),
+        })
+        .collect();
+    let mut distinct: Vec<(Cam, RoughProfile, RoadPath)> = Vec::new();
+    for cam in &cams {
+        if !distinct.iter().any(|(c, _, _)| c == cam) {
+            let n = profile.heights.len();
+            let alone = RoughProfile {
+                heights: enveloped(&|x| profile.height(x), profile.x0, profile.dx, n, *cam),
+                ..profile.clone()
+            };
+            distinct.push((*cam, alone, bump_part(&profile, bump, *cam)));
+        }
+    }
+    let of = |cam: &Cam| distinct.iter().position(|(c, _, _)| c == cam).unwrap_or(0);
+    let own: Vec<RoadPath> = cams.iter().map(|c| distinct[of(c)].2.clone()).collect();
+    let on = RoughCase {
+        roads: cams.iter().map(|c| &distinct[of(c)].1).collect(),
+        approach: road.approach,
+    };
+    run_case_on_road(plant, &own, speed, settings, ws, &on)
+}
+
+/// The bump's own part of the effective road of `cam` over `road`: the effective road over
+/// road and bump less that over the road alone, on a grid of about 1 mm reaching twice the cam's
+/// reach beyond the bump on each side (outside it both agree, bit for bit).
+fn bump_part(road: &RoughProfile, bump: &Bump, cam: Cam) -> RoadPath {
+    let width = bump.profile.width();
+    // The flat road's grid (a whole number of steps across the bump), so that on a level road
+    // the part is the flat road's table.
+    let step = width / (width / FINE).ceil().max(1.0);
+    let lead = ((2.0 * (cam.a_e + 0.5 * cam.l_s) + 0.02) / step).ceil();
+    let x0 = -lead * step;
+    let n = (2.0 * lead + width / step).round() as usize + 1;
+    let alone = enveloped(&|x| road.height(x), x0, step, n, cam);
+    let with = enveloped(&|x| road.height(x) + bump.profile.h(x), x0, step, n, cam);
+    let part = with.iter().zip(&alone).map(|(b, a)| b - a).collect();
+    RoadPath::from_nodes(
+        bump.profile.clone(),
+        Contact::Envelope { cam },
+        x0,
+        step,
+        part,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::Profile;
+    use crate::road::iso8608::RoughRoad;
+    use crate::study::ContactKind;
+
+    /// The preset's front tyre cam (studies/vehicles/sx3255dr434c.toml).
+    fn cam() -> Cam {
+        crate::samples::sx3255dr434c().axles[0]
+            .cam
+            .expect("the preset's tyres have cams")
+    }
+
+    fn type_b() -> Bump {
+        Bump {
+            name: "b".into(),
+            profile: Profile::Arc {
+                height: 0.05,
+                width: 0.38,
+            },
+            contact: ContactKind::Envelope,
+        }
+    }
+
+    /// On a level road the bump's own part is the flat road's effective road, tabulated
+    /// independently from the profile (`RoadPath::new`): within the sampled cam's error (the
+    /// cam's drop over a grid step, below 2 µm) at every point.
+    #[test]
+    fn on_a_level_road_the_bump_part_is_the_flat_effective_road() {
+        let level = RoughProfile {
+            x0: -5.0,
+            dx: DEFAULT_DX,
+            heights: vec![0.0; 1001],
+        };
+        let part = bump_part(&level, &type_b(), cam());
+        let flat = RoadPath::new(type_b().profile, Contact::Envelope { cam: cam() }).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..4000 {
+            let s = -1.0 + k as f64 * 6e-4;
+            worst = worst.max((part.eval(s).0 - flat.eval(s).0).abs());
+        }
+        assert!(worst < 5e-6, "{worst} m");
+    }
+
+    /// On a rough road the bump's part is zero, exactly, wherever the cam cannot reach the bump,
+    /// and it is not the flat road's where it can (the cam envelops road and bump together).
+    #[test]
+    fn on_a_rough_road_the_bump_part_is_zero_beyond_the_cams_reach() {
+        let road = RoughRoad::class("C")
+            .unwrap()
+            .realise(3, 1, -10.0, 20.0, DEFAULT_DX);
+        let c = cam();
+        let part = bump_part(&road, &type_b(), c);
+        let reach = c.a_e + 0.5 * c.l_s + 2e-3;
+        for k in 0..2000 {
+            let s = -3.0 + k as f64 * 3e-3;
+            if s < -reach || s > 0.38 + reach {
+                assert_eq!(part.eval(s).0, 0.0, "at {s} m");
+            }
+        }
+        let flat = RoadPath::new(type_b().profile, Contact::Envelope { cam: c }).unwrap();
+        let moved = (0..400).any(|k| {
+            let s = k as f64 * 1e-3;
+            (part.eval(s).0 - flat.eval(s).0).abs() > 1e-5
+        });
+        assert!(
+            moved,
+            "a class C road under the bump changes what the cam sees"
+        );
+    }
+}

@@ -1,0 +1,175 @@
+//! A crossing on a rough road (docs/physics.md section 14).
+//!
+//! On an ISO 8608 road the response never decays, so the decay time, the distance and the peaks
+//! are those of the bump's own contribution: the response to road and bump minus the response
+//! to the same road alone. Under linear tyres that difference is exactly the response to the
+//! difference of the inputs (superposition), which is what [`run_case`] gives of the bump's own
+//! paths: under point contact the bump itself (so the decay is the flat road's), under envelope
+//! contact the effective road over road and bump less the effective road over the road alone,
+//! zero wherever the cam does not reach the bump. The weighing errors of section 9 use the whole response: the bump's tyre forces plus the road's,
+//! the latter stepped on their own from rest with the front axle at the start of the approach
+//! to the moment the last axle leaves the platform at the end of the distance search.
+//!
+//! The road is faded in over the first third of the approach with a raised-cosine ramp, so that
+//! starting at rest on a road that is not level sets off no transient: what reaches the bump
+//! and the scale is the road's steady response. (A tyre's road is the profile under it, and
+//! every axle meets the same road later by its own distance behind the front axle; under
+//! envelope contact each tyre follows its own cam's effective road.)
+//!
+//! References: docs/physics.md sections 9 and 14; ISO 8608:2016.
+
+use super::case::{Workspace, run_case};
+use super::plant::Plant;
+use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
+use super::{Settings, TyreLaw};
+use crate::model::Signal;
+use crate::road::RoadPath;
+use crate::road::iso8608::RoughProfile;
+
+/// The rough road of one case as each axle's tyre follows it: the profile (under point
+/// contact) or its effective road (under envelope contact) over the bump's coordinate `s` (m
+/// from the bump's leading edge), one per axle, and the length of road before the bump, m.
+#[derive(Debug, Clone)]
+pub struct RoughCase<'a> {
+    pub roads: Vec<&'a RoughProfile>,
+    pub approach: f64,
+}
+
+impl RoughCase<'_> {
+    /// Axle `i`'s road height and slope at `s`, faded in over the first third of the approach.
+    fn eval(&self, i: usize, s: f64) -> (f64, f64) {
+        let start = -self.approach;
+        let fade = self.approach / 3.0;
+        let (h, dh) = self.roads[i].eval(s);
+        if fade <= 0.0 || s >= start + fade {
+            return (h, dh);
+        }
+        if s <= start {
+            return (0.0, 0.0);
+        }
+        let a = std::f64::consts::PI * (s - start) / fade;
+        let (ramp, dramp) = (
+            0.5 * (1.0 - a.cos()),
+            0.5 * a.sin() * std::f64::consts::PI / fade,
+        );
+        (h * ramp, dh * ramp + h * dramp)
+    }
+}
+
+/// Simulates one crossing of `paths` (the bump's own part of each axle's road: the bump under
+/// point contact, the difference of the effective roads with and without it under envelope
+/// contact) at `speed` (m/s) on the rough road `road`. Decay times, distance and peaks are the
+/// bump's own; the weighing is of the whole tyre force. The caller holds to linear tyres, where
+/// the superposition is exact.
+///
+/// # Panics
+/// Under the unilateral tyre law (a programming error: the study refuses it).
+pub fn run_case_on_road(
+    plant: &Plant,
+    paths: &[RoadPath],
+    speed: f64,
+    settings: &Settings,
+    ws: &mut Workspace,
+    road: &RoughCase<'_>,
+) -> CaseResult {
+    assert_eq!(
+        settings.tyre,
+        TyreLaw::Linear,
+        "a rough road under linear tyres"
+    );
+    let Some(scale) = settings.scale.as_ref() else {
+        return run_case(plant, paths, speed, settings, ws);
+    };
+    let keep = Settings {
+        keep_series: true,
+        ..settings.clone()
+    };
+    let mut r = run_case(plant, paths, speed, &keep, ws);
+    let timing = Timing::new(plant, paths, speed);
+    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
+    let t_end = (scale.d_max + scale.platform + x_last) / speed;
+    let samples = ((t_end - timing.t_start) / timing.dt).ceil().max(1.0) as usize + 1;
+    let mut force = road_forces(plant, speed, &timing, samples, road);
+    let series = r.series.take().expect("the series was kept");
+    let w = &plant.static_loads.tyre_force;
+    for (i, f) in force.iter_mut().enumerate() {
+        let row = plant
+            .outputs
+            .row(Signal::TyreForce(i))
+            .expect("every plant has its tyre forces");
+        for (k, v) in f.iter_mut().enumerate() {
+            *v += w[i] + series.outputs[row].get(k).copied().unwrap_or(0.0);
+        }
+    }
+    if settings.keep_series {
+        r.series = Some(series);
+    }
+    let c = Traversal {
+        plant,
+        paths,
+        speed,
+        settings,
+    };
+    r.weighing = Some(weigh_case(c, &timing, &force, scale, &r.signals));
+    r
+}
+
+/// The dynamic tyre force of every axle from the road alone, `force[i][k]` at the crossing's
+/// sample times `t_start + k·dt`, `k < samples`: stepped from rest with the front axle at the
+/// start of the approach.
+fn road_forces(
+    plant: &Plant,
+    speed: f64,
+    timing: &Timing,
+    samples: usize,
+    road: &RoughCase<'_>,
+) -> Vec<Vec<f64>> {
+    let (na, n) = (plant.vehicle.n_axles(), plant.disc.n_states());
+    let dt = timing.dt;
+    // The first sample has every axle before the road's start, on the faded-out level road.
+    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
+    let lead = (((road.approach + x_last) / speed + timing.t_start) / dt)
+        .ceil()
+        .max(0.0) as usize;
+    let rows: Vec<usize> = (0..na)
+        .map(|i| {
+            plant
+                .outputs
+                .row(Signal::TyreForce(i))
+                .expect("tyre force rows")
+        })
+        .collect();
+    let input = |k: i64, w: &mut [f64]| {
+        let t = timing.t_start + k as f64 * dt;
+        for (i, x) in timing.axle_x.iter().enumerate() {
+            let (h, dh) = road.eval(i, speed * t - x);
+            w[i] = h;
+            w[na + i] = speed * dh;
+        }
+    };
+    let (mut x, mut next) = (vec![0.0; n], vec![0.0; n]);
+    let (mut w0, mut w1) = (vec![0.0; 2 * na], vec![0.0; 2 * na]);
+    let mut force = vec![Vec::with_capacity(samples); na];
+    let first = -(lead as i64);
+    input(first, &mut w0);
+    for k in first..samples as i64 {
+        if k >= 0 {
+            for (f, &row) in force.iter_mut().zip(&rows) {
+                f.push(output(plant, row, &x, &w0));
+            }
+        }
+        input(k + 1, &mut w1);
+        plant.disc.step(&x, &w0, &w1, &mut next);
+        std::mem::swap(&mut x, &mut next);
+        std::mem::swap(&mut w0, &mut w1);
+    }
+    force
+}
+
+/// Output `row` of state `x` under input `w`: `C_row·x + D_row·w`.
+fn output(plant: &Plant, row: usize, x: &[f64], w: &[f64]) -> f64 {
+    let (c, d) = (&plant.outputs.c, &plant.outputs.d);
+    let cx: f64 = x.iter().enumerate().map(|(j, v)| c[(row, j)] * v).sum();
+    let dw: f64 = w.iter().enumerate().map(|(j, v)| d[(row, j)] * v).sum();
+    cx + dw
+}

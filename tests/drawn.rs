@@ -1,0 +1,349 @@
+//! Drawn studies (docs/physics.md section 14): the same seed gives the same cases on any number
+//! of threads and over any sharding; under linear tyres the bump's decay on a rough road is its
+//! decay on a flat road; the written quantiles and `d_p` are the order statistics of the
+//! summary's own columns; an input that changes nothing has Sobol indices of zero; and every
+//! bad drawn input is refused with its file, line, key and valid range.
+
+mod common;
+
+use std::path::Path;
+
+use speedbump::run::{Par, Shard, run_cases, run_study};
+use speedbump::study::Study;
+
+/// A small drawn study of the 6x4 over type B under point contact and linear tyres: speed,
+/// payload and tandem damping drawn, with the scale; `extra` is appended.
+fn text(extra: &str) -> String {
+    format!(
+        r#"name = "d"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+contact = "point"
+[settings]
+tyre = "linear"
+[scale]
+platform_length = 3.0
+class = "1"
+[sampling]
+n = 32
+seed = 5
+[[random]]
+path = "speed_kmh"
+dist = "uniform"
+min = 2.0
+max = 6.0
+[[random]]
+path = "payload_kg"
+dist = "uniform"
+min = 0.0
+max = 12500.0
+[[random]]
+path = "tandem.damping"
+dist = "normal"
+mean = 30000.0
+sd = 3000.0
+min = 15000.0
+{extra}"#
+    )
+}
+
+fn distances(study: &Study, par: Par) -> Vec<Option<f64>> {
+    run_study(study, par)
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r.result
+                .as_ref()
+                .and_then(|x| x.required_distance.clone().ok())
+        })
+        .collect()
+}
+
+/// The same seed gives the same cases and rows on one thread, on two, and shard by shard.
+#[test]
+fn the_same_seed_gives_the_same_rows_on_any_threads_and_shards() {
+    let study = common::study(&text(""));
+    assert_eq!(study.n_cases(), 32);
+    let seq = run_study(&study, Par::Seq).unwrap();
+    let par = run_study(&study, Par::Threads(2)).unwrap();
+    let mut sharded = Vec::new();
+    for index in 0..3 {
+        let shard = Shard::new(index, 3).unwrap();
+        sharded.extend(run_cases(&study, &shard.cases(&study), Par::Seq, &|| {}).unwrap());
+    }
+    sharded.sort_by_key(|r| r.case.index);
+    for ((a, b), c) in seq.iter().zip(&par).zip(&sharded) {
+        assert_eq!(a.case, b.case);
+        assert_eq!(a.case, c.case);
+        assert_eq!(a.result, b.result);
+        assert_eq!(a.result, c.result);
+    }
+    // The draws are what they say: every speed and payload inside its bounds, all different.
+    let speeds: Vec<f64> = seq.iter().map(|r| r.case.speed_kmh).collect();
+    assert!(speeds.iter().all(|v| (2.0..=6.0).contains(v)), "{speeds:?}");
+    let mut unique = speeds.clone();
+    unique.sort_by(f64::total_cmp);
+    unique.dedup();
+    assert_eq!(unique.len(), speeds.len());
+    assert!(seq.iter().all(|r| (0.0..=12_500.0).contains(&r.payload_kg)));
+}
+
+/// Under linear tyres and point contact the bump's own response on a rough road is its response
+/// on a flat road (superposition): the distance and every decay time are the flat road's, bit
+/// for bit, on class A and on class C, while the weighing (the whole response) changes.
+#[test]
+fn the_bumps_decay_on_a_rough_road_is_its_decay_on_a_flat_road() {
+    let flat = common::study(&text(""));
+    let flat_rows = run_study(&flat, Par::Threads(0)).unwrap();
+    for class in ["A", "C"] {
+        let rough = common::study(&text(&format!("[road]\niso8608 = \"{class}\"\n")));
+        let rows = run_study(&rough, Par::Threads(0)).unwrap();
+        let mut weighing_moved = false;
+        for (a, b) in flat_rows.iter().zip(&rows) {
+            let (a, b) = (a.result.as_ref().unwrap(), b.result.as_ref().unwrap());
+            assert_eq!(a.required_distance, b.required_distance, "class {class}");
+            for (sa, sb) in a.signals.iter().zip(&b.signals) {
+                assert_eq!(sa.decay, sb.decay, "class {class} {:?}", sa.signal);
+                assert_eq!(sa.peak, sb.peak, "class {class} {:?}", sa.signal);
+            }
+            let (wa, wb) = (a.weighing.as_ref().unwrap(), b.weighing.as_ref().unwrap());
+            weighing_moved |= wa.error_vehicle != wb.error_vehicle;
+        }
+        assert!(
+            weighing_moved,
+            "class {class}: the road must reach the scale"
+        );
+    }
+    assert_eq!(
+        distances(&flat, Par::Seq),
+        distances(&flat, Par::Threads(2))
+    );
+}
+
+/// Under envelope contact the cam envelops road and bump together: on a road of vanishing
+/// roughness the bump's own part is the flat road's effective road, so every distance is the
+/// flat road's to within the tables' sampling (1e-6 relative); on a class C road the distances
+/// move (the road under the bump changes what the cam sees).
+#[test]
+fn under_envelope_contact_a_level_road_gives_the_flat_roads_distances() {
+    let envelope = |t: String| t.replace("contact = \"point\"", "contact = \"envelope\"");
+    let flat = common::study(&envelope(text("")));
+    let flat_d = distances(&flat, Par::Threads(0));
+    let level = common::study(&envelope(text("[road]\ngd_n0 = 1e-24\n")));
+    let level_d = distances(&level, Par::Threads(0));
+    for (a, b) in flat_d.iter().zip(&level_d) {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
+    }
+    let rough = common::study(&envelope(text("[road]\niso8608 = \"C\"\n")));
+    let rough_d = distances(&rough, Par::Threads(0));
+    assert!(
+        flat_d.iter().zip(&rough_d).any(|(a, b)| a != b),
+        "a class C road must change the bump's own part under envelope contact"
+    );
+}
+
+/// The number in column `name` of every row of a CSV file, `inf` where empty.
+fn column(path: &Path, name: &str) -> Vec<f64> {
+    let (header, rows) = common::read_csv(path);
+    rows.iter()
+        .map(|r| {
+            common::col(&header, r, name)
+                .parse()
+                .unwrap_or(f64::INFINITY)
+        })
+        .collect()
+}
+
+/// `quantiles.csv` holds the order statistics of the summary's own columns: the
+/// `ceil(p·n)`-th smallest (1-based), found here by sorting, inside its interval, and not
+/// decreasing with `p`.
+#[test]
+fn written_quantiles_are_the_summarys_order_statistics() {
+    let dir = common::workdir();
+    std::fs::write(dir.path().join("studies/d.toml"), text("")).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/d.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let results = dir.path().join("results/d");
+    let (qh, qrows) = common::read_csv(&results.join("quantiles.csv"));
+    for (output, summary_column) in [
+        ("required_distance_m", "required_distance_m"),
+        ("d_class_m", "d_class_m"),
+    ] {
+        let mut values = column(&results.join("summary.csv"), summary_column);
+        values.sort_by(f64::total_cmp);
+        for r in qrows
+            .iter()
+            .filter(|r| common::col(&qh, r, "output") == output)
+        {
+            let p: f64 = common::col(&qh, r, "p").parse().unwrap();
+            let want = values[(p * values.len() as f64).ceil() as usize - 1];
+            let got: f64 = common::col(&qh, r, "value").parse().unwrap();
+            assert_eq!(got, want, "{output} at p = {p}");
+            let (lo, hi): (f64, f64) = (
+                common::col(&qh, r, "lo").parse().unwrap(),
+                common::col(&qh, r, "hi").parse().unwrap(),
+            );
+            assert!(lo <= got && got <= hi, "{output} p = {p}: [{lo}, {hi}]");
+        }
+    }
+    assert!(results.join("plots/exceedance.png").exists());
+    assert!(results.join("plots/convergence.png").exists());
+}
+
+/// `d_p` from each case's pointwise verdicts, by the rule written out here: the smallest grid
+/// distance from which at least a fraction `p` of the crossings are within class 1 at every
+/// distance on; it does not decrease with `p`, and at it the exceedance curve is at most
+/// `1 - p`.
+#[test]
+fn the_design_distance_follows_the_cases_pointwise_verdicts() {
+    let mut last = 0.0;
+    for p in [0.5, 0.8, 0.95] {
+        let study = common::study(
+            &text("[road]\niso8608 = \"A\"\n").replace("seed = 5", &format!("seed = 5\np = {p}")),
+        );
+        let run = speedbump::pipeline::run(&study, Par::Threads(0)).unwrap();
+        let class = 2; // "1" in OIML_CLASSES order
+        let g = &run.drawn.as_ref().unwrap()[0];
+        let n = run.rows.len();
+        let mut want = f64::INFINITY;
+        for (j, d) in g.distances.iter().enumerate().rev() {
+            let within = run
+                .rows
+                .iter()
+                .filter(|r| {
+                    let w = r.result.as_ref().unwrap().weighing.as_ref().unwrap();
+                    w.is_within(class, j)
+                })
+                .count();
+            if (within as f64) < p * n as f64 {
+                break;
+            }
+            want = *d;
+        }
+        let got = g.design.iter().find(|x| x.class == "1").unwrap().quantile;
+        assert_eq!(got.value, want, "p = {p}");
+        assert!(got.value >= last, "p = {p}: {} < {last}", got.value);
+        last = got.value;
+        if want.is_finite() {
+            let j = g.distances.iter().position(|d| *d == want).unwrap();
+            let beyond = g.exceedance.iter().find(|e| e.0 == "1").unwrap().1[j];
+            assert!(beyond <= 1.0 - p + 1e-12, "p = {p}: {beyond}");
+        }
+    }
+}
+
+/// An input that changes nothing the decay depends on (the payload's CoG height moves only
+/// load transfer) has first-order and total indices of zero, within their intervals, while the
+/// speed's are not.
+#[test]
+fn an_input_that_changes_nothing_has_zero_sobol_indices() {
+    let study = common::study(&format!(
+        "{}\n[sensitivity]\nsobol = true\n[[random]]\npath = \"payload.cog_height\"\ndist = \
+         \"uniform\"\nmin = 1.6\nmax = 2.4\n",
+        text("")
+    ));
+    let run = speedbump::pipeline::run(&study, Par::Threads(0)).unwrap();
+    assert_eq!(run.rows.len(), 32 * (4 + 2));
+    let groups = run.drawn.as_ref().unwrap();
+    let rows = &groups[0].sobol;
+    let of = |input: &str| {
+        rows.iter()
+            .find(|r| r.output == "required_distance_m" && r.input == input)
+            .unwrap()
+            .indices
+    };
+    let cog = of("payload.cog_height");
+    assert_eq!(cog.total, 0.0);
+    assert!(cog.first_lo <= 0.0 && 0.0 <= cog.first_hi, "{cog:?}");
+    assert!(cog.total_lo <= 0.0 && 0.0 <= cog.total_hi, "{cog:?}");
+    let speed = of("speed_kmh");
+    assert!(speed.total > 0.1 && speed.total_lo > 0.0, "{speed:?}");
+}
+
+/// Runs `text` as `studies/bad.toml` in a scratch folder: refused with exit code 2 and nothing
+/// written; returns the error output.
+fn refused(text: &str) -> String {
+    let dir = common::workdir();
+    std::fs::write(dir.path().join("studies/bad.toml"), text).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/bad.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(!dir.path().join("results").exists(), "wrote results: {err}");
+    err
+}
+
+/// Every bad drawn input names the file, its line, the key and what is allowed.
+#[test]
+fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
+    let base = text("");
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            base.replace("sd = 3000.0", "sd = -1.0"),
+            "random[2].sd",
+            "> 0",
+        ),
+        (
+            base.replace("min = 15000.0", "min = 90000.0\nmax = 95000.0"),
+            "random[2].max",
+            "probability",
+        ),
+        (
+            base.replace("dist = \"normal\"", "dist = \"gamma\""),
+            "random[2].dist",
+            "uniform",
+        ),
+        (
+            base.replace("tandem.damping", "tandem.dampening"),
+            "random[2].path",
+            "path",
+        ),
+        (
+            base.replace("n = 32", "n = 1000"),
+            "sampling.n",
+            "power of two",
+        ),
+        (base.replace("n = 32", "n = 1"), "sampling.n", "2"),
+        (
+            format!("{base}[road]\niso8608 = \"B\"\nband = [0.5, 0.2]\n"),
+            "road.band",
+            "cycles/m",
+        ),
+        (
+            format!("{base}[road]\niso8608 = \"B\"\nband = [0.01, 80.0]\n"),
+            "road.band",
+            "cycles/m",
+        ),
+        (
+            format!("{base}[[random]]\npath = \"vehicle\"\ndist = \"discrete\"\nshares = [0.0]\n"),
+            "random[3].shares",
+            "positive sum",
+        ),
+        (
+            format!("{base}[road]\niso8608 = \"B\"\n")
+                .replace("tyre = \"linear\"", "tyre = \"unilateral\""),
+            "road",
+            "linear",
+        ),
+    ];
+    for (study, key, words) in cases {
+        let err = refused(&study);
+        assert!(
+            err.contains("bad.toml:"),
+            "{key}: no file and line in: {err}"
+        );
+        assert!(
+            err.contains(&format!("key `{key}`")),
+            "{key}: not at its key: {err}"
+        );
+        assert!(err.contains(words), "{key}: `{words}` not in: {err}");
+    }
+}
