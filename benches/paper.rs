@@ -5,7 +5,7 @@
 //! reference, an articulated vehicle's case beside the 6x4's, the effective road's table, the
 //! whole
 //! study; and, for scale, the known-answer samples: the quarter car's discretisation and the
-//! undamped oscillator's free steps.
+//! undamped oscillator's free steps; and a drawn study on a flat and on a rough road.
 //!
 //! Run: `cargo bench --bench paper`.
 
@@ -127,5 +127,66 @@ fn samples(c: &mut Criterion) {
     });
 }
 
-criterion_group!(paper, benches, samples);
+/// A drawn study of 32 crossings of the laden 6x4 over type B at 2-6 km/h under linear tyres
+/// with a 3 m scale, on a flat road and on an ISO 8608 class B road under point and envelope
+/// contact (docs/physics.md section 14), one thread: the cost per case of a rough road.
+fn rough(c: &mut Criterion) {
+    let text = |contact: &str, road: &str| {
+        format!(
+            r#"name = "r"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+contact = "{contact}"
+[settings]
+tyre = "linear"
+[scale]
+platform_length = 3.0
+[sampling]
+n = 32
+seed = 1
+[[random]]
+path = "speed_kmh"
+dist = "uniform"
+min = 2.0
+max = 6.0
+{road}"#
+        )
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let study = |contact: &str, road: &str| {
+        let src = speedbump::study::Source::from_text("r.toml", text(contact, road));
+        speedbump::study::resolve_study(&src, &dir, false).unwrap()
+    };
+    let mut g = c.benchmark_group("drawn study, 32 cases, linear tyres, 3 m scale, 1 thread");
+    g.sample_size(10);
+    for (name, contact, road) in [
+        ("flat road, point contact", "point", ""),
+        (
+            "ISO 8608 class B, point contact",
+            "point",
+            "[road]\niso8608 = \"B\"\n",
+        ),
+        ("flat road, envelope contact", "envelope", ""),
+        (
+            "ISO 8608 class B, envelope contact",
+            "envelope",
+            "[road]\niso8608 = \"B\"\n",
+        ),
+    ] {
+        let s = study(contact, road);
+        g.bench_function(name, |b| {
+            b.iter(|| run_study(black_box(&s), Par::Seq).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(paper, benches, samples, rough);
 criterion_main!(paper);

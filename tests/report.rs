@@ -150,6 +150,7 @@ fn empty_and_one_point_series_do_not_panic() {
         flagged: vec![false],
         dashed: true,
         color: Some(0),
+        ..Line::default()
     };
     let marker = Marker {
         label: "m".into(),

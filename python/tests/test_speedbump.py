@@ -138,6 +138,69 @@ class = "1"
     assert vehicles["share"].to_list() == [0.7, 0.3]
 
 
+DRAWN = """name = "drawn"
+vehicles = ["{root}/vehicles/sx3255dr434c.toml"]
+speeds_kmh = [3.6]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "type-B"
+kind = "arc"
+height = 0.05
+width = 0.38
+[scale]
+platform_length = 3.0
+class = "1"
+[sampling]
+n = 32
+seed = 3
+[sensitivity]
+sobol = true
+[[random]]
+path = "tandem.damping"
+dist = "normal"
+mean = 30000.0
+sd = 3000.0
+min = 15000.0
+[[random]]
+path = "front_suspension.damping"
+dist = "uniform"
+min = 18000.0
+max = 30000.0
+"""
+
+
+def test_drawn_tables_are_the_folders_csv_files(tmp_path: Path) -> None:
+    """A drawn study's quantiles, design distances and Sobol indices come back as frames equal
+    to the CSV files it writes."""
+    study = tmp_path / "drawn.toml"
+    study.write_text(DRAWN.format(root=Path("studies").resolve()))
+    run = speedbump.run_study(study)
+    assert sorted(run.tables) == ["design", "quantiles", "sobol"]
+    out = run.write(tmp_path / "out")
+    for name, table in run.tables.items():
+        assert_frames_identical(table, pl.read_csv(out / f"{name}.csv", infer_schema_length=None))
+    assert run.summary.height == 32 * (2 + 2)
+
+
+def test_sobol_indices_agree_with_salib(tmp_path: Path) -> None:
+    """SALib's `sobol.analyze(problem, Y, calc_second_order=False)` on the summary's distance
+    column, in case order, gives the engine's first-order and total indices (checked with
+    SALib 1.6.0: to 5e-16 on studies/sobol.toml)."""
+    salib = pytest.importorskip("SALib.analyze.sobol")
+    study = tmp_path / "drawn.toml"
+    study.write_text(DRAWN.format(root=Path("studies").resolve()))
+    run = speedbump.run_study(study)
+    table = run.tables["sobol"].filter(pl.col("output") == "required_distance_m")
+    names = table["input"].to_list()
+    problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
+    y = run.summary["required_distance_m"].to_numpy()
+    r = salib.analyze(problem, y, calc_second_order=False, print_to_console=False)
+    np.testing.assert_allclose(r["S1"], table["first"].to_numpy(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["ST"], table["total"].to_numpy(), rtol=0, atol=1e-12)
+
+
 def test_threads_do_not_change_the_results() -> None:
     one = speedbump.run_study("studies/sweep.toml", threads=1)
     two = speedbump.run_study("studies/sweep.toml", threads=2)

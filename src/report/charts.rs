@@ -128,6 +128,9 @@ pub struct Line {
     pub dashed: bool,
     /// Colour index in the palette; `None`: the line's position.
     pub color: Option<usize>,
+    /// Drawn as its points alone, small, without the line through them (cases that vary in
+    /// more than the x axis: a drawn study's).
+    pub scatter: bool,
 }
 
 /// A reference point drawn as a labelled diamond (a published figure, say).
@@ -251,7 +254,12 @@ fn draw_trace<B: DrawingBackend>(
         .filter(|p| p.1.is_finite())
         .collect();
     let label = line.label.clone();
-    if line.dashed {
+    if line.scatter {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 12, y), 4, color.filled()));
+    } else if line.dashed {
         chart
             .draw_series(DashedLineSeries::new(pts, 12, 8, color.stroke_width(3)))?
             .label(label)
@@ -282,14 +290,16 @@ fn draw_points<B: DrawingBackend>(
     } else {
         color.filled()
     };
-    // A dense line (a fine sweep) is its own trace: circles would only blot it.
-    let dense = line.points.len() > DENSE_LINE;
+    // A dense line (a fine sweep) is its own trace: circles would only blot it. A scatter is
+    // its points, small.
+    let dense = line.points.len() > DENSE_LINE && !line.scatter;
+    let radius = if line.scatter { 3 } else { 5 };
     chart.draw_series(
         line.points
             .iter()
             .enumerate()
             .filter(|(k, p)| !dense && !flagged(*k) && p.1.is_finite())
-            .map(|(_, p)| Circle::new(*p, 5, point_style)),
+            .map(|(_, p)| Circle::new(*p, radius, point_style)),
     )?;
     chart.draw_series(
         line.points

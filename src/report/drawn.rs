@@ -14,6 +14,8 @@ use super::charts::{self, Axes, Line, TornadoBar};
 use super::{ReportError, table_error};
 use crate::optimize::drawn::{CONFIDENCE, GroupResult};
 use crate::study::Study;
+use crate::study::drawn::Target;
+use crate::uq::Law;
 
 /// The drawn study's tables, by name.
 pub fn drawn_tables(groups: &[GroupResult]) -> Result<Vec<(&'static str, DataFrame)>, ReportError> {
@@ -247,18 +249,59 @@ pub fn drawn_section(study: &Study, groups: &[GroupResult]) -> String {
         d.seed
     );
     for inp in &d.inputs {
-        let _ = writeln!(s, "- `{}`: {}", inp.target.column(), inp.dist.describe());
+        let law = match (&inp.target, &inp.dist.law) {
+            (Target::Vehicle, Law::Discrete { values, shares }) => {
+                let total: f64 = shares.iter().sum();
+                let each: Vec<String> = values
+                    .iter()
+                    .zip(shares)
+                    .map(|(v, w)| {
+                        let name = &study.vehicles[*v as usize].name;
+                        format!("{name} {:.0} %", 100.0 * w / total)
+                    })
+                    .collect();
+                format!("one of the vehicles: {}", each.join(", "))
+            }
+            _ => inp.dist.describe(),
+        };
+        let _ = writeln!(s, "- `{}`: {law}", inp.target.column());
     }
     if let Some(road) = &study.road {
+        let gd = if d.draws(&Target::RoadGd) {
+            "G_d(n0) drawn".to_string()
+        } else {
+            format!("G_d(n0) = {:.3e} m³", road.rough.gd_n0)
+        };
         let _ = writeln!(
             s,
-            "- road: ISO 8608, G_d(n0) = {:.3e} m³, w = {}, band {}–{} cycles/m, {} m before the \
-             bump; one realisation per case",
-            road.rough.gd_n0, road.rough.w, road.rough.band.0, road.rough.band.1, road.approach
+            "- road: ISO 8608, {gd}, w = {}, band {}–{} cycles/m, {} m before the bump; one \
+             realisation per case",
+            road.rough.w, road.rough.band.0, road.rough.band.1, road.approach
         );
     }
-    for g in groups {
+    for (k, g) in groups.iter().enumerate() {
         group_section(&mut s, d.p, g);
+        let tag = if groups.len() > 1 {
+            format!("_{}", k + 1)
+        } else {
+            String::new()
+        };
+        if !g.exceedance.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n![Crossings weighed outside each class at each distance](plots/exceedance{tag}.png)"
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n![Quantiles of the distance against the number of runs](plots/convergence{tag}.png)"
+        );
+        if g.sobol.iter().any(|x| x.output == "required_distance_m") {
+            let _ = writeln!(
+                s,
+                "\n![Sobol indices of the distance](plots/sobol{tag}.png)"
+            );
+        }
     }
     s.push('\n');
     s
@@ -355,15 +398,36 @@ pub fn drawn_lines(study: &Study, groups: &[GroupResult]) -> Vec<String> {
                 .and_then(|c| g.design.iter().find(|d| d.class == c.as_str()))
             {
                 let q = &x.quantile;
-                let _ = write!(
-                    line,
-                    "; d_p at p = {} for class {}: {} m ({} – {} m)",
-                    q.p,
-                    x.class,
-                    m(q.value),
-                    m(q.lo),
-                    m(q.hi)
-                );
+                if q.value.is_finite() {
+                    let _ = write!(
+                        line,
+                        "; d_p at p = {} for class {}: {} m ({} – {} m)",
+                        q.p,
+                        x.class,
+                        m(q.value),
+                        m(q.lo),
+                        m(q.hi)
+                    );
+                } else {
+                    let _ = write!(
+                        line,
+                        "; class {} holds for a fraction {} of the crossings at no distance of \
+                         the search",
+                        x.class, q.p
+                    );
+                    // The most accurate class that does hold, if any.
+                    if let Some(y) = g.design.iter().find(|d| d.quantile.value.is_finite()) {
+                        let q = &y.quantile;
+                        let _ = write!(
+                            line,
+                            "; class {} from {} m ({} – {} m)",
+                            y.class,
+                            m(q.value),
+                            m(q.lo),
+                            m(q.hi)
+                        );
+                    }
+                }
             }
             line
         })

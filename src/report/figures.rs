@@ -44,7 +44,11 @@ pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figur
         out.push(time_histories(dir, study, r)?);
     }
     if let Some(scale) = &study.settings.scale {
-        out.push(d_class_vs_speed(dir, study, rows)?);
+        // A drawn study's answer per class is its exceedance chart (report::drawn): its cases
+        // differ in more than the speed, so the worst per speed says little.
+        if study.drawn.is_none() {
+            out.push(d_class_vs_speed(dir, study, rows)?);
+        }
         out.push(cheating(dir, study)?);
         for r in rows {
             let curves = r
@@ -137,22 +141,47 @@ fn speed_lines(
             }
         };
         let line = &mut lines[at].1;
-        let y = value(r).unwrap_or(f64::NAN);
-        let flagged = r.outcome != CaseOutcome::Ok;
-        match line.points.iter().position(|p| p.0 == r.case.speed_kmh) {
-            Some(i) => {
-                if y > line.points[i].1 || line.points[i].1.is_nan() {
-                    line.points[i].1 = y;
-                    line.flagged[i] = flagged;
+        line.points
+            .push((r.case.speed_kmh, value(r).unwrap_or(f64::NAN)));
+        line.flagged.push(r.outcome != CaseOutcome::Ok);
+    }
+    // A drawn study's cases vary in more than the speed: its points are a scatter, not a curve.
+    let scatter = study.drawn.is_some();
+    lines
+        .into_iter()
+        .map(|(_, l)| Line {
+            scatter,
+            ..by_speed(l)
+        })
+        .collect()
+}
+
+/// A line's points in order of speed, one per speed: the largest value there (a NaN only where
+/// every value is one), with its flag. A drawn study's speeds come in any order, and a listed
+/// study's may repeat across the variants a line takes the largest over.
+fn by_speed(mut line: Line) -> Line {
+    let mut points: Vec<((f64, f64), bool)> = line
+        .points
+        .iter()
+        .copied()
+        .zip(line.flagged.iter().copied())
+        .collect();
+    // Stable, so that equal speeds keep their order of appearance.
+    points.sort_by(|a, b| a.0.0.total_cmp(&b.0.0));
+    let mut merged: Vec<((f64, f64), bool)> = Vec::with_capacity(points.len());
+    for (p, f) in points {
+        match merged.last_mut() {
+            Some((q, g)) if q.0 == p.0 => {
+                if p.1 > q.1 || q.1.is_nan() {
+                    *q = p;
+                    *g = f;
                 }
             }
-            None => {
-                line.points.push((r.case.speed_kmh, y));
-                line.flagged.push(flagged);
-            }
+            _ => merged.push((p, f)),
         }
     }
-    lines.into_iter().map(|(_, l)| l).collect()
+    (line.points, line.flagged) = merged.into_iter().unzip();
+    line
 }
 
 /// Required distance against speed, a line per group by the study's decay criterion and, while
@@ -170,7 +199,8 @@ fn distance_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figu
         }
     };
     let mut lines = speed_lines(study, rows, &by(chosen));
-    let both = 2 * line_groups(study) <= MAX_LINES;
+    // A drawn study's scatter of one criterion is already dense.
+    let both = 2 * line_groups(study) <= MAX_LINES && study.drawn.is_none();
     if both {
         let other = chosen.other();
         let dashed: Vec<Line> = speed_lines(study, rows, &by(other))
