@@ -133,6 +133,28 @@ tandem.damping = [15e3, 30e3, 60e3]
     assert!(decay[0] > decay[1] && decay[1] > decay[2], "{decay:?}");
 }
 
+/// Variants that differ only in what does not enter the equations of motion (the payload's
+/// CoG height) share one plant, and each gives exactly what its own study gives alone; a
+/// variant that differs in a rate does not share, and its numbers move.
+#[test]
+fn variants_of_the_same_dynamics_give_their_own_results() {
+    let with = |overrides: &str| {
+        study(&format!(
+            "{HEAD}\nspeeds_kmh = [3.6, 5.4]\n[overrides]\n{overrides}\n{LADEN_TYPE_B}"
+        ))
+    };
+    let shared = run_study(&with("payload.cog_height = [1.0, 2.0, 3.0]"), Par::Seq).unwrap();
+    for (k, h) in [1.0, 2.0, 3.0].iter().enumerate() {
+        let alone = run_study(&with(&format!("payload.cog_height = {h}")), Par::Seq).unwrap();
+        for (a, b) in alone.iter().zip(&shared[2 * k..2 * k + 2]) {
+            assert_eq!(a.result, b.result, "cog_height {h}");
+        }
+    }
+    assert_eq!(shared[0].result, shared[2].result);
+    let rates = run_study(&with("tandem.damping = [15e3, 30e3]"), Par::Seq).unwrap();
+    assert_ne!(rates[0].result, rates[2].result);
+}
+
 /// The same table whatever the thread count.
 #[test]
 fn parallel_run_equals_sequential_run() {

@@ -247,8 +247,8 @@ impl EffectiveRoad {
 }
 
 /// The effective road `w` of a tyre over a surface `h(x)` (m, any sign: a rough road, with or
-/// without a bump on it) at the `n` nodes `x0 + k·step`, as [`EffectiveRoad`] takes it over a
-/// curved bump: `Z` evaluated at both cam centres `X ± l_s/2` of every node as
+/// without a bump on it) at the `n` nodes `x0 + k·step`, as the flat road's table takes it over
+/// a curved bump: `Z` evaluated at both cam centres `X ± l_s/2` of every node as
 /// `max_{|m·step| <= a_e} [h(X ± l_s/2 + m·step) + z_e(m·step)] - b_e`, and
 /// `w(X) = (Z(X + l_s/2) + Z(X - l_s/2))/2`. Two surfaces that agree within a cam's reach of a
 /// node give the same `w` there, bit for bit (docs/physics.md section 14).

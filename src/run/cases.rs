@@ -115,9 +115,14 @@ pub fn run_cases_until(
 /// paths of every (vehicle, model, bump), each with why it cannot be built until a case's row
 /// says so, and the settings of every model.
 struct Shared {
-    /// `plants[(vehicle · loads + load) · models + model]`, with its payload (kg).
-    plants: Vec<(f64, Result<Plant, ModelError>)>,
-    /// `paths[(vehicle · models + model) · bumps + bump]`, one path per axle.
+    /// For `(vehicle · loads + load) · models + model`: its payload (kg) and its plant in
+    /// `built`. Variants whose dynamics are the same (they differ only in what does not enter
+    /// the equations of motion: a CoG height, a pin's height, the rated payload, a tyre's
+    /// radius or cam) share one plant.
+    plants: Vec<(f64, usize)>,
+    built: Vec<Result<Plant, ModelError>>,
+    /// `paths[(vehicle · models + model) · bumps + bump]`, one path per axle (variants whose
+    /// tyres meet the bump alike share the tables).
     paths: Vec<Result<Vec<RoadPath>, ProfileError>>,
     /// The settings of each model, and the same with the time series kept (for `series_cases`).
     settings: Vec<(Settings, Settings)>,
@@ -129,17 +134,33 @@ impl Shared {
         let triples: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
             .flat_map(|v| (0..nl).flat_map(move |l| (0..nm).map(move |m| (v, l, m))))
             .collect();
-        let plants = map_items(parallel, &triples, |&(v, l, m)| {
-            let setup = VehicleSetup::of(study, v, l, m);
-            (setup.payload_kg, setup.plant())
-        });
+        let setups: Vec<VehicleSetup> = triples
+            .iter()
+            .map(|&(v, l, m)| VehicleSetup::of(study, v, l, m))
+            .collect();
+        let (plants, distinct) = shared_dynamics(&setups);
+        let built = map_items(parallel, &distinct, |&i| setups[i].plant());
         // An effective road's tables take about 0.4 ms per cam: built on the pool too.
         let path_keys: Vec<(usize, usize, usize)> = (0..study.vehicles.len())
             .flat_map(|v| (0..nm).flat_map(move |m| (0..nb).map(move |b| (v, m, b))))
             .collect();
-        let paths = map_items(parallel, &path_keys, |&(v, m, b)| {
+        // Variants whose tyres meet the bump alike (the same contact on every axle) share
+        // their paths.
+        let keys: Vec<String> = path_keys
+            .iter()
+            .map(|&(v, m, b)| {
+                let bump = &study.bumps[b];
+                let kind = study.models[m].contact_on(bump);
+                let contacts: Vec<_> = study.vehicles[v].axles.iter().map(|a| kind.of(a)).collect();
+                format!("{b} {contacts:?}")
+            })
+            .collect();
+        let (of, distinct) = first_of_each(&keys);
+        let built_paths = map_items(parallel, &distinct, |&i| {
+            let (v, m, b) = path_keys[i];
             road_paths(study, v, m, b)
         });
+        let paths = of.iter().map(|&k| built_paths[k].clone()).collect();
         let settings = (0..nm)
             .map(|m| {
                 let s = case_settings(study, m);
@@ -152,9 +173,18 @@ impl Shared {
             .collect();
         Self {
             plants,
+            built,
             paths,
             settings,
         }
+    }
+
+    /// The plant of case `case`'s (vehicle, load, model), with its payload.
+    fn plant_of(&self, study: &Study, case: &Case) -> (f64, &Result<Plant, ModelError>) {
+        let nm = study.models.len();
+        let (payload_kg, at) =
+            self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
+        (payload_kg, &self.built[at])
     }
 
     fn run(&self, study: &Study, ws: &mut Workspace, case: &Case) -> CaseRow {
@@ -168,10 +198,8 @@ impl Shared {
             plain
         };
         let (nm, nb) = (study.models.len(), study.bumps.len());
-        let (payload_kg, plant) =
-            &self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model];
+        let (payload_kg, plant) = self.plant_of(study, case);
         let path = &self.paths[(case.vehicle * nm + case.model) * nb + case.bump];
-        let payload_kg = *payload_kg;
         let invalid = |reason: String| CaseRow {
             case: *case,
             payload_kg,
@@ -212,7 +240,7 @@ impl Shared {
             own_plant = setup.plant();
             &own_plant
         } else {
-            &self.plants[(case.vehicle * study.loads.len() + case.load) * nm + case.model].1
+            self.plant_of(study, case).1
         };
         let own_paths;
         let paths = if change.paths {
@@ -235,6 +263,48 @@ impl Shared {
             (_, Err(e)) => invalid(payload_kg, e.to_string()),
         }
     }
+}
+
+/// For each setup its payload and the index, into the returned list of setups to build, of
+/// the first setup with the same dynamics: the same vehicle as simulated once every parameter
+/// that does not enter the equations of motion is set aside, the same payload, time step and
+/// seat filter.
+fn shared_dynamics(setups: &[VehicleSetup]) -> (Vec<(f64, usize)>, Vec<usize>) {
+    let keys: Vec<String> = setups
+        .iter()
+        .map(|s| {
+            let mut v = s.vehicle();
+            for p in v.parameters().iter().filter(|p| !p.dynamic) {
+                v.set_value(p.id, 0.0);
+            }
+            format!("{v:?} {} {} {}", s.payload_kg, s.dt, s.comfort)
+        })
+        .collect();
+    let (of, distinct) = first_of_each(&keys);
+    let plants = setups
+        .iter()
+        .zip(of)
+        .map(|(s, k)| (s.payload_kg, k))
+        .collect();
+    (plants, distinct)
+}
+
+/// For each key the index of its first occurrence among the distinct keys, and the position
+/// of each distinct key's first occurrence.
+fn first_of_each(keys: &[String]) -> (Vec<usize>, Vec<usize>) {
+    let mut first: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    let mut distinct = Vec::new();
+    let of = keys
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            *first.entry(k.as_str()).or_insert_with(|| {
+                distinct.push(i);
+                distinct.len() - 1
+            })
+        })
+        .collect();
+    (of, distinct)
 }
 
 /// A case's row. Under the linear tyre law a jump or a lift-off puts the case outside the model;

@@ -14,8 +14,7 @@
 //! * [`sobol`]: first-order (Saltelli et al. 2010) and total-order (Jansen 1999) Sobol indices
 //!   with SALib's bootstrap intervals ([`sobol_indices`]).
 //! * [`mod@quantile`]: sample quantiles with distribution-free order-statistic intervals (Hahn &
-//!   Meeker, *Statistical Intervals*) and exceedance fractions ([`quantile()`],
-//!   [`exceedance`]).
+//!   Meeker, *Statistical Intervals*) ([`quantile()`]).
 //!
 //! Errors are `Result<_, String>` whose message names the fault and the valid range; the caller
 //! adds where the value came from (file, line, key).
