@@ -242,15 +242,24 @@ pub fn resolved_toml(study: &Study) -> String {
                 .collect();
             vehicle_table(v, o)
         })
-        .collect();
-    doc.insert("vehicle".into(), Value::Array(vehicles));
+        .collect::<Vec<Value>>();
     let series = study
         .series_cases
         .iter()
         .map(|c| Value::Integer(*c as i64))
         .collect();
     doc.insert("series_cases".into(), Value::Array(series));
-    let body = toml::to_string(&doc).unwrap_or_else(|e| format!("# not serialisable: {e}\n"));
+    // Each vehicle variant on its own and appended (the `[[vehicle]]` tables come last): the
+    // serialiser's cost grows faster than the document, and a study may have thousands.
+    let mut body = toml::to_string(&doc).unwrap_or_else(|e| format!("# not serialisable: {e}\n"));
+    for v in vehicles {
+        let mut one = Table::new();
+        one.insert("vehicle".into(), Value::Array(vec![v]));
+        body.push('\n');
+        body.push_str(
+            &toml::to_string(&one).unwrap_or_else(|e| format!("# not serialisable: {e}\n")),
+        );
+    }
     format!(
         "# The study as resolved and run: lists and ranges expanded, vehicle variants written out.\n\
          # A record of the run, not an input file. Reproduce with:\n\
