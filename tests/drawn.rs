@@ -281,7 +281,8 @@ fn refused(text: &str) -> String {
     err
 }
 
-/// Every bad drawn input names the file, its line, the key and what is allowed.
+/// Every bad drawn input names the file, its line, the key and what is allowed, a key its law
+/// does not take included.
 #[test]
 fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
     let base = text("");
@@ -305,6 +306,11 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             base.replace("tandem.damping", "tandem.dampening"),
             "random[2].path",
             "path",
+        ),
+        (
+            base.replace("max = 6.0", "max = 6.0\nmean = 4.0"),
+            "random[0].mean",
+            "takes no `mean`",
         ),
         (
             base.replace("n = 32", "n = 1000"),

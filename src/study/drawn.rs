@@ -334,6 +334,45 @@ fn law(
              file of `vehicles`",
         ));
     }
+    if !["uniform", "normal", "lognormal", "discrete"].contains(&r.dist.as_str()) {
+        return Err(src.error(
+            k.key("dist"),
+            format!(
+                "unknown distribution `{}`: use \"uniform\" (min, max), \"normal\" (mean, sd), \
+                 \"lognormal\" (mu, sigma) or \"discrete\" (values, shares)",
+                r.dist
+            ),
+        ));
+    }
+    let given = [
+        ("mean", r.mean.is_some()),
+        ("sd", r.sd.is_some()),
+        ("mu", r.mu.is_some()),
+        ("sigma", r.sigma.is_some()),
+        ("values", r.values.is_some()),
+        ("shares", r.shares.is_some()),
+    ];
+    let takes: &[&str] = match r.dist.as_str() {
+        "uniform" => &[],
+        "normal" => &["mean", "sd"],
+        "lognormal" => &["mu", "sigma"],
+        _ => &["values", "shares"],
+    };
+    if let Some((key, _)) = given.iter().find(|(k, g)| *g && !takes.contains(k)) {
+        return Err(src.error(
+            k.key(key),
+            format!(
+                "a {} law takes no `{key}`: it takes {}",
+                r.dist,
+                match r.dist.as_str() {
+                    "uniform" => "`min` and `max`",
+                    "normal" => "`mean` and `sd` (and `min`, `max` to truncate)",
+                    "lognormal" => "`mu` and `sigma` (and `min`, `max` to truncate)",
+                    _ => "`values` and `shares` (and `min`, `max` to truncate)",
+                }
+            ),
+        ));
+    }
     Ok(match r.dist.as_str() {
         "uniform" => Law::Uniform {
             min: need("min", r.min)?,
@@ -347,16 +386,7 @@ fn law(
             mu: need("mu", r.mu)?,
             sigma: need("sigma", r.sigma)?,
         },
-        "discrete" => discrete(src, k, r, target, n_vehicles)?,
-        other => {
-            return Err(src.error(
-                k.key("dist"),
-                format!(
-                    "unknown distribution `{other}`: use \"uniform\" (min, max), \"normal\" \
-                     (mean, sd), \"lognormal\" (mu, sigma) or \"discrete\" (values, shares)"
-                ),
-            ));
-        }
+        _ => discrete(src, k, r, target, n_vehicles)?,
     })
 }
 
