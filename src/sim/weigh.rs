@@ -182,6 +182,9 @@ pub struct Weigher<'a> {
     w: Vec<f64>,
     groups: Vec<(String, Vec<usize>)>,
     platform: f64,
+    /// [`Weigher::rates`] of every interval asked for, by its ends' bits: each class's search
+    /// for `d_class` walks the same intervals, and the rates do not depend on the class.
+    rates: std::cell::RefCell<std::collections::HashMap<(u64, u64), Vec<f64>>>,
 }
 
 /// The signed errors at one distance, as fractions.
@@ -237,6 +240,7 @@ impl<'a> Weigher<'a> {
             w: w.to_vec(),
             groups: groups.to_vec(),
             platform: scale.platform,
+            rates: Default::default(),
         }
     }
 
@@ -301,6 +305,17 @@ impl<'a> Weigher<'a> {
     /// `dŴ_i/dd = (F_i(t_b) - F_i(t_a))/L_p`, at most the spread of the force between the
     /// window's two ends as they sweep their time intervals.
     fn rates(&self, lo: f64, hi: f64) -> Vec<f64> {
+        let key = (lo.to_bits(), hi.to_bits());
+        if let Some(r) = self.rates.borrow().get(&key) {
+            return r.clone();
+        }
+        let r = self.rates_of(lo, hi);
+        self.rates.borrow_mut().insert(key, r.clone());
+        r
+    }
+
+    /// [`Weigher::rates`], computed.
+    fn rates_of(&self, lo: f64, hi: f64) -> Vec<f64> {
         (0..self.x.len())
             .map(|i| {
                 let ((a0, b0), (a1, b1)) = (self.window(i, lo), self.window(i, hi));
