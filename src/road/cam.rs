@@ -159,17 +159,32 @@ impl EffectiveRoad {
             .zip(central_slopes(&front, step))
             .map(|((f, r), d)| if half > 0.0 { (f - r) / cam.l_s } else { d })
             .collect();
+        Self::tabulated(x0, step, w, beta)
+    }
+
+    /// A table of effective heights `w` at the nodes `x0 + k·step` (a difference of two
+    /// effective roads, docs/physics.md section 14), zero outside its nonzero nodes. The
+    /// effective slope `β` is taken as the table's own slope.
+    pub(super) fn from_nodes(x0: f64, step: f64, w: Vec<f64>) -> Arc<Self> {
+        let beta = central_slopes(&w, step);
+        Self::tabulated(x0, step, w, beta)
+    }
+
+    /// The table of heights `w` and effective slopes `β` at the nodes `x0 + k·step`: the
+    /// interpolant's slopes, the support (the nonzero nodes, a node either side) and the crest
+    /// curvature.
+    fn tabulated(x0: f64, step: f64, w: Vec<f64>, beta: Vec<f64>) -> Arc<Self> {
         // The slope of the interpolant itself on each interval, so that `w` and `w'` agree.
         let slope: Vec<f64> = w
             .windows(2)
             .map(|p| (p[1] - p[0]) / step)
             .chain(std::iter::once(0.0))
             .collect();
-        let first = w.iter().position(|v| *v > 0.0).unwrap_or(0);
-        let last = w.iter().rposition(|v| *v > 0.0).unwrap_or(0);
+        let first = w.iter().position(|v| *v != 0.0).unwrap_or(0);
+        let last = w.iter().rposition(|v| *v != 0.0).unwrap_or(0);
         let support = (
             x0 + first.saturating_sub(1) as f64 * step,
-            x0 + (last + 1).min(w.len() - 1) as f64 * step,
+            x0 + (last + 1).min(w.len().saturating_sub(1)) as f64 * step,
         );
         let crest_curvature = crest_curvature(&w, &slope, step);
         Arc::new(Self {
@@ -212,37 +227,6 @@ impl EffectiveRoad {
     /// Largest curvature of a crest of `w`, 1/m (over a [`CURVATURE_BASE`] stencil).
     pub(super) fn crest_curvature(&self) -> f64 {
         self.crest_curvature
-    }
-}
-
-impl EffectiveRoad {
-    /// A table of effective heights `w` at the nodes `x0 + k·step` (a difference of two
-    /// effective roads, docs/physics.md section 14), zero outside its nonzero nodes. The
-    /// effective slope `β` is taken as the table's own slope.
-    pub(super) fn from_nodes(x0: f64, step: f64, w: Vec<f64>) -> Arc<Self> {
-        let slope: Vec<f64> = w
-            .windows(2)
-            .map(|p| (p[1] - p[0]) / step)
-            .chain(std::iter::once(0.0))
-            .collect();
-        let first = w.iter().position(|v| *v != 0.0).unwrap_or(0);
-        let last = w.iter().rposition(|v| *v != 0.0).unwrap_or(0);
-        let support = (
-            x0 + first.saturating_sub(1) as f64 * step,
-            x0 + (last + 1).min(w.len().saturating_sub(1)) as f64 * step,
-        );
-        let crest_curvature = crest_curvature(&w, &slope, step);
-        let beta = central_slopes(&w, step);
-        Arc::new(Self {
-            x0,
-            step,
-            inv_step: 1.0 / step,
-            w,
-            slope,
-            beta,
-            support,
-            crest_curvature,
-        })
     }
 }
 
