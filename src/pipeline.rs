@@ -27,7 +27,7 @@ use crate::optimize::design::{DesignResult, optimize};
 use crate::optimize::drawn::{GroupResult, analyse};
 use crate::optimize::sensitivity::{Sensitivity, screen};
 use crate::optimize::traffic::{TrafficNeed, traffic_needs};
-use crate::run::{CaseOutcome, CaseRow, Par, RunError, Shard, run_cases_until};
+use crate::run::{CaseRow, Par, RunError, Shard, run_cases_until};
 use crate::study::Study;
 
 /// What a study gave.
@@ -56,10 +56,7 @@ impl Run<'_> {
     }
 }
 
-/// Rows whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
-pub fn flagged(rows: &[CaseRow]) -> usize {
-    rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count()
-}
+pub use crate::run::flagged;
 
 /// Why a study could not be run.
 #[derive(Debug, thiserror::Error)]

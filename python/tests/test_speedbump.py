@@ -171,12 +171,17 @@ max = 30000.0
 """
 
 
+def _drawn_run(tmp_path: Path) -> speedbump.StudyRun:
+    """The drawn study `DRAWN`, written into `tmp_path` and run."""
+    study = tmp_path / "drawn.toml"
+    study.write_text(DRAWN.format(root=Path("studies").resolve()))
+    return speedbump.run_study(study)
+
+
 def test_drawn_tables_are_the_folders_csv_files(tmp_path: Path) -> None:
     """A drawn study's quantiles, design distances and Sobol indices come back as frames equal
     to the CSV files it writes."""
-    study = tmp_path / "drawn.toml"
-    study.write_text(DRAWN.format(root=Path("studies").resolve()))
-    run = speedbump.run_study(study)
+    run = _drawn_run(tmp_path)
     assert sorted(run.tables) == ["design", "quantiles", "sobol"]
     out = run.write(tmp_path / "out")
     for name, table in run.tables.items():
@@ -189,9 +194,7 @@ def test_sobol_indices_agree_with_salib(tmp_path: Path) -> None:
     column, in case order, gives the engine's first-order and total indices (checked with
     SALib 1.6.0: to 5e-16 on studies/sobol.toml)."""
     salib = pytest.importorskip("SALib.analyze.sobol")
-    study = tmp_path / "drawn.toml"
-    study.write_text(DRAWN.format(root=Path("studies").resolve()))
-    run = speedbump.run_study(study)
+    run = _drawn_run(tmp_path)
     table = run.tables["sobol"].filter(pl.col("output") == "required_distance_m")
     names = table["input"].to_list()
     problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}

@@ -125,6 +125,37 @@ pub struct ParamId {
     field: usize,
 }
 
+impl ParamId {
+    /// The field's name (`mass`, `tyre_stiffness`, `cam_a_e`).
+    pub fn field(&self) -> &'static str {
+        match self.element {
+            Element::Body(_) => BODY[self.field].name,
+            Element::Pin(_) => PIN[self.field].name,
+            Element::Axle(_) => AXLE[self.field].name,
+            Element::Suspension(_) => SUSPENSION[self.field].name,
+            Element::Payload => PAYLOAD[self.field].name,
+        }
+    }
+
+    /// Whether the field enters the equations of motion ([`VehicleParameter::dynamic`]).
+    pub fn is_dynamic(&self) -> bool {
+        match self.element {
+            Element::Body(_) => BODY[self.field].dynamic,
+            Element::Pin(_) => PIN[self.field].dynamic,
+            Element::Axle(_) => AXLE[self.field].dynamic,
+            Element::Suspension(_) => SUSPENSION[self.field].dynamic,
+            Element::Payload => PAYLOAD[self.field].dynamic,
+        }
+    }
+
+    /// Whether the field shapes the path a tyre follows over a bump (its radius rolling, its
+    /// cam under envelope contact).
+    pub fn shapes_the_road(&self) -> bool {
+        matches!(self.element, Element::Axle(_))
+            && (self.field() == "tyre_radius" || self.field().starts_with("cam_"))
+    }
+}
+
 /// One entry of a vehicle's parameter table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleParameter {

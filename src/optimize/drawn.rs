@@ -142,7 +142,7 @@ fn analyse_group(study: &Study, group: &[CaseRow]) -> GroupResult {
     let mut result = GroupResult {
         label,
         n: group.len(),
-        flagged: crate::pipeline::flagged(group),
+        flagged: crate::run::flagged(group),
         outputs,
         design: Vec::new(),
         distances: Vec::new(),
@@ -173,14 +173,19 @@ fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
         n *= 2;
     }
     sizes.push(values.len());
+    // Each prefix sorted once, every probability read off it.
+    let prefixes: Vec<(usize, Vec<f64>)> = sizes
+        .iter()
+        .map(|&n| (n, sorted(values[..n].iter().copied())))
+        .collect();
     let convergence = probabilities
         .iter()
         .map(|&p| {
-            let points = sizes
+            let points = prefixes
                 .iter()
-                .filter_map(|&n| {
-                    let q = quantile(&sorted(values[..n].iter().copied()), p, CONFIDENCE)?;
-                    q.value.is_finite().then_some((n as f64, q.value))
+                .filter_map(|(n, prefix)| {
+                    let q = quantile(prefix, p, CONFIDENCE)?;
+                    q.value.is_finite().then_some((*n as f64, q.value))
                 })
                 .collect();
             (p, points)

@@ -391,6 +391,11 @@ fn drawn_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
         "draw",
         per_row(rows, |r| r.case.draw.map(|j| j as f64)),
     ));
+    // Each row's values once, not once per column.
+    let values: Vec<Option<Vec<f64>>> = rows
+        .iter()
+        .map(|r| r.case.draw.map(|j| d.values(j)))
+        .collect();
     for (k, inp) in d.inputs.iter().enumerate() {
         if matches!(
             inp.target,
@@ -398,10 +403,8 @@ fn drawn_columns(cols: &mut Vec<Column>, study: &Study, rows: &[CaseRow]) {
         ) {
             continue;
         }
-        cols.push(column_f64(
-            &inp.target.column(),
-            per_row(rows, |r| r.case.draw.map(|j| d.values(j)[k])),
-        ));
+        let column = values.iter().map(|v| v.as_ref().map(|v| v[k])).collect();
+        cols.push(column_f64(&inp.target.column(), column));
     }
 }
 

@@ -61,6 +61,11 @@ pub struct CaseRow {
     pub result: Option<CaseResult>,
 }
 
+/// Rows whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
+pub fn flagged(rows: &[CaseRow]) -> usize {
+    rows.iter().filter(|r| r.outcome != CaseOutcome::Ok).count()
+}
+
 /// Runs every case of `study`. Rows come back in case order whatever `par` is, and are
 /// identical for every thread count.
 pub fn run_study(study: &Study, par: Par) -> Result<Vec<CaseRow>, RunError> {
@@ -187,10 +192,10 @@ impl Shared {
         (payload_kg, &self.built[at])
     }
 
+    /// One case: the shared plant and paths of its (vehicle, load, model) and (vehicle, model,
+    /// bump), or in a drawn study its own where its run's values change them; on the study's
+    /// rough road when it has one.
     fn run(&self, study: &Study, ws: &mut Workspace, case: &Case) -> CaseRow {
-        if case.draw.is_some() || study.road.is_some() {
-            return self.run_drawn(study, ws, case);
-        }
         let (plain, with_series) = &self.settings[case.model];
         let settings = if study.series_cases.binary_search(&case.index).is_ok() {
             with_series
@@ -198,30 +203,8 @@ impl Shared {
             plain
         };
         let (nm, nb) = (study.models.len(), study.bumps.len());
-        let (payload_kg, plant) = self.plant_of(study, case);
-        let path = &self.paths[(case.vehicle * nm + case.model) * nb + case.bump];
-        let invalid = |reason: String| CaseRow {
-            case: *case,
-            payload_kg,
-            outcome: CaseOutcome::Invalid,
-            reason,
-            result: None,
-        };
-        match (plant, path) {
-            (Ok(plant), Ok(path)) => {
-                let r = run_case(plant, path, case.speed_kmh / 3.6, settings, ws);
-                row(*case, payload_kg, r)
-            }
-            (Err(e), _) => invalid(e.to_string()),
-            (_, Err(e)) => invalid(e.to_string()),
-        }
-    }
-}
-
-impl Shared {
-    /// A drawn case: its listed setup with its run's values, sharing the listed plant and
-    /// paths where the draw leaves them as they are.
-    fn run_drawn(&self, study: &Study, ws: &mut Workspace, case: &Case) -> CaseRow {
+        let (mut payload_kg, mut plant) = self.plant_of(study, case);
+        let mut paths = &self.paths[(case.vehicle * nm + case.model) * nb + case.bump];
         let invalid = |payload_kg: f64, reason: String| CaseRow {
             case: *case,
             payload_kg,
@@ -229,32 +212,41 @@ impl Shared {
             reason,
             result: None,
         };
-        let (setup, change) = match VehicleSetup::drawn(study, case) {
-            Ok(x) => x,
-            Err(e) => return invalid(f64::NAN, e.to_string()),
+        let values = match (&study.drawn, case.draw) {
+            (Some(d), Some(run)) => d.values(run),
+            _ => Vec::new(),
         };
-        let payload_kg = setup.payload_kg;
-        let (nm, nb) = (study.models.len(), study.bumps.len());
-        let own_plant;
-        let plant = if change.plant {
-            own_plant = setup.plant();
-            &own_plant
-        } else {
-            self.plant_of(study, case).1
-        };
-        let own_paths;
-        let paths = if change.paths {
-            let b = &study.bumps[case.bump];
-            own_paths = b.paths_under(study.models[case.model].contact_on(b), &setup.unladen());
-            &own_paths
-        } else {
-            &self.paths[(case.vehicle * nm + case.model) * nb + case.bump]
-        };
-        let settings = &self.settings[case.model].0;
+        let (own_plant, own_paths);
+        if case.draw.is_some() {
+            let (setup, change) = match VehicleSetup::drawn(study, case, &values) {
+                Ok(x) => x,
+                Err(e) => return invalid(f64::NAN, e.to_string()),
+            };
+            payload_kg = setup.payload_kg;
+            if change.plant {
+                own_plant = setup.plant();
+                plant = &own_plant;
+            }
+            if change.paths {
+                let b = &study.bumps[case.bump];
+                let kind = study.models[case.model].contact_on(b);
+                own_paths = b.paths_under(kind, &setup.unladen());
+                paths = &own_paths;
+            }
+        }
         match (plant, paths) {
             (Ok(plant), Ok(paths)) => {
                 let r = match &study.road {
-                    Some(road) => super::rough::run(study, road, case, plant, paths, settings, ws),
+                    Some(road) => {
+                        let mut road = road.clone();
+                        let drawn_gd = study.drawn.as_ref().and_then(|d| {
+                            values.get(d.index_of(&crate::study::drawn::Target::RoadGd)?)
+                        });
+                        if let Some(gd) = drawn_gd {
+                            road.rough.gd_n0 = *gd;
+                        }
+                        super::rough::run(study, &road, case, plant, paths, settings, ws)
+                    }
                     None => run_case(plant, paths, case.speed_kmh / 3.6, settings, ws),
                 };
                 row(*case, payload_kg, r)

@@ -15,7 +15,7 @@ mod rough;
 pub mod setup;
 pub mod shard;
 
-pub use cases::{CaseOutcome, CaseRow, run_cases, run_cases_until, run_study};
+pub use cases::{CaseOutcome, CaseRow, flagged, run_cases, run_cases_until, run_study};
 pub use setup::{CaseSetup, SetupError, VehicleSetup, case_setup};
 pub use shard::Shard;
 

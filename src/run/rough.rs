@@ -10,14 +10,14 @@
 use crate::road::iso8608::{DEFAULT_DX, RoughProfile};
 use crate::road::{Cam, Contact, RoadPath, enveloped};
 use crate::sim::{CaseResult, Plant, RoughCase, Settings, Workspace, run_case_on_road};
-use crate::study::drawn::Target;
 use crate::study::{Bump, Case, ContactKind, RoadSpec, Study};
 
 /// The grid of the bump's own part of an effective road, m (as the flat road's tables, adjusted
 /// so that the bump's width is a whole number of steps).
 const FINE: f64 = 1e-3;
 
-/// Case `case` of `study` on `road`, with its plant, paths and settings.
+/// Case `case` of `study` on `road` (the study's, with the case's drawn roughness), with its
+/// plant, paths and settings.
 pub(super) fn run(
     study: &Study,
     road: &RoadSpec,
@@ -27,12 +27,8 @@ pub(super) fn run(
     settings: &Settings,
     ws: &mut Workspace,
 ) -> CaseResult {
-    let mut rough = road.rough;
-    let drawn = study.drawn.as_ref();
-    if let Some(gd) = drawn.and_then(|d| d.value_of(case.draw?, &Target::RoadGd)) {
-        rough.gd_n0 = gd;
-    }
-    let seed = drawn.map_or(0, |d| d.seed);
+    let rough = road.rough;
+    let seed = study.drawn.as_ref().map_or(0, |d| d.seed);
     let x_last = plant.vehicle.axles.iter().map(|a| a.x).fold(0.0, f64::max);
     let far = settings
         .scale

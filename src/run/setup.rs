@@ -84,37 +84,46 @@ impl VehicleSetup {
 /// What a drawn case changes in its listed setup (docs/physics.md section 14).
 #[derive(Debug, Clone, Default)]
 pub struct DrawnChange {
-    /// Whether the plant differs from the listed one (a drawn payload or parameter).
+    /// Whether the plant differs from the listed one (a drawn payload, or a parameter that
+    /// enters the equations of motion).
     pub plant: bool,
-    /// Whether the road paths differ (a drawn tyre cam parameter).
+    /// Whether the road paths differ (a drawn tyre radius or cam parameter).
     pub paths: bool,
 }
 
 impl VehicleSetup {
-    /// The setup of drawn case `case` (its run's values applied to its listed setup), and what
-    /// that changed; an error names a drawn parameter value the vehicle cannot take.
-    pub fn drawn(study: &Study, case: &Case) -> Result<(Self, DrawnChange), ModelError> {
+    /// The setup of drawn case `case` whose run drew `values` (in the order of the study's
+    /// drawn inputs) applied to its listed setup, and what that changed; an error names a drawn
+    /// parameter value the vehicle cannot take.
+    pub fn drawn(
+        study: &Study,
+        case: &Case,
+        values: &[f64],
+    ) -> Result<(Self, DrawnChange), ModelError> {
         use crate::study::drawn::Target;
         let mut setup = Self::of(study, case.vehicle, case.load, case.model);
         let mut change = DrawnChange::default();
-        let (Some(d), Some(run)) = (&study.drawn, case.draw) else {
+        let Some(d) = &study.drawn else {
             return Ok((setup, change));
         };
-        for (inp, v) in d.inputs.iter().zip(d.values(run)) {
+        for (inp, &v) in d.inputs.iter().zip(values) {
             match &inp.target {
                 Target::PayloadKg => setup.payload_kg = v,
                 Target::PayloadFraction => {
                     setup.payload_kg = crate::study::LoadAmount::Fraction(v).kg(&setup.variant)
                 }
                 Target::Parameter(path) => {
-                    setup
+                    let id = setup
                         .variant
-                        .set(path, v)
+                        .locate(path)
                         .map_err(|e| ModelError::Invalid {
                             key: crate::keypath::KeyPath::root().key(path),
                             reason: format!("drawn value {v}: {e}"),
                         })?;
-                    change.paths |= path.contains("cam");
+                    setup.variant.set_value(id, v);
+                    change.paths |= id.shapes_the_road();
+                    change.plant |= id.is_dynamic();
+                    continue;
                 }
                 Target::Speed | Target::Vehicle | Target::RoadGd => continue,
             }

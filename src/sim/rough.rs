@@ -19,6 +19,7 @@
 //! References: docs/physics.md sections 9 and 14; ISO 8608:2016.
 
 use super::case::{Workspace, run_case};
+use super::discretize::dot;
 use super::plant::Plant;
 use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
 use super::{Settings, TyreLaw};
@@ -166,10 +167,9 @@ fn road_forces(
     force
 }
 
-/// Output `row` of state `x` under input `w`: `C_row·x + D_row·w`.
+/// Output `row` of state `x` under input `w`: `C_row·x + D_row·w`, from the plant's row-major
+/// output matrices as plain stepping evaluates them.
 fn output(plant: &Plant, row: usize, x: &[f64], w: &[f64]) -> f64 {
-    let (c, d) = (&plant.outputs.c, &plant.outputs.d);
-    let cx: f64 = x.iter().enumerate().map(|(j, v)| c[(row, j)] * v).sum();
-    let dw: f64 = w.iter().enumerate().map(|(j, v)| d[(row, j)] * v).sum();
-    cx + dw
+    let (nx, nw) = (x.len(), w.len());
+    dot(&plant.c_rm[row * nx..(row + 1) * nx], x) + dot(&plant.d_rm[row * nw..(row + 1) * nw], w)
 }

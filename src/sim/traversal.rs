@@ -688,7 +688,7 @@ pub(super) fn weigh_case(
             .collect(),
         within: weigh::OIML_CLASSES
             .iter()
-            .map(|(_, m)| weigh::Weigher::within(&curves, limits(*m)))
+            .map(|(_, m)| curves.within(limits(*m)))
             .collect(),
         curves: c.settings.keep_series.then_some(curves),
     }

@@ -82,6 +82,18 @@ pub struct Weighing {
     pub vehicle: Vec<f64>,
 }
 
+impl Weighing {
+    /// Whether every error is within `lim` at each grid point, as bits (bit `k % 64` of word
+    /// `k / 64` for point `k`).
+    pub fn within(&self, lim: Limits) -> Vec<u64> {
+        let mut bits = vec![0u64; self.d.len().div_ceil(64)];
+        for k in (0..self.d.len()).filter(|&k| lim.admit_at(self, k)) {
+            bits[k / 64] |= 1 << (k % 64);
+        }
+        bits
+    }
+}
+
 /// The prefix integral of a sampled force and its evaluation at any time.
 struct Integral<'a> {
     f: &'a [f64],
@@ -206,6 +218,17 @@ pub struct Limits {
 }
 
 impl Limits {
+    /// Whether every error of grid point `k` of `w` is within the limits.
+    fn admit_at(&self, w: &Weighing, k: usize) -> bool {
+        w.vehicle[k].abs() <= self.vehicle
+            && self
+                .axle
+                .is_none_or(|l| w.axle.iter().all(|a| a[k].abs() <= l))
+            && self
+                .group
+                .is_none_or(|l| w.groups.iter().all(|g| g.2[k].abs() <= l))
+    }
+
     fn admit(&self, e: &Errors) -> bool {
         e.vehicle.abs() <= self.vehicle
             && self
@@ -367,24 +390,6 @@ impl<'a> Weigher<'a> {
         self.holds(lo, mid, (a, &m), lim) && self.holds(mid, hi, (&m, b), lim)
     }
 
-    /// Whether every error is within `lim` at each grid point of `curves`, as bits (bit `k % 64`
-    /// of word `k / 64` for point `k`).
-    pub fn within(curves: &Weighing, lim: Limits) -> Vec<u64> {
-        let n = curves.d.len();
-        let mut bits = vec![0u64; n.div_ceil(64)];
-        for (k, word) in (0..n).map(|k| (k, k / 64)) {
-            let e = Errors {
-                axles: curves.axle.iter().map(|a| a[k]).collect(),
-                groups: curves.groups.iter().map(|g| g.2[k]).collect(),
-                vehicle: curves.vehicle[k],
-            };
-            if lim.admit(&e) {
-                bits[word] |= 1 << (k % 64);
-            }
-        }
-        bits
-    }
-
     /// The smallest distance of the search grid from which every bounded error stays within its
     /// limit at every distance to the end of the range, between the grid points too; `None` if
     /// the last grid point already fails.
@@ -435,15 +440,15 @@ pub fn grid_d_class(
     axle_limit: Option<f64>,
     group_limit: Option<f64>,
 ) -> Option<f64> {
-    let ok = |k: usize| -> bool {
-        w.vehicle[k].abs() <= vehicle_mpe
-            && axle_limit.is_none_or(|l| w.axle.iter().all(|a| a[k].abs() <= l))
-            && group_limit.is_none_or(|l| w.groups.iter().all(|g| g.2[k].abs() <= l))
+    let lim = Limits {
+        vehicle: vehicle_mpe,
+        axle: axle_limit,
+        group: group_limit,
     };
     let n = w.d.len();
     let mut first = None;
     for k in (0..n).rev() {
-        if ok(k) {
+        if lim.admit_at(w, k) {
             first = Some(k);
         } else {
             break;

@@ -105,12 +105,6 @@ impl Drawn {
             .collect()
     }
 
-    /// The drawn value of `target` in run `run`, if it is drawn.
-    pub fn value_of(&self, run: usize, target: &Target) -> Option<f64> {
-        let k = self.inputs.iter().position(|i| &i.target == target)?;
-        Some(self.values(run)[k])
-    }
-
     /// Whether `target` is drawn.
     pub fn draws(&self, target: &Target) -> bool {
         self.inputs.iter().any(|i| &i.target == target)
