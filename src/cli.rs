@@ -87,6 +87,10 @@ pub enum Command {
     Merge {
         /// The results folder the shards wrote into (e.g. results/sweep).
         dir: PathBuf,
+        /// The study file the shards ran, for a drawn study's quantiles, d_p and Sobol
+        /// indices [default: the one the shards recorded in <dir>/parts/study-file.txt].
+        #[arg(long)]
+        study: Option<PathBuf>,
     },
     /// Fit vehicle parameters, within bounds, to measurements: target figures (a distance at a
     /// speed) or measured time series (CSV); writes results/<name>/calibration.md and charts.
@@ -196,7 +200,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
             })
         }
         Command::Check { file, force } => run_check(&file, force),
-        Command::Merge { dir } => run_merge(&dir),
+        Command::Merge { dir, study } => run_merge(&dir, study),
         Command::Calibrate { file, out, threads } => run_calibrate(&file, out, threads),
         Command::Export {
             file,
@@ -293,14 +297,25 @@ fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
-fn run_merge(dir: &Path) -> anyhow::Result<Outcome> {
-    let merged = report::merge(dir)?;
+fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
+    // The study given, or else the one the shards recorded, if it is still there.
+    let file = study.or_else(|| {
+        let recorded = std::fs::read_to_string(report::merge::study_record(dir)).ok()?;
+        Some(PathBuf::from(recorded)).filter(|f| f.is_file())
+    });
+    let study = file.map(|f| study::load_study_with(&f, true)).transpose()?;
+    let merged = report::merge(dir, study.as_ref())?;
     println!(
         "merged {} parts, {} cases, into {}",
         merged.parts,
         merged.cases,
         merged.path.display()
     );
+    if let (Some(study), Some(groups)) = (&study, &merged.drawn) {
+        for line in report::drawn::drawn_lines(study, groups) {
+            println!("{line}");
+        }
+    }
     Ok(Outcome::Ok)
 }
 

@@ -269,6 +269,63 @@ fn an_input_that_changes_nothing_has_zero_sobol_indices() {
     assert!(speed.total > 0.1 && speed.total_lo > 0.0, "{speed:?}");
 }
 
+/// Three shards of a drawn study with a scale and a Saltelli design, merged, give the whole
+/// run's summary and its quantiles, `d_p` and Sobol tables, byte for byte: the merge analyses
+/// what the shards' parts carry as the whole run analyses its rows. Without the study the
+/// merge of drawn parts is refused, with exit code 2 and nothing written.
+#[test]
+fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
+    let dir = common::workdir();
+    let file = "studies/d.toml";
+    std::fs::write(
+        dir.path().join(file),
+        text("[sensitivity]\nsobol = true\n").replace("n = 32", "n = 16"),
+    )
+    .unwrap();
+    let ok = |args: &[&str]| {
+        let out = common::run_in(dir.path(), args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    ok(&["study", file, "--out", "whole", "--quiet"]);
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        ok(&[
+            "study", file, "--out", "sharded", "--shard", &shard, "--quiet",
+        ]);
+    }
+    // The recorded study file is used when none is given; a moved one must be named.
+    let record = dir.path().join("sharded/parts/study-file.txt");
+    let recorded = std::fs::read_to_string(&record).unwrap();
+    std::fs::write(&record, "/nowhere/d.toml").unwrap();
+    let out = common::run_in(dir.path(), ["merge", "sharded"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--study"), "{err}");
+    assert!(!dir.path().join("sharded/summary.csv").exists());
+    std::fs::write(&record, recorded).unwrap();
+    let said = ok(&["merge", "sharded"]);
+    assert!(said.contains("merged 3 parts"), "{said}");
+    for name in ["summary.csv", "quantiles.csv", "design.csv", "sobol.csv"] {
+        let read = |folder: &str| std::fs::read_to_string(dir.path().join(folder).join(name));
+        let whole = read("whole").unwrap();
+        assert_eq!(read("sharded").unwrap(), whole, "{name}");
+        assert!(whole.lines().count() > 2, "{name}");
+    }
+    // Another study's draws are not analysed as these.
+    let other = "studies/other.toml";
+    let text = std::fs::read_to_string(dir.path().join(file)).unwrap();
+    std::fs::write(dir.path().join(other), text.replace("seed = 5", "seed = 6")).unwrap();
+    let out = common::run_in(dir.path(), ["merge", "sharded", "--study", other]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not run from"), "{err}");
+}
+
 /// Runs `text` as `studies/bad.toml` in a scratch folder: refused with exit code 2 and nothing
 /// written; returns the error output.
 fn refused(text: &str) -> String {

@@ -15,7 +15,7 @@
 
 use crate::run::CaseRow;
 use crate::sim::weigh::{OIML_CLASSES, Scale};
-use crate::study::Study;
+use crate::study::{Case, Study};
 use crate::uq::{Indices, Quantile, quantile, sobol_indices};
 
 /// The probabilities of the quantiles reported.
@@ -72,43 +72,122 @@ pub struct GroupResult {
     pub sobol_missing: Vec<String>,
 }
 
+/// What the analysis reads of one case: whether it was flagged, each of its figures (in the
+/// order of [`figure_columns`], `None` where the case has none) and, with a scale, whether every
+/// error is within each OIML class at each distance of the search grid
+/// ([`crate::sim::weigh::WeighSummary::within`]'s bits). A whole run takes it from its rows;
+/// `speedbump merge` takes the same from the shards' part files.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawnCase {
+    pub flagged: bool,
+    pub figures: Vec<Option<f64>>,
+    pub within: Option<Vec<Vec<u64>>>,
+}
+
+impl DrawnCase {
+    /// From a case's row.
+    pub fn of(study: &Study, row: &CaseRow) -> Self {
+        Self {
+            flagged: row.outcome != crate::run::CaseOutcome::Ok,
+            figures: figures(study).iter().map(|f| (f.of)(row)).collect(),
+            within: row
+                .result
+                .as_ref()
+                .and_then(|r| r.weighing.as_ref())
+                .map(|w| w.within.clone()),
+        }
+    }
+
+    /// Whether every error is within built-in class `class` at grid point `k`.
+    fn is_within(&self, class: usize, k: usize) -> bool {
+        self.within
+            .as_ref()
+            .and_then(|w| w.get(class))
+            .and_then(|w| w.get(k / 64))
+            .is_some_and(|word| word >> (k % 64) & 1 == 1)
+    }
+}
+
 /// The analysis of a drawn study's rows, `None` for a listed study.
 pub fn analyse(study: &Study, rows: &[CaseRow]) -> Option<Vec<GroupResult>> {
+    let cases: Vec<Case> = rows.iter().map(|r| r.case).collect();
+    let drawn: Vec<DrawnCase> = rows.iter().map(|r| DrawnCase::of(study, r)).collect();
+    analyse_cases(study, &cases, &drawn)
+}
+
+/// The analysis of a drawn study's cases (`cases[i]` is the case `drawn[i]` reads), `None` for
+/// a listed study.
+pub fn analyse_cases(
+    study: &Study,
+    cases: &[Case],
+    drawn: &[DrawnCase],
+) -> Option<Vec<GroupResult>> {
     let d = study.drawn.as_ref()?;
     let n_runs = d.n_runs();
     Some(
-        rows.chunks(n_runs)
-            .map(|group| analyse_group(study, group))
+        cases
+            .chunks(n_runs)
+            .zip(drawn.chunks(n_runs))
+            .map(|(cases, group)| analyse_group(study, &cases[0], group))
             .collect(),
     )
 }
 
-/// A figure of a row, `+∞` where it does not exist.
-type Figure = fn(&CaseRow) -> Option<f64>;
+/// One figure whose quantiles are reported: its name, how a row gives it, and the summary
+/// column it is read back from (its magnitude where `abs`).
+struct Figure {
+    name: &'static str,
+    of: fn(&CaseRow) -> Option<f64>,
+    column: &'static str,
+    abs: bool,
+}
 
-/// The outputs whose quantiles are reported.
-fn figures(study: &Study) -> Vec<(&'static str, Figure)> {
-    let mut out: Vec<(&'static str, Figure)> = vec![("required_distance_m", |r| {
-        r.result.as_ref()?.required_distance.clone().ok()
-    })];
+/// The figures whose quantiles are reported.
+fn figures(study: &Study) -> Vec<Figure> {
+    let mut out = vec![Figure {
+        name: "required_distance_m",
+        of: |r| r.result.as_ref()?.required_distance.clone().ok(),
+        column: "required_distance_m",
+        abs: false,
+    }];
     if study.settings.scale.is_some() {
-        out.push(("d_class_m", |r| {
-            r.result.as_ref()?.weighing.as_ref()?.d_class
-        }));
-        out.push(("abs_error_vehicle_pct", |r| {
-            let e = r.result.as_ref()?.weighing.as_ref()?.error_vehicle;
-            e.is_finite().then(|| 100.0 * e.abs())
-        }));
+        out.push(Figure {
+            name: "d_class_m",
+            of: |r| r.result.as_ref()?.weighing.as_ref()?.d_class,
+            column: "d_class_m",
+            abs: false,
+        });
+        out.push(Figure {
+            name: "abs_error_vehicle_pct",
+            of: |r| {
+                let e = r.result.as_ref()?.weighing.as_ref()?.error_vehicle;
+                e.is_finite().then(|| 100.0 * e.abs())
+            },
+            column: "error_vehicle_pct",
+            abs: true,
+        });
     }
     if study.comfort {
-        out.push(("vdv_seat_ms175", |r| {
-            Some(r.result.as_ref()?.comfort.as_ref()?.vdv)
-        }));
-        out.push(("mtvv_seat_ms2", |r| {
-            Some(r.result.as_ref()?.comfort.as_ref()?.mtvv)
-        }));
+        out.push(Figure {
+            name: "vdv_seat_ms175",
+            of: |r| Some(r.result.as_ref()?.comfort.as_ref()?.vdv),
+            column: "vdv_seat_ms175",
+            abs: false,
+        });
+        out.push(Figure {
+            name: "mtvv_seat_ms2",
+            of: |r| Some(r.result.as_ref()?.comfort.as_ref()?.mtvv),
+            column: "mtvv_seat_ms2",
+            abs: false,
+        });
     }
     out
+}
+
+/// The summary columns the figures of [`DrawnCase::figures`] are read back from, in their
+/// order, each with whether its magnitude is taken.
+pub fn figure_columns(study: &Study) -> Vec<(&'static str, bool)> {
+    figures(study).iter().map(|f| (f.column, f.abs)).collect()
 }
 
 fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
@@ -117,9 +196,8 @@ fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
-fn analyse_group(study: &Study, group: &[CaseRow]) -> GroupResult {
+fn analyse_group(study: &Study, c: &Case, group: &[DrawnCase]) -> GroupResult {
     let d = study.drawn.as_ref().expect("a drawn study");
-    let c = group[0].case;
     let mut label = format!("bump {}", study.bumps[c.bump].name);
     if study.compares_models() {
         label = format!("model {}, {label}", study.models[c.model].name);
@@ -130,19 +208,20 @@ fn analyse_group(study: &Study, group: &[CaseRow]) -> GroupResult {
         probabilities.sort_by(f64::total_cmp);
     }
     let outputs = figures(study)
-        .into_iter()
-        .map(|(name, f)| {
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
             let values: Vec<f64> = group
                 .iter()
-                .map(|r| f(r).unwrap_or(f64::INFINITY))
+                .map(|r| r.figures[i].unwrap_or(f64::INFINITY))
                 .collect();
-            output(name, &values, &probabilities)
+            output(f.name, &values, &probabilities)
         })
         .collect();
     let mut result = GroupResult {
         label,
         n: group.len(),
-        flagged: crate::run::flagged(group),
+        flagged: group.iter().filter(|r| r.flagged).count(),
         outputs,
         design: Vec::new(),
         distances: Vec::new(),
@@ -200,22 +279,13 @@ fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
 
 /// `d_p` and the pointwise exceedance curve of every class: at each distance of the search
 /// grid, the fraction of the crossings with some error beyond the class's limit there.
-fn weighing(result: &mut GroupResult, group: &[CaseRow], p: f64, scale: &Scale) {
+fn weighing(result: &mut GroupResult, group: &[DrawnCase], p: f64, scale: &Scale) {
     // The grid every case's verdicts are on.
     result.distances = scale.grid();
-    let summaries: Vec<_> = group
-        .iter()
-        .map(|r| r.result.as_ref().and_then(|x| x.weighing.as_ref()))
-        .collect();
-    let n = summaries.len();
+    let n = group.len();
     for (k, (class, _)) in OIML_CLASSES.iter().enumerate() {
         let within: Vec<usize> = (0..result.distances.len())
-            .map(|j| {
-                summaries
-                    .iter()
-                    .filter(|w| w.is_some_and(|w| w.is_within(k, j)))
-                    .count()
-            })
+            .map(|j| group.iter().filter(|c| c.is_within(k, j)).count())
             .collect();
         let quantile = design_distance(&result.distances, &within, n, p);
         result.design.push(DesignDistance { class, quantile });
@@ -266,11 +336,12 @@ fn wilson(f: f64, n: usize, z: f64) -> (f64, f64) {
 }
 
 /// Sobol indices of the distance and of `d_class` for every drawn input.
-fn sobol(study: &Study, result: &mut GroupResult, group: &[CaseRow]) {
+fn sobol(study: &Study, result: &mut GroupResult, group: &[DrawnCase]) {
     let d = study.drawn.as_ref().expect("a drawn study");
     let dims = d.inputs.len();
-    for (name, f) in figures(study).into_iter().take(2) {
-        let y: Option<Vec<f64>> = group.iter().map(f).collect();
+    for (i, f) in figures(study).iter().enumerate().take(2) {
+        let name = f.name;
+        let y: Option<Vec<f64>> = group.iter().map(|r| r.figures[i]).collect();
         let Some(y) = y else {
             result.sobol_missing.push(format!(
                 "{name}: some cases have none (not settled, or the class not reached within the \

@@ -4,23 +4,39 @@
 //!
 //! The merge checks what the shards cannot check alone: that the parts are one set of `N` with
 //! none missing, that they have the same columns, and that their case numbers are `0..cases`
-//! exactly once. It writes each summary file whole (`output::write_atomic`), so a failed merge
-//! leaves the previous files.
+//! exactly once. It writes each file whole (`output::write_atomic`), so a failed merge leaves
+//! the previous files.
 //!
-//! References: docs/physics.md section 8 (the summary's columns).
+//! A drawn study's answer (docs/physics.md section 14: the quantiles, `d_p` and the Sobol
+//! indices) needs every case at once, so no shard can give it. Its part files carry, beside
+//! the summary's columns, each case's pointwise class verdicts (`within_{class}`, written as
+//! hexadecimal words: [`part_frame`]); the merge reads the figures and verdicts back
+//! ([`drawn_cases`]), runs the same analysis as a whole run and writes the same
+//! `quantiles.csv`, `design.csv` and `sobol.csv`. Each shard also records the study file it
+//! ran (`parts/study-file.txt`), which the merge loads unless it is given one.
+//!
+//! References: docs/physics.md sections 8 (the summary's columns) and 14.
 
 use std::path::{Path, PathBuf};
 
 use polars::error::PolarsError;
-use polars::prelude::DataFrame;
+use polars::prelude::{Column, DataFrame};
 
 use super::output::{self, WriteError};
-use super::summary;
-use crate::run::Shard;
+use super::{ReportError, drawn, summary, table_error};
+use crate::optimize::drawn::{DrawnCase, GroupResult, analyse_cases, figure_columns};
+use crate::run::{CaseRow, Shard};
+use crate::sim::weigh::OIML_CLASSES;
+use crate::study::Study;
 
 /// The folder of the results folder `dir` that holds the shards' part files.
 pub fn parts_dir(dir: &Path) -> PathBuf {
     dir.join("parts")
+}
+
+/// Where a shard records the study file it ran: `dir/parts/study-file.txt`.
+pub fn study_record(dir: &Path) -> PathBuf {
+    parts_dir(dir).join("study-file.txt")
 }
 
 /// Where shard `K/N` of the results folder `dir` writes its rows:
@@ -95,6 +111,20 @@ pub enum MergeError {
         dir.display()
     )]
     CaseNumbers { dir: PathBuf, cases: usize },
+    /// The parts are of a drawn study and no study file was given or recorded to analyse them.
+    #[error(
+        "{}: the parts are of a drawn study; give its study file (`speedbump merge {} --study FILE`)",
+        dir.display(),
+        dir.parent().map_or_else(String::new, |d| d.display().to_string())
+    )]
+    NeedsStudy { dir: PathBuf },
+    /// The study given is not the one the parts were run from.
+    #[error("{}: the parts were not run from {}: {why}", dir.display(), study.display())]
+    OtherStudy {
+        dir: PathBuf,
+        study: PathBuf,
+        why: String,
+    },
     /// An entry of the parts folder could not be read.
     #[error(transparent)]
     List(std::io::Error),
@@ -121,6 +151,9 @@ pub enum MergeError {
     /// The merged summary could not be encoded.
     #[error(transparent)]
     Encode(PolarsError),
+    /// A drawn study's tables could not be made.
+    #[error(transparent)]
+    Tables(#[from] ReportError),
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -135,12 +168,14 @@ impl MergeError {
                 | MergeError::NoParts { .. }
                 | MergeError::NotOneSet { .. }
                 | MergeError::CaseNumbers { .. }
+                | MergeError::NeedsStudy { .. }
+                | MergeError::OtherStudy { .. }
         )
     }
 }
 
 /// What [`merge`] wrote.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct Merged {
     /// How many parts were joined (`N`).
     pub parts: usize,
@@ -148,11 +183,15 @@ pub struct Merged {
     pub cases: usize,
     /// The merged `summary.parquet` (`summary.csv` is beside it).
     pub path: PathBuf,
+    /// A drawn study's analysis, whose tables were written beside the summary.
+    pub drawn: Option<Vec<GroupResult>>,
 }
 
 /// Joins the parts in `dir/parts/` into `dir/summary.parquet` and `dir/summary.csv`, in case
-/// order, once they prove to be one complete set.
-pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
+/// order, once they prove to be one complete set. The parts of a drawn study are analysed as
+/// one run of `study` would analyse them, and its tables written beside the summary; `study`
+/// must then be the study the parts were run from.
+pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
     let parts_dir = parts_dir(dir);
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
     let mut df = join(&parts)?
@@ -160,16 +199,169 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
         .map_err(MergeError::Sort)?;
     let cases = df.height();
     check_case_numbers(&df, &parts_dir)?;
+    let verdicts = within_names();
+    let drawn = if df.column("draw").is_ok() {
+        let study = study.ok_or_else(|| MergeError::NeedsStudy {
+            dir: parts_dir.clone(),
+        })?;
+        let other = |why: String| MergeError::OtherStudy {
+            dir: parts_dir.clone(),
+            study: study.file.clone(),
+            why,
+        };
+        let drawn = drawn_cases(study, &df).map_err(other)?;
+        analyse_cases(study, &study.cases(), &drawn)
+    } else {
+        None
+    };
+    df = df.drop_many(verdicts.iter().filter(|n| df.column(n).is_ok()).cloned());
     let csv = summary::to_csv(&mut df).map_err(MergeError::Encode)?;
     let parquet = summary::to_parquet(&mut df).map_err(MergeError::Encode)?;
+    let mut tables = Vec::new();
+    if let Some(groups) = &drawn {
+        for (name, mut t) in drawn::drawn_tables(groups)? {
+            let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
+            tables.push((dir.join(format!("{name}.csv")), bytes));
+        }
+    }
     let path = dir.join("summary.parquet");
     output::write_atomic(&path, &parquet)?;
     output::write_atomic(&dir.join("summary.csv"), &csv)?;
+    for (path, bytes) in &tables {
+        output::write_atomic(path, bytes)?;
+    }
     Ok(Merged {
         parts: parts.len(),
         cases,
         path,
+        drawn,
     })
+}
+
+/// The names of the part files' verdict columns, one per OIML class: `within_{class}`.
+fn within_names() -> Vec<String> {
+    OIML_CLASSES
+        .iter()
+        .map(|(name, _)| format!("within_{name}"))
+        .collect()
+}
+
+/// A shard's part file: the summary's columns and, in a drawn study with a scale, each case's
+/// pointwise class verdicts, `within_{class}`: its words of
+/// [`crate::sim::weigh::WeighSummary::within`] as 16 hexadecimal digits each, empty where the
+/// case has no weighing.
+pub fn part_frame(study: &Study, rows: &[CaseRow]) -> Result<DataFrame, ReportError> {
+    let mut df = summary::summary_frame(study, rows).map_err(table_error("the part file"))?;
+    if study.drawn.is_some() && study.settings.scale.is_some() {
+        for (k, name) in within_names().into_iter().enumerate() {
+            let words: Vec<Option<String>> = rows
+                .iter()
+                .map(|r| {
+                    let w = r.result.as_ref()?.weighing.as_ref()?;
+                    Some(w.within.get(k).map_or_else(String::new, |ws| {
+                        ws.iter().map(|w| format!("{w:016x}")).collect()
+                    }))
+                })
+                .collect();
+            df.with_column(Column::new(name.into(), words))
+                .map_err(table_error("the part file"))?;
+        }
+    }
+    Ok(df)
+}
+
+/// What the analysis of a drawn study reads of each case, from the merged parts (in case
+/// order): the same as [`DrawnCase::of`] gives of the rows. Fails, saying why, where the parts
+/// do not fit `study`: another number of cases, other draws or speeds, a missing column.
+fn drawn_cases(study: &Study, df: &DataFrame) -> Result<Vec<DrawnCase>, String> {
+    let cases = study.cases();
+    if cases.len() != df.height() {
+        return Err(format!(
+            "it has {} cases, the parts {}",
+            cases.len(),
+            df.height()
+        ));
+    }
+    let f64s = |name: &str| -> Result<Vec<Option<f64>>, String> {
+        let c = df
+            .column(name)
+            .map_err(|_| format!("the parts have no `{name}` column"))?;
+        let c = c
+            .f64()
+            .map_err(|_| format!("`{name}` is not a number column"))?;
+        Ok(c.iter().collect())
+    };
+    let draw = f64s("draw")?;
+    let speed = f64s("speed_kmh")?;
+    for (i, c) in cases.iter().enumerate() {
+        if draw[i] != c.draw.map(|j| j as f64) || speed[i] != Some(c.speed_kmh) {
+            return Err(format!("case {i} has another draw or speed"));
+        }
+    }
+    let figures = figure_columns(study)
+        .into_iter()
+        .map(|(name, abs)| {
+            let v = f64s(name)?;
+            Ok(v.into_iter()
+                .map(|x| if abs { x.map(f64::abs) } else { x })
+                .collect::<Vec<_>>())
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let outcome = df
+        .column("outcome")
+        .and_then(|c| c.str().cloned())
+        .map_err(|_| "the parts have no `outcome` column".to_string())?;
+    let within = if study.settings.scale.is_some() {
+        let names = within_names();
+        let cols = names
+            .iter()
+            .map(|n| {
+                df.column(n).and_then(|c| c.str().cloned()).map_err(|_| {
+                    format!("the parts have no `{n}` column (shards of an older build?)")
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Some(cols)
+    } else {
+        None
+    };
+    (0..cases.len())
+        .map(|i| {
+            let within = match &within {
+                None => None,
+                Some(cols) => cols
+                    .iter()
+                    .map(|c| c.get(i).map(hex_words))
+                    .collect::<Option<Result<Vec<_>, String>>>()
+                    .transpose()?,
+            };
+            Ok(DrawnCase {
+                flagged: outcome.get(i) != Some("ok"),
+                figures: figures.iter().map(|f| f[i]).collect(),
+                within,
+            })
+        })
+        .collect()
+}
+
+/// The words of a verdict column's entry, 16 hexadecimal digits each.
+fn hex_words(text: &str) -> Result<Vec<u64>, String> {
+    let bytes = text.as_bytes();
+    if !bytes.len().is_multiple_of(16) {
+        return Err(format!(
+            "a verdict of {} digits, not whole words",
+            bytes.len()
+        ));
+    }
+    bytes
+        .chunks(16)
+        .map(|w| {
+            std::str::from_utf8(w)
+                .ok()
+                .and_then(|w| u64::from_str_radix(w, 16).ok())
+                .ok_or_else(|| "a verdict that is not hexadecimal".to_string())
+        })
+        .collect()
 }
 
 /// The part files in `parts_dir`, sorted by `K` then `N`; other files are left alone.

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::merge::part_path;
+use super::merge::{part_frame, part_path, study_record};
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, figures, markdown, optimization, summary, table_error, traffic};
 use crate::pipeline::Run;
@@ -46,15 +46,19 @@ pub fn write_results(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> 
 }
 
 fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, ReportError> {
-    let mut df =
-        summary::summary_frame(run.study, &run.rows).map_err(table_error("the summary table"))?;
+    let mut df = part_frame(run.study, &run.rows)?;
     let bytes = summary::to_parquet(&mut df).map_err(table_error("the part file"))?;
     let path = part_path(dir, shard);
+    let mut files = vec![path.clone()];
+    if run.study.drawn.is_some() {
+        // The study file, for the merge to analyse a drawn study's parts with.
+        let file = std::path::absolute(&run.study.file).unwrap_or_else(|_| run.study.file.clone());
+        let record = study_record(dir);
+        output::write_atomic(&record, file.to_string_lossy().as_bytes())?;
+        files.push(record);
+    }
     output::write_atomic(&path, &bytes)?;
-    Ok(Written {
-        files: vec![path.clone()],
-        path,
-    })
+    Ok(Written { files, path })
 }
 
 fn write_folder(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
