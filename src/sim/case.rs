@@ -9,7 +9,7 @@
 use super::fast::{self, FastWorkspace, Job};
 use super::plant::Plant;
 use super::stepped::{self, SteppedWorkspace};
-use super::traversal::{CaseResult, Settings, Traversal, TyreLaw};
+use super::traversal::{CaseResult, Measured, Readings, Settings, Traversal, TyreLaw, assemble};
 use super::unilateral::{self, UnilateralWorkspace};
 use crate::road::RoadPath;
 
@@ -45,11 +45,35 @@ pub fn run_case(
     ws: &mut Workspace,
 ) -> CaseResult {
     let c = Traversal::new(plant, paths, speed, settings);
+    let (timing, readings) = measure(c, ws);
+    assemble(c, &timing, readings)
+}
+
+/// [`run_case`] without the weighing search: the result (with no weighing) and, when
+/// `settings.scale` asks for them, the total tyre forces `force[i][k]` (N, static load
+/// included) at the crossing's samples `0..=k_end` that the search would have taken, for a
+/// caller that adds more to them before it weighs (the rough road, [`super::rough`]).
+pub(super) fn run_case_keeping_forces(
+    plant: &Plant,
+    paths: &[RoadPath],
+    speed: f64,
+    settings: &Settings,
+    ws: &mut Workspace,
+) -> (CaseResult, Option<Vec<Vec<f64>>>) {
+    let c = Traversal::new(plant, paths, speed, settings);
+    let (timing, mut readings) = measure(c, ws);
+    let forces = readings.forces.take();
+    (assemble(c, &timing, readings), forces)
+}
+
+/// The crossing by the fastest path that applies, as [`run_case`] describes it.
+fn measure(c: Traversal<'_>, ws: &mut Workspace) -> Measured {
+    let plant = c.plant;
     let linear = match &plant.modal {
         Some(form) => fast::run(Job { c, form }, &mut ws.fast),
         None => stepped::run(c, &mut ws.stepped),
     };
-    if settings.tyre == TyreLaw::Unilateral && !clear_of_the_road(plant, &linear) {
+    if c.settings.tyre == TyreLaw::Unilateral && !clear_of_the_road(plant, &linear.1) {
         unilateral::run(c, plant.modal.as_ref(), &mut ws.unilateral)
     } else {
         linear
@@ -59,7 +83,7 @@ pub fn run_case(
 /// Whether every tyre of the linear solution stays so far above zero force, sample after
 /// sample, that it cannot touch zero between samples: then no tyre leaves the road and the
 /// linear solution is the unilateral one.
-fn clear_of_the_road(plant: &Plant, r: &CaseResult) -> bool {
+fn clear_of_the_road(plant: &Plant, r: &Readings) -> bool {
     let dt = plant.disc.dt;
     let w = &plant.static_loads.tyre_force;
     r.min_tyre_force
@@ -87,9 +111,11 @@ pub fn run_case_stepped(
 ) -> CaseResult {
     let c = Traversal::new(plant, paths, speed, settings);
     let linear = stepped::run(c, &mut ws.stepped);
-    if settings.tyre == TyreLaw::Unilateral && !clear_of_the_road(plant, &linear) {
-        unilateral::run(c, None, &mut ws.unilateral)
-    } else {
-        linear
-    }
+    let (timing, readings) =
+        if settings.tyre == TyreLaw::Unilateral && !clear_of_the_road(plant, &linear.1) {
+            unilateral::run(c, None, &mut ws.unilateral)
+        } else {
+            linear
+        };
+    assemble(c, &timing, readings)
 }

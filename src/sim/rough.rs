@@ -18,7 +18,7 @@
 //!
 //! References: docs/physics.md sections 9 and 14; ISO 8608:2016.
 
-use super::case::{Workspace, run_case};
+use super::case::{Workspace, run_case, run_case_keeping_forces};
 use super::discretize::dot;
 use super::plant::Plant;
 use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
@@ -81,29 +81,20 @@ pub fn run_case_on_road(
     let Some(scale) = settings.scale.as_ref() else {
         return run_case(plant, paths, speed, settings, ws);
     };
-    let keep = Settings {
-        keep_series: true,
-        ..settings.clone()
-    };
-    let mut r = run_case(plant, paths, speed, &keep, ws);
+    let (mut r, bump) = run_case_keeping_forces(plant, paths, speed, settings, ws);
+    let bump = bump.expect("a case with a scale samples its tyre forces");
     let timing = Timing::new(plant, paths, speed);
     let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
     let t_end = (scale.d_max + scale.platform + x_last) / speed;
     let samples = ((t_end - timing.t_start) / timing.dt).ceil().max(1.0) as usize + 1;
     let mut force = road_forces(plant, speed, &timing, samples, road);
-    let series = r.series.take().expect("the series was kept");
     let w = &plant.static_loads.tyre_force;
-    for (i, f) in force.iter_mut().enumerate() {
-        let row = plant
-            .outputs
-            .row(Signal::TyreForce(i))
-            .expect("every plant has its tyre forces");
+    // The bump's forces (static load included) end with its record; beyond, only the static
+    // load is left of them.
+    for ((f, b), wi) in force.iter_mut().zip(&bump).zip(w) {
         for (k, v) in f.iter_mut().enumerate() {
-            *v += w[i] + series.outputs[row].get(k).copied().unwrap_or(0.0);
+            *v += b.get(k).copied().unwrap_or(*wi);
         }
-    }
-    if settings.keep_series {
-        r.series = Some(series);
     }
     let c = Traversal {
         plant,

@@ -9,8 +9,7 @@ use super::decay_bound::DecayBound;
 use super::discretize::dot;
 use super::plant::Plant;
 use super::record::{Extremes, Record, Segment, Stored};
-use super::traversal::CaseResult;
-use super::traversal::{Timing, Traversal, assemble, envelope_times, road_input};
+use super::traversal::{Measured, Timing, Traversal, envelope_times, road_input};
 
 /// Buffers of plain stepping, reused from case to case.
 #[derive(Debug, Default)]
@@ -26,7 +25,7 @@ pub(super) struct SteppedWorkspace {
 ///
 /// # Panics
 /// If `paths` does not hold one path per axle.
-pub(super) fn run(c: Traversal<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
+pub(super) fn run(c: Traversal<'_>, ws: &mut SteppedWorkspace) -> Measured {
     let (plant, settings) = (c.plant, c.settings);
     let timing = Timing::new(plant, c.paths, c.speed);
     let ny = plant.n_outputs();
@@ -61,7 +60,7 @@ pub(super) fn run(c: Traversal<'_>, ws: &mut SteppedWorkspace) -> CaseResult {
     readings.envelope = envelope_times(&readings.peaks, settings.epsilon, |r, out| {
         *out = plant.bound.terms(r, &z);
     });
-    assemble(c, &timing, readings)
+    (timing, readings)
 }
 
 /// Steps and stores samples `0..=k_forced`, from rest.

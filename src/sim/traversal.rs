@@ -431,6 +431,9 @@ impl<'a> Traversal<'a> {
 /// plant's run stops.
 pub const COMFORT_FLOOR: f64 = 1e-3;
 
+/// A crossing as a path measured it: its timing and readings, for [`assemble`].
+pub(super) type Measured = (Timing, Readings);
+
 /// What a path measured of a crossing; sample indices count from `Timing::t_start`.
 pub(super) struct Readings {
     /// Per output: peak `|y|` and the first sample it occurs at.

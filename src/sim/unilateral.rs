@@ -34,9 +34,7 @@ use super::discretize::{Discretized, dot};
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment, Stored};
 use super::scan::{ScanBuffers, scan};
-use super::traversal::{
-    CaseResult, LiftOff, Timing, Traversal, assemble, envelope_times, road_input,
-};
+use super::traversal::{LiftOff, Measured, Timing, Traversal, envelope_times, road_input};
 
 /// Switch times are located to this, s.
 pub(crate) const SWITCH_TOL: f64 = 1e-10;
@@ -159,7 +157,7 @@ pub(super) fn run(
     c: Traversal<'_>,
     form: Option<&ModalForm>,
     ws: &mut UnilateralWorkspace,
-) -> CaseResult {
+) -> Measured {
     let plant = c.plant;
     let sets = &plant.contacts;
     let timing = Timing::new(plant, c.paths, c.speed);
@@ -227,7 +225,7 @@ pub(super) fn run(
     readings.lift_off = tyres.first;
     readings.airborne = tyres.airborne;
     readings.switches = tyres.switches;
-    assemble(c, &timing, readings)
+    (timing, readings)
 }
 
 /// The road inputs `w = [u; u̇; 1]` at sample `k`: zero before the first sample and after the

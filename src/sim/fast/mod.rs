@@ -28,8 +28,7 @@ use super::kernel::Lane;
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment};
 use super::scan::{ScanBuffers, scan};
-use super::traversal::CaseResult;
-use super::traversal::{Timing, Traversal, assemble, envelope_times};
+use super::traversal::{Measured, Timing, Traversal, envelope_times};
 use windows::LaneExtremes;
 
 /// Buffers of the fast path, reused from case to case.
@@ -62,7 +61,7 @@ pub(super) struct Job<'a> {
 /// On an x86-64 processor with AVX2 the path runs as code compiled for it (the lanes of four
 /// become single vector operations); elsewhere as code for the baseline target. Both do the same
 /// floating-point operations in the same order, so they give the same bits.
-pub(super) fn run(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
+pub(super) fn run(job: Job<'_>, ws: &mut FastWorkspace) -> Measured {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -75,14 +74,14 @@ pub(super) fn run(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
+fn run_avx2(job: Job<'_>, ws: &mut FastWorkspace) -> Measured {
     run_any(job, ws)
 }
 
 // Everything the path calls in its loops is inlined into it, so that it is compiled for the
 // caller's target features.
 #[inline(always)]
-fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
+fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> Measured {
     let c = job.c;
     let timing = Timing::new(c.plant, c.paths, c.speed);
     windows::plan(job, &timing, ws);
@@ -109,7 +108,7 @@ fn run_any(job: Job<'_>, ws: &mut FastWorkspace) -> CaseResult {
     readings.envelope = envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
         job.form.terms(r, free, out);
     });
-    assemble(c, &timing, readings)
+    (timing, readings)
 }
 
 /// The free phase after the last forced sample: the horizon from the envelope there, exactly as
@@ -150,6 +149,7 @@ fn free_phase(
 mod tests {
     use super::*;
     use crate::samples::{sx3255dr434c, type_b};
+    use crate::sim::traversal::assemble;
     use crate::sim::{Plant, Settings};
 
     /// The AVX2 build of the path and the baseline build do the same operations in the same
@@ -171,14 +171,15 @@ mod tests {
                 },
                 form,
             };
-            let base = run_any(job, &mut ws);
+            let result = |(timing, readings)| assemble(job.c, &timing, readings);
+            let base = result(run_any(job, &mut ws));
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the processor has AVX2.
-                let vector = unsafe { run_avx2(job, &mut ws) };
+                let vector = result(unsafe { run_avx2(job, &mut ws) });
                 assert_eq!(vector, base, "{kmh} km/h");
             }
-            assert_eq!(run(job, &mut ws), base);
+            assert_eq!(result(run(job, &mut ws)), base);
         }
     }
 }
