@@ -334,8 +334,9 @@ impl RoughProfile {
         if t >= last_index as f64 {
             return (last, 0.0);
         }
-        // 0 <= t < last_index here (a NaN `t` falls through to j = 0 and yields NaN).
-        let j = t.floor() as usize;
+        // 0 <= t < last_index here (a NaN `t` falls through to j = 0 and yields NaN), so the
+        // truncation is the floor.
+        let j = t as usize;
         let (h0, h1) = (self.heights[j], self.heights[j + 1]);
         let rise = h1 - h0;
         (h0 + (t - j as f64) * rise, rise / self.dx)

@@ -36,6 +36,11 @@ impl Cols {
         Self { nb, cols, data }
     }
 
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
     /// Column `c`.
     #[inline]
     pub fn col(&self, c: usize) -> &[Lane] {

@@ -87,6 +87,21 @@ pub struct ModalForm {
     pub(crate) d_cols: Cols,
 }
 
+/// One step of the first-order hold with the later input folded in. With
+/// `ξ_k = ζ_k - S·Γ1·w_k`, the step `ζ_{k+1} = R(1)·ζ_k + S·Γ0·w_k + S·Γ1·w_{k+1}` becomes
+/// `ξ_{k+1} = R(1)·ξ_k + (R(1)·S·Γ1 + S·Γ0)·w_k`, and `y_k = G·ζ_k + Dy·w_k` becomes
+/// `y_k = G·ξ_k + (G·S·Γ1 + Dy)·w_k`: one product with the inputs a step, not two.
+#[derive(Debug, Clone)]
+pub(crate) struct Held {
+    /// `R(1)·S·Γ1 + S·Γ0`, `n_pad × nw`.
+    pub input: Cols,
+    /// `S·Γ1`, `n_pad × nw`: `ξ` from `ζ`.
+    pub later: Cols,
+    /// The wanted rows of `G` and of `G·S·Γ1 + Dy`.
+    pub g: Cols,
+    pub e: Cols,
+}
+
 /// The state of one input-free stretch in modal coordinates, with everything needed to bound and
 /// evaluate its outputs.
 #[derive(Debug, Clone, Default)]
@@ -270,6 +285,35 @@ impl ModalForm {
             }
         }
         (acc[0] + acc[1]) + (acc[2] + acc[3])
+    }
+
+    /// The first-order hold's step with the later input folded in, for an input that never
+    /// stops (a rough road): see [`Held`]. `dy` is `Dy` row-major (`ny × nw`); `rows` are the
+    /// outputs wanted.
+    pub(crate) fn held(&self, dy: &[f64], rows: &[usize]) -> Held {
+        let n_pad = self.n_pad;
+        let nw = self.sg0.cols();
+        let column = |m: &Cols, c: usize| m.col(c).as_flattened()[..n_pad].to_vec();
+        let sg1: Vec<Vec<f64>> = (0..nw).map(|c| column(&self.sg1, c)).collect();
+        let folded: Vec<Vec<f64>> = (0..nw)
+            .map(|c| {
+                let mut z = sg1[c].clone();
+                self.step(&mut z);
+                z.iter()
+                    .zip(column(&self.sg0, c))
+                    .map(|(a, b)| a + b)
+                    .collect()
+            })
+            .collect();
+        let g = |i: usize| &self.g[rows[i] * n_pad..(rows[i] + 1) * n_pad];
+        Held {
+            input: Cols::from_fn(n_pad, nw, |r, c| folded[c][r]),
+            later: Cols::from_fn(n_pad, nw, |r, c| sg1[c][r]),
+            g: Cols::from_fn(rows.len(), n_pad, |i, c| g(i)[c]),
+            e: Cols::from_fn(rows.len(), nw, |i, c| {
+                dot(g(i), &sg1[c]) + dy[rows[i] * nw + c]
+            }),
+        }
     }
 
     /// A stretch whose base modal state is `zeta` (its first `n` entries).

@@ -20,6 +20,7 @@
 
 use super::case::{Workspace, run_case, run_case_keeping_forces};
 use super::discretize::dot;
+use super::modal::{Held, ModalForm};
 use super::plant::Plant;
 use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
 use super::{Settings, TyreLaw};
@@ -139,23 +140,115 @@ fn road_forces(
             w[na + i] = speed * dh;
         }
     };
-    let (mut x, mut next) = (vec![0.0; n], vec![0.0; n]);
-    let (mut w0, mut w1) = (vec![0.0; 2 * na], vec![0.0; 2 * na]);
-    let mut force = vec![Vec::with_capacity(samples); na];
     let first = -(lead as i64);
-    input(first, &mut w0);
-    for k in first..samples as i64 {
-        if k >= 0 {
-            for (f, &row) in force.iter_mut().zip(&rows) {
-                f.push(output(plant, row, &x, &w0));
+    let mut force = vec![Vec::with_capacity(samples); na];
+    match &plant.modal {
+        Some(form) => held_steps(
+            form,
+            &form.held(&plant.d_rm, &rows),
+            first,
+            samples,
+            &input,
+            &mut force,
+        ),
+        None => {
+            let (mut x, mut next) = (vec![0.0; n], vec![0.0; n]);
+            let (mut w0, mut w1) = (vec![0.0; 2 * na], vec![0.0; 2 * na]);
+            input(first, &mut w0);
+            for k in first..samples as i64 {
+                if k >= 0 {
+                    for (f, &row) in force.iter_mut().zip(&rows) {
+                        f.push(output(plant, row, &x, &w0));
+                    }
+                }
+                input(k + 1, &mut w1);
+                plant.disc.step(&x, &w0, &w1, &mut next);
+                std::mem::swap(&mut x, &mut next);
+                std::mem::swap(&mut w0, &mut w1);
             }
         }
-        input(k + 1, &mut w1);
-        plant.disc.step(&x, &w0, &w1, &mut next);
-        std::mem::swap(&mut x, &mut next);
-        std::mem::swap(&mut w0, &mut w1);
     }
     force
+}
+
+/// Steps samples `first..samples` in modal form under `input`, pushing the wanted outputs of
+/// every sample `k >= 0` onto `force`. On an x86-64 processor with AVX2 the loop runs as code
+/// compiled for it.
+fn held_steps<F: Fn(i64, &mut [f64])>(
+    form: &ModalForm,
+    held: &Held,
+    first: i64,
+    samples: usize,
+    input: &F,
+    force: &mut [Vec<f64>],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has the one feature `held_steps_avx2` is compiled for.
+            return unsafe { held_steps_avx2(form, held, first, samples, input, force) };
+        }
+    }
+    held_steps_any(form, held, first, samples, input, force)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn held_steps_avx2<F: Fn(i64, &mut [f64])>(
+    form: &ModalForm,
+    held: &Held,
+    first: i64,
+    samples: usize,
+    input: &F,
+    force: &mut [Vec<f64>],
+) {
+    held_steps_any(form, held, first, samples, input, force)
+}
+
+#[inline(always)]
+fn held_steps_any<F: Fn(i64, &mut [f64])>(
+    form: &ModalForm,
+    held: &Held,
+    first: i64,
+    samples: usize,
+    input: &F,
+    force: &mut [Vec<f64>],
+) {
+    let nw = held.input.cols();
+    let lanes = form.n_pad / 4;
+    let (mut xi, mut bw) = (vec![[0.0; 4]; lanes], vec![[0.0; 4]; lanes]);
+    let (mut yg, mut ye) = (vec![[0.0; 4]; held.g.nb], vec![[0.0; 4]; held.g.nb]);
+    let mut w = vec![0.0; nw];
+    input(first, &mut w);
+    // ξ = ζ - S·Γ1·w, at rest.
+    held.later.mul(&w, &mut bw);
+    for (x, b) in xi.iter_mut().zip(&bw) {
+        for l in 0..4 {
+            x[l] -= b[l];
+        }
+    }
+    for k in first..samples as i64 {
+        // The input's product does not wait on the state: only the turn and one sum do.
+        held.input.mul(&w, &mut bw);
+        if k >= 0 {
+            held.g.mul(xi.as_flattened(), &mut yg);
+            held.e.mul(&w, &mut ye);
+            for ((f, g), e) in force
+                .iter_mut()
+                .zip(yg.as_flattened())
+                .zip(ye.as_flattened())
+            {
+                f.push(g + e);
+            }
+        }
+        form.step(xi.as_flattened_mut());
+        for (x, b) in xi.iter_mut().zip(&bw) {
+            for l in 0..4 {
+                x[l] += b[l];
+            }
+        }
+        input(k + 1, &mut w);
+    }
 }
 
 /// Output `row` of state `x` under input `w`: `C_row·x + D_row·w`, from the plant's row-major
