@@ -313,6 +313,21 @@ pub struct RoughProfile {
     pub heights: Vec<f64>,
 }
 
+/// A [`RoughProfile`] with its segments' slopes at hand ([`RoughProfile::with_slopes`]).
+#[derive(Debug, Clone)]
+pub struct Sloped<'a> {
+    profile: &'a RoughProfile,
+    slopes: Vec<f64>,
+}
+
+impl Sloped<'_> {
+    /// [`RoughProfile::eval`], bit for bit.
+    #[inline(always)]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        self.profile.eval_with(x, |j, _| self.slopes[j])
+    }
+}
+
 impl RoughProfile {
     /// Height at `x` (m), m: linear interpolation, the end values outside the samples.
     pub fn height(&self, x: f64) -> f64 {
@@ -323,6 +338,25 @@ impl RoughProfile {
     /// segment starting at `x` on a node (the right derivative), 0 outside the samples and at
     /// the last one.
     pub fn eval(&self, x: f64) -> (f64, f64) {
+        self.eval_with(x, |_, rise| rise / self.dx)
+    }
+
+    /// The profile with each segment's slope worked out once, for evaluating it at many more
+    /// points than it has samples; it gives [`Self::eval`]'s values bit for bit.
+    pub fn with_slopes(&self) -> Sloped<'_> {
+        Sloped {
+            profile: self,
+            slopes: self
+                .heights
+                .windows(2)
+                .map(|h| (h[1] - h[0]) / self.dx)
+                .collect(),
+        }
+    }
+
+    /// [`Self::eval`] with the slope of segment `j` (rising `rise`) from `slope(j, rise)`.
+    #[inline(always)]
+    fn eval_with(&self, x: f64, slope: impl Fn(usize, f64) -> f64) -> (f64, f64) {
         let (Some(&first), Some(&last)) = (self.heights.first(), self.heights.last()) else {
             return (0.0, 0.0);
         };
@@ -339,7 +373,7 @@ impl RoughProfile {
         let j = t as usize;
         let (h0, h1) = (self.heights[j], self.heights[j + 1]);
         let rise = h1 - h0;
-        (h0 + (t - j as f64) * rise, rise / self.dx)
+        (h0 + (t - j as f64) * rise, slope(j, rise))
     }
 
     /// Population variance of the heights, m² (0 for no samples).

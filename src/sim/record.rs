@@ -500,18 +500,23 @@ impl Record {
                 _ => None,
             });
         }
-        let forces = c
-            .settings
-            .scale
-            .is_some()
-            .then(|| self.sampled(form, &tyre_rows, w, k_end));
-        let outputs = c.settings.keep_series.then(|| {
+        // Plain branches rather than closures, so that the sampling is inlined here and
+        // compiled for the caller's target features.
+        let forces = if c.settings.scale.is_some() {
+            Some(self.sampled(form, &tyre_rows, w, k_end))
+        } else {
+            None
+        };
+        let outputs = if c.settings.keep_series {
             let all: Vec<usize> = (0..self.ny).collect();
-            self.sampled(form, &all, &vec![0.0; self.ny], k_end)
-        });
-        let seat = plant
-            .comfort
-            .map(|rows| self.sampled(form, &[rows.seat, rows.weighted], &[0.0, 0.0], k_end));
+            Some(self.sampled(form, &all, &vec![0.0; self.ny], k_end))
+        } else {
+            None
+        };
+        let seat = match plant.comfort {
+            Some(rows) => Some(self.sampled(form, &[rows.seat, rows.weighted], &[0.0, 0.0], k_end)),
+            None => None,
+        };
         Readings {
             peaks: ext.peaks(),
             settle,

@@ -26,7 +26,7 @@ use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
 use super::{Settings, TyreLaw};
 use crate::model::Signal;
 use crate::road::RoadPath;
-use crate::road::iso8608::RoughProfile;
+use crate::road::iso8608::{RoughProfile, Sloped};
 
 /// The rough road of one case as each axle's tyre follows it: the profile (under point
 /// contact) or its effective road (under envelope contact) over the bump's coordinate `s` (m
@@ -38,11 +38,12 @@ pub struct RoughCase<'a> {
 }
 
 impl RoughCase<'_> {
-    /// Axle `i`'s road height and slope at `s`, faded in over the first third of the approach.
-    fn eval(&self, i: usize, s: f64) -> (f64, f64) {
+    /// A road's height and slope `(h, dh)` at `s`, faded in over the first third of the
+    /// approach.
+    #[inline(always)]
+    fn faded(&self, s: f64, (h, dh): (f64, f64)) -> (f64, f64) {
         let start = -self.approach;
         let fade = self.approach / 3.0;
-        let (h, dh) = self.roads[i].eval(s);
         if fade <= 0.0 || s >= start + fade {
             return (h, dh);
         }
@@ -132,13 +133,28 @@ fn road_forces(
                 .expect("tyre force rows")
         })
         .collect();
-    let input = |k: i64, w: &mut [f64]| {
-        let t = timing.t_start + k as f64 * dt;
-        for (i, x) in timing.axle_x.iter().enumerate() {
-            let (h, dh) = road.eval(i, speed * t - x);
-            w[i] = h;
-            w[na + i] = speed * dh;
+    // Each distinct road with its slopes worked out once: it is read some ten times a sample
+    // spacing's worth of road, at every step under every axle.
+    let mut sloped: Vec<(&RoughProfile, Sloped<'_>)> = Vec::new();
+    for r in &road.roads {
+        if !sloped.iter().any(|(p, _)| std::ptr::eq(*p, *r)) {
+            sloped.push((r, r.with_slopes()));
         }
+    }
+    let input = RoadInput {
+        t_start: timing.t_start,
+        dt,
+        speed,
+        axle_x: &timing.axle_x,
+        road,
+        roads: road
+            .roads
+            .iter()
+            .map(|r| {
+                let at = sloped.iter().position(|(p, _)| std::ptr::eq(*p, *r));
+                &sloped[at.expect("every road has its slopes")].1
+            })
+            .collect(),
     };
     let first = -(lead as i64);
     let mut force = vec![Vec::with_capacity(samples); na];
@@ -154,14 +170,14 @@ fn road_forces(
         None => {
             let (mut x, mut next) = (vec![0.0; n], vec![0.0; n]);
             let (mut w0, mut w1) = (vec![0.0; 2 * na], vec![0.0; 2 * na]);
-            input(first, &mut w0);
+            input.at(first, &mut w0);
             for k in first..samples as i64 {
                 if k >= 0 {
                     for (f, &row) in force.iter_mut().zip(&rows) {
                         f.push(output(plant, row, &x, &w0));
                     }
                 }
-                input(k + 1, &mut w1);
+                input.at(k + 1, &mut w1);
                 plant.disc.step(&x, &w0, &w1, &mut next);
                 std::mem::swap(&mut x, &mut next);
                 std::mem::swap(&mut w0, &mut w1);
@@ -171,15 +187,41 @@ fn road_forces(
     force
 }
 
+/// The rough road's input `w = [u; u̇]` under every axle at a sample.
+struct RoadInput<'a> {
+    t_start: f64,
+    dt: f64,
+    speed: f64,
+    axle_x: &'a [f64],
+    road: &'a RoughCase<'a>,
+    /// Axle i's road with its slopes.
+    roads: Vec<&'a Sloped<'a>>,
+}
+
+impl RoadInput<'_> {
+    /// The input at sample `k` into `w`.
+    #[inline(always)]
+    fn at(&self, k: i64, w: &mut [f64]) {
+        let na = self.axle_x.len();
+        let t = self.t_start + k as f64 * self.dt;
+        for (i, (x, r)) in self.axle_x.iter().zip(&self.roads).enumerate() {
+            let s = self.speed * t - x;
+            let (h, dh) = self.road.faded(s, r.eval(s));
+            w[i] = h;
+            w[na + i] = self.speed * dh;
+        }
+    }
+}
+
 /// Steps samples `first..samples` in modal form under `input`, pushing the wanted outputs of
 /// every sample `k >= 0` onto `force`. On an x86-64 processor with AVX2 the loop runs as code
 /// compiled for it.
-fn held_steps<F: Fn(i64, &mut [f64])>(
+fn held_steps(
     form: &ModalForm,
     held: &Held,
     first: i64,
     samples: usize,
-    input: &F,
+    input: &RoadInput<'_>,
     force: &mut [Vec<f64>],
 ) {
     #[cfg(target_arch = "x86_64")]
@@ -194,24 +236,24 @@ fn held_steps<F: Fn(i64, &mut [f64])>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn held_steps_avx2<F: Fn(i64, &mut [f64])>(
+fn held_steps_avx2(
     form: &ModalForm,
     held: &Held,
     first: i64,
     samples: usize,
-    input: &F,
+    input: &RoadInput<'_>,
     force: &mut [Vec<f64>],
 ) {
     held_steps_any(form, held, first, samples, input, force)
 }
 
 #[inline(always)]
-fn held_steps_any<F: Fn(i64, &mut [f64])>(
+fn held_steps_any(
     form: &ModalForm,
     held: &Held,
     first: i64,
     samples: usize,
-    input: &F,
+    input: &RoadInput<'_>,
     force: &mut [Vec<f64>],
 ) {
     let nw = held.input.cols();
@@ -219,7 +261,7 @@ fn held_steps_any<F: Fn(i64, &mut [f64])>(
     let (mut xi, mut bw) = (vec![[0.0; 4]; lanes], vec![[0.0; 4]; lanes]);
     let (mut yg, mut ye) = (vec![[0.0; 4]; held.g.nb], vec![[0.0; 4]; held.g.nb]);
     let mut w = vec![0.0; nw];
-    input(first, &mut w);
+    input.at(first, &mut w);
     // ξ = ζ - S·Γ1·w, at rest.
     held.later.mul(&w, &mut bw);
     for (x, b) in xi.iter_mut().zip(&bw) {
@@ -247,7 +289,7 @@ fn held_steps_any<F: Fn(i64, &mut [f64])>(
                 x[l] += b[l];
             }
         }
-        input(k + 1, &mut w);
+        input.at(k + 1, &mut w);
     }
 }
 
