@@ -313,10 +313,41 @@ pub struct RoughProfile {
     pub heights: Vec<f64>,
 }
 
+/// [`RoughProfile::eval`] of the profile `heights` at `x0 + j·dx`, with the slope of segment
+/// `j` (rising `rise`) from `slope(j, rise)`.
+#[inline(always)]
+fn interpolate(
+    x0: f64,
+    dx: f64,
+    heights: &[f64],
+    x: f64,
+    slope: impl Fn(usize, f64) -> f64,
+) -> (f64, f64) {
+    let (Some(&first), Some(&last)) = (heights.first(), heights.last()) else {
+        return (0.0, 0.0);
+    };
+    let last_index = heights.len() - 1;
+    let t = (x - x0) / dx;
+    if t < 0.0 {
+        return (first, 0.0);
+    }
+    if t >= last_index as f64 {
+        return (last, 0.0);
+    }
+    // 0 <= t < last_index here (a NaN `t` falls through to j = 0 and yields NaN), so the
+    // truncation is the floor.
+    let j = t as usize;
+    let (h0, h1) = (heights[j], heights[j + 1]);
+    let rise = h1 - h0;
+    (h0 + (t - j as f64) * rise, slope(j, rise))
+}
+
 /// A [`RoughProfile`] with its segments' slopes at hand ([`RoughProfile::with_slopes`]).
 #[derive(Debug, Clone)]
 pub struct Sloped<'a> {
-    profile: &'a RoughProfile,
+    x0: f64,
+    dx: f64,
+    heights: &'a [f64],
     slopes: Vec<f64>,
 }
 
@@ -324,7 +355,7 @@ impl Sloped<'_> {
     /// [`RoughProfile::eval`], bit for bit.
     #[inline(always)]
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        self.profile.eval_with(x, |j, _| self.slopes[j])
+        interpolate(self.x0, self.dx, self.heights, x, |j, _| self.slopes[j])
     }
 }
 
@@ -338,42 +369,22 @@ impl RoughProfile {
     /// segment starting at `x` on a node (the right derivative), 0 outside the samples and at
     /// the last one.
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        self.eval_with(x, |_, rise| rise / self.dx)
+        interpolate(self.x0, self.dx, &self.heights, x, |_, rise| rise / self.dx)
     }
 
     /// The profile with each segment's slope worked out once, for evaluating it at many more
     /// points than it has samples; it gives [`Self::eval`]'s values bit for bit.
     pub fn with_slopes(&self) -> Sloped<'_> {
         Sloped {
-            profile: self,
+            x0: self.x0,
+            dx: self.dx,
+            heights: &self.heights,
             slopes: self
                 .heights
                 .windows(2)
                 .map(|h| (h[1] - h[0]) / self.dx)
                 .collect(),
         }
-    }
-
-    /// [`Self::eval`] with the slope of segment `j` (rising `rise`) from `slope(j, rise)`.
-    #[inline(always)]
-    fn eval_with(&self, x: f64, slope: impl Fn(usize, f64) -> f64) -> (f64, f64) {
-        let (Some(&first), Some(&last)) = (self.heights.first(), self.heights.last()) else {
-            return (0.0, 0.0);
-        };
-        let last_index = self.heights.len() - 1;
-        let t = (x - self.x0) / self.dx;
-        if t < 0.0 {
-            return (first, 0.0);
-        }
-        if t >= last_index as f64 {
-            return (last, 0.0);
-        }
-        // 0 <= t < last_index here (a NaN `t` falls through to j = 0 and yields NaN), so the
-        // truncation is the floor.
-        let j = t as usize;
-        let (h0, h1) = (self.heights[j], self.heights[j + 1]);
-        let rise = h1 - h0;
-        (h0 + (t - j as f64) * rise, slope(j, rise))
     }
 
     /// Population variance of the heights, m² (0 for no samples).

@@ -152,7 +152,7 @@ fn road_forces(
             .iter()
             .map(|r| {
                 let at = sloped.iter().position(|(p, _)| std::ptr::eq(*p, *r));
-                &sloped[at.expect("every road has its slopes")].1
+                sloped[at.expect("every road has its slopes")].1.clone()
             })
             .collect(),
     };
@@ -195,7 +195,7 @@ struct RoadInput<'a> {
     axle_x: &'a [f64],
     road: &'a RoughCase<'a>,
     /// Axle i's road with its slopes.
-    roads: Vec<&'a Sloped<'a>>,
+    roads: Vec<Sloped<'a>>,
 }
 
 impl RoadInput<'_> {
