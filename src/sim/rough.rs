@@ -299,3 +299,47 @@ fn output(plant: &Plant, row: usize, x: &[f64], w: &[f64]) -> f64 {
     let (nx, nw) = (x.len(), w.len());
     dot(&plant.c_rm[row * nx..(row + 1) * nx], x) + dot(&plant.d_rm[row * nw..(row + 1) * nw], w)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::iso8608::{DEFAULT_DX, RoughRoad};
+    use crate::samples::{sx3255dr434c, type_b};
+
+    /// The road's tyre forces stepped in modal form with the later input folded into the state
+    /// are those of the dense first-order hold, `x ← Φ·x + Γ0·w_k + Γ1·w_{k+1}`, to round-off,
+    /// over a class C road (a rougher one than the shipped studies cross).
+    #[test]
+    fn modal_road_forces_are_the_dense_holds() {
+        let plant = Plant::new(sx3255dr434c().with_payload(12_500.0), 1e-3).unwrap();
+        assert!(plant.modal.is_some());
+        let mut dense = plant.clone();
+        dense.modal = None;
+        let paths = vec![type_b(); 3];
+        let speed = 5.0 / 3.6;
+        let timing = Timing::new(&plant, &paths, speed);
+        let profile = RoughRoad::class("C")
+            .unwrap()
+            .realise(3, 0, -40.0, 70.0, DEFAULT_DX);
+        let road = RoughCase {
+            roads: vec![&profile; 3],
+            approach: 30.0,
+        };
+        let samples = 20_000;
+        let modal = road_forces(&plant, speed, &timing, samples, &road);
+        let reference = road_forces(&dense, speed, &timing, samples, &road);
+        for (i, (m, r)) in modal.iter().zip(&reference).enumerate() {
+            assert_eq!(m.len(), samples);
+            let scale = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(
+                scale > 100.0,
+                "axle {i}: the road moves the tyre ({scale} N)"
+            );
+            let worst = m
+                .iter()
+                .zip(r)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(worst <= 1e-9 * scale, "axle {i}: {worst} N of {scale} N");
+        }
+    }
+}
