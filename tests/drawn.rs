@@ -147,6 +147,28 @@ fn under_envelope_contact_a_level_road_gives_the_flat_roads_distances() {
     );
 }
 
+/// Rolling contact on a rough road envelops road and bump with each tyre's rigid circle: on a
+/// road of vanishing roughness every distance is the flat road's closed-form rolling path's to
+/// 1e-4 relative (the tabulated path interpolates its kink where the wheel leaves the ground
+/// over a 1 mm grid; up to 1.1e-5 is seen), and a class C road moves them.
+#[test]
+fn under_rolling_contact_a_level_road_gives_the_flat_roads_distances() {
+    let rolling = |t: String| t.replace("contact = \"point\"", "contact = \"rolling\"");
+    let flat_d = distances(&common::study(&rolling(text(""))), Par::Threads(0));
+    let level = common::study(&rolling(text("[road]\ngd_n0 = 1e-24\n")));
+    let level_d = distances(&level, Par::Threads(0));
+    for (a, b) in flat_d.iter().zip(&level_d) {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a - b).abs() <= 1e-4 * a, "{a} vs {b}");
+    }
+    let rough = common::study(&rolling(text("[road]\niso8608 = \"C\"\n")));
+    let rough_d = distances(&rough, Par::Threads(0));
+    assert!(
+        flat_d.iter().zip(&rough_d).any(|(a, b)| a != b),
+        "a class C road must change the bump's own part under rolling contact"
+    );
+}
+
 /// The number in column `name` of every row of a CSV file, `inf` where empty.
 fn column(path: &Path, name: &str) -> Vec<f64> {
     let (header, rows) = common::read_csv(path);

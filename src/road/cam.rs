@@ -63,6 +63,19 @@ impl Cam {
         l_s: f64::NAN,
     };
 
+    /// A rigid wheel of radius `radius` (m) as a cam: one circle, `a_e = b_e = R`, `c_e = 2`,
+    /// `l_s = 0`, whose envelope `max_{|ξ| <= R} [h(s + ξ) + sqrt(R² - ξ²)] - R` is the wheel
+    /// centre's rolling path (docs/physics.md section 2.4): how rolling contact envelops a
+    /// rough road.
+    pub fn circle(radius: f64) -> Cam {
+        Cam {
+            a_e: radius,
+            b_e: radius,
+            c_e: 2.0,
+            l_s: 0.0,
+        }
+    }
+
     /// Checks every field against its range; the error names the field.
     pub fn validate(&self) -> Result<(), ProfileError> {
         let checks: [(&str, f64, bool, &str); 4] = [

@@ -5,7 +5,8 @@
 //! Under envelope contact each distinct cam of the vehicle's tyres envelops the road alone (on
 //! the road's 1 cm grid: the input the road alone gives) and, near the bump, road and bump
 //! together and the road alone on a 1 mm grid: their difference is the bump's own part of the
-//! tyre's road, zero wherever the cam does not reach the bump.
+//! tyre's road, zero wherever the cam does not reach the bump. Rolling contact is the same with
+//! each tyre's rigid circle as its cam ([`Cam::circle`]).
 
 use crate::road::iso8608::{DEFAULT_DX, RoughProfile};
 use crate::road::{Cam, Contact, RoadPath, enveloped};
@@ -40,7 +41,7 @@ pub(super) fn run(
     let length = far + x_last + 1.0 - x0;
     let profile = rough.realise(seed, case.index as u64, x0, length, DEFAULT_DX);
     let speed = case.speed_kmh / 3.6;
-    if study.contact(case) != ContactKind::Envelope {
+    if study.contact(case) == ContactKind::Point {
         let on = RoughCase {
             roads: vec![&profile; paths.len()],
             approach: road.approach,
@@ -48,28 +49,32 @@ pub(super) fn run(
         return run_case_on_road(plant, paths, speed, settings, ws, &on);
     }
     let bump = &study.bumps[case.bump];
-    let cams: Vec<Cam> = paths
+    let cams: Vec<(Cam, Contact)> = paths
         .iter()
         .map(|p| match p.contact() {
-            Contact::Envelope { cam } => cam,
-            _ => unreachable!("envelope contact gives every axle a cam"),
+            Contact::Envelope { cam } => (cam, p.contact()),
+            Contact::Rolling { radius } => (Cam::circle(radius), p.contact()),
+            Contact::Point => unreachable!("point contact takes the road as it is"),
         })
         .collect();
     let mut distinct: Vec<(Cam, RoughProfile, RoadPath)> = Vec::new();
-    for cam in &cams {
+    for (cam, contact) in &cams {
         if !distinct.iter().any(|(c, _, _)| c == cam) {
             let n = profile.heights.len();
             let alone = RoughProfile {
                 heights: enveloped(&|x| profile.height(x), profile.x0, profile.dx, n, *cam),
                 ..profile.clone()
             };
-            distinct.push((*cam, alone, bump_part(&profile, bump, *cam)));
+            distinct.push((*cam, alone, bump_part(&profile, bump, *cam, *contact)));
         }
     }
     let of = |cam: &Cam| distinct.iter().position(|(c, _, _)| c == cam).unwrap_or(0);
-    let own: Vec<RoadPath> = cams.iter().map(|c| distinct[of(c)].2.clone()).collect();
+    let own: Vec<RoadPath> = cams
+        .iter()
+        .map(|(c, _)| distinct[of(c)].2.clone())
+        .collect();
     let on = RoughCase {
-        roads: cams.iter().map(|c| &distinct[of(c)].1).collect(),
+        roads: cams.iter().map(|(c, _)| &distinct[of(c)].1).collect(),
         approach: road.approach,
     };
     run_case_on_road(plant, &own, speed, settings, ws, &on)
@@ -77,8 +82,9 @@ pub(super) fn run(
 
 /// The bump's own part of the effective road of `cam` over `road`: the effective road over
 /// road and bump less that over the road alone, on a grid of about 1 mm reaching twice the cam's
-/// reach beyond the bump on each side (outside it both agree, bit for bit).
-fn bump_part(road: &RoughProfile, bump: &Bump, cam: Cam) -> RoadPath {
+/// reach beyond the bump on each side (outside it both agree, bit for bit). `contact` is the
+/// contact the cam stands for (the envelope of a tyre, or a rigid wheel's circle).
+fn bump_part(road: &RoughProfile, bump: &Bump, cam: Cam, contact: Contact) -> RoadPath {
     let width = bump.profile.width();
     // The flat road's grid (a whole number of steps across the bump), so that on a level road
     // the part is the flat road's table.
@@ -89,13 +95,7 @@ fn bump_part(road: &RoughProfile, bump: &Bump, cam: Cam) -> RoadPath {
     let alone = enveloped(&|x| road.height(x), x0, step, n, cam);
     let with = enveloped(&|x| road.height(x) + bump.profile.h(x), x0, step, n, cam);
     let part = with.iter().zip(&alone).map(|(b, a)| b - a).collect();
-    RoadPath::from_nodes(
-        bump.profile.clone(),
-        Contact::Envelope { cam },
-        x0,
-        step,
-        part,
-    )
+    RoadPath::from_nodes(bump.profile.clone(), contact, x0, step, part)
 }
 
 #[cfg(test)]
@@ -133,7 +133,7 @@ mod tests {
             dx: DEFAULT_DX,
             heights: vec![0.0; 1001],
         };
-        let part = bump_part(&level, &type_b(), cam());
+        let part = bump_part(&level, &type_b(), cam(), Contact::Envelope { cam: cam() });
         let flat = RoadPath::new(type_b().profile, Contact::Envelope { cam: cam() }).unwrap();
         let mut worst: f64 = 0.0;
         for k in 0..4000 {
@@ -141,6 +141,40 @@ mod tests {
             worst = worst.max((part.eval(s).0 - flat.eval(s).0).abs());
         }
         assert!(worst < 5e-6, "{worst} m");
+    }
+
+    /// A rigid wheel's circle as a cam, on a level road, gives the closed-form rolling path over
+    /// the arc (`src/road/contact.rs`): at the table's nodes within a micrometre (the best of
+    /// the 1 mm grid's candidate contacts misses the true one by at most
+    /// `(1/r + 1/R)/2·(step/2)²`, 0.56 µm for the arc's r = 0.386 m and R = 0.53 m), and between
+    /// them within the linear interpolation of the path's kink where it leaves the ground (its
+    /// slope there, below 0.5, times half a step).
+    #[test]
+    fn on_a_level_road_a_circle_cam_gives_the_rolling_path() {
+        let level = RoughProfile {
+            x0: -5.0,
+            dx: DEFAULT_DX,
+            heights: vec![0.0; 1001],
+        };
+        let radius = 0.53;
+        let rolling = Contact::Rolling { radius };
+        let part = bump_part(&level, &type_b(), Cam::circle(radius), rolling);
+        let flat = RoadPath::new(type_b().profile, rolling).unwrap();
+        let gap = |s: f64| (part.eval(s).0 - flat.eval(s).0).abs();
+        let at_nodes = (-1000..1400)
+            .map(|k| gap(k as f64 * 1e-3))
+            .fold(0.0, f64::max);
+        assert!(at_nodes < 1e-6, "{at_nodes} m at the nodes");
+        let between = (0..5000)
+            .map(|k| gap(-1.0 + k as f64 * 5e-4 + 1.7e-4))
+            .fold(0.0, f64::max);
+        assert!(between < 0.5 * 0.5e-3, "{between} m between them");
+        assert!(
+            (part.critical_speed() - flat.critical_speed()).abs() < 1e-2 * flat.critical_speed(),
+            "{} vs {}",
+            part.critical_speed(),
+            flat.critical_speed()
+        );
     }
 
     /// On a rough road the bump's part is zero, exactly, wherever the cam cannot reach the bump,
@@ -151,7 +185,7 @@ mod tests {
             .unwrap()
             .realise(3, 1, -10.0, 20.0, DEFAULT_DX);
         let c = cam();
-        let part = bump_part(&road, &type_b(), c);
+        let part = bump_part(&road, &type_b(), c, Contact::Envelope { cam: c });
         let reach = c.a_e + 0.5 * c.l_s + 2e-3;
         for k in 0..2000 {
             let s = -3.0 + k as f64 * 3e-3;

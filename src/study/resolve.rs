@@ -212,7 +212,7 @@ fn check_drawn(
 }
 
 /// A rough road is simulated by exact superposition, which holds under linear tyres (docs/physics.md
-/// section 14), under point or envelope contact: any other model is refused at `[road]`.
+/// section 14), under any contact: a model with unilateral tyres is refused at `[road]`.
 fn check_road(src: &Source, study: &Study) -> Result<(), InputError> {
     if study.road.is_none() {
         return Ok(());
@@ -230,19 +230,6 @@ fn check_road(src: &Source, study: &Study) -> Result<(), InputError> {
                     m.name
                 ),
             ));
-        }
-        for b in &study.bumps {
-            if m.contact_on(b) == ContactKind::Rolling {
-                return Err(src.error(
-                    key,
-                    format!(
-                        "a rough road is simulated under point or envelope contact, and bump \
-                         `{}` under model `{}` has rolling contact: set `contact = \"point\"` \
-                         or `\"envelope\"` on the bump (or the model)",
-                        b.name, m.name
-                    ),
-                ));
-            }
         }
     }
     Ok(())
