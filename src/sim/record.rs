@@ -513,10 +513,10 @@ impl Record {
         } else {
             None
         };
-        let seat = match plant.comfort {
-            Some(rows) => Some(self.sampled(form, &[rows.seat, rows.weighted], &[0.0, 0.0], k_end)),
-            None => None,
-        };
+        let mut seat = None;
+        if let Some(rows) = plant.comfort {
+            seat = Some(self.sampled(form, &[rows.seat, rows.weighted], &[0.0, 0.0], k_end));
+        }
         Readings {
             peaks: ext.peaks(),
             settle,
