@@ -129,7 +129,8 @@ fn samples(c: &mut Criterion) {
 
 /// A drawn study of 32 crossings of the laden 6x4 over type B at 2-6 km/h under linear tyres
 /// with a 3 m scale, on a flat road and on an ISO 8608 class B road under point and envelope
-/// contact (docs/physics.md section 14), one thread: the cost per case of a rough road.
+/// contact (docs/physics.md section 14), and under unilateral tyres on both, one thread: the cost
+/// per case of a rough road.
 fn rough(c: &mut Criterion) {
     let text = |contact: &str, road: &str| {
         format!(
@@ -164,23 +165,42 @@ max = 6.0
         let src = speedbump::study::Source::from_text("r.toml", text(contact, road));
         speedbump::study::resolve_study(&src, &dir, false).unwrap()
     };
-    let mut g = c.benchmark_group("drawn study, 32 cases, linear tyres, 3 m scale, 1 thread");
+    let unilateral = |road: &str| {
+        let t = text("point", road).replace("tyre = \"linear\"", "tyre = \"unilateral\"");
+        let src = speedbump::study::Source::from_text("r.toml", t);
+        speedbump::study::resolve_study(&src, &dir, false).unwrap()
+    };
+    let mut g = c.benchmark_group("drawn study, 32 cases, 3 m scale, 1 thread");
     g.sample_size(10);
     for (name, contact, road) in [
-        ("flat road, point contact", "point", ""),
+        ("flat road, point contact, linear tyres", "point", ""),
         (
-            "ISO 8608 class B, point contact",
+            "ISO 8608 class B, point contact, linear tyres",
             "point",
             "[road]\niso8608 = \"B\"\n",
         ),
-        ("flat road, envelope contact", "envelope", ""),
+        ("flat road, envelope contact, linear tyres", "envelope", ""),
         (
-            "ISO 8608 class B, envelope contact",
+            "ISO 8608 class B, envelope contact, linear tyres",
             "envelope",
             "[road]\niso8608 = \"B\"\n",
         ),
     ] {
         let s = study(contact, road);
+        g.bench_function(name, |b| {
+            b.iter(|| run_study(black_box(&s), Par::Seq).unwrap())
+        });
+    }
+    // Unilateral tyres: the flat road's crossing, and on the rough road two runs of the
+    // unilateral law over the whole road (docs/physics.md section 14).
+    for (name, road) in [
+        ("flat road, point contact, unilateral tyres", ""),
+        (
+            "ISO 8608 class B, point contact, unilateral tyres",
+            "[road]\niso8608 = \"B\"\n",
+        ),
+    ] {
+        let s = unilateral(road);
         g.bench_function(name, |b| {
             b.iter(|| run_study(black_box(&s), Par::Seq).unwrap())
         });

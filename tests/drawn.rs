@@ -169,6 +169,79 @@ fn under_rolling_contact_a_level_road_gives_the_flat_roads_distances() {
     );
 }
 
+/// Each case's distance by both criteria, `d_class`, vehicle error and whether a tyre left the
+/// road.
+fn outcomes(study: &Study) -> Vec<(f64, f64, Option<f64>, f64, bool)> {
+    run_study(study, Par::Threads(0))
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let x = r.result.as_ref().unwrap();
+            let crossing = x
+                .signals
+                .iter()
+                .find(|s| s.signal == x.signals[0].signal)
+                .unwrap()
+                .decay_crossing
+                .clone()
+                .unwrap();
+            let w = x.weighing.as_ref().unwrap();
+            (
+                x.required_distance.clone().unwrap(),
+                crossing,
+                w.d_class,
+                w.error_vehicle,
+                x.lift_off.is_some(),
+            )
+        })
+        .collect()
+}
+
+/// Under unilateral tyres the crossing on a rough road is run twice, on the road alone and on
+/// road and bump, and the bump's own response is the difference. Where no tyre leaves the road
+/// the unilateral law is the linear one, so every figure is the linear superposition's
+/// (another computation: one run of the bump alone plus the road's forces stepped on their
+/// own) to 1e-9.
+#[test]
+fn unilateral_tyres_that_stay_on_a_rough_road_give_the_linear_superposition() {
+    let road = text("[road]\niso8608 = \"B\"\n")
+        .replace("min = 2.0\nmax = 6.0", "min = 2.0\nmax = 4.0")
+        .replace("min = 0.0\nmax = 12500.0", "min = 9000.0\nmax = 12500.0");
+    let linear = outcomes(&common::study(&road));
+    let unilateral = outcomes(&common::study(
+        &road.replace("tyre = \"linear\"", "tyre = \"unilateral\""),
+    ));
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-6);
+    for (a, b) in linear.iter().zip(&unilateral) {
+        assert!(!b.4, "a laden truck keeps its tyres on a class B road");
+        assert!(close(a.0, b.0) && close(a.1, b.1), "{a:?} vs {b:?}");
+        assert_eq!(a.2, b.2, "d_class");
+        assert!(close(100.0 * a.3, 100.0 * b.3), "{a:?} vs {b:?}");
+    }
+}
+
+/// On a road of vanishing roughness the road alone leaves the truck at rest, so the run on road
+/// and bump is the flat road's crossing, lift-offs and all: an empty truck fast enough for its
+/// tyres to leave the road gives the flat road's unilateral distances (to 1e-9) and lift-offs.
+#[test]
+fn unilateral_tyres_on_a_level_road_give_the_flat_roads_lift_offs_and_distances() {
+    let fast_empty = text("")
+        .replace("tyre = \"linear\"", "tyre = \"unilateral\"")
+        .replace("min = 2.0\nmax = 6.0", "min = 5.0\nmax = 7.0")
+        .replace("min = 0.0\nmax = 12500.0", "min = 0.0\nmax = 500.0");
+    let flat = outcomes(&common::study(&fast_empty));
+    let level = outcomes(&common::study(&format!(
+        "{fast_empty}[road]\ngd_n0 = 1e-24\n"
+    )));
+    assert!(flat.iter().any(|a| a.4), "some tyre leaves the road");
+    for (a, b) in flat.iter().zip(&level) {
+        assert_eq!(a.4, b.4, "lift-off");
+        for (x, y) in [(a.0, b.0), (a.1, b.1)] {
+            assert!((x - y).abs() <= 1e-9 * x, "{a:?} vs {b:?}");
+        }
+    }
+}
+
 /// The number in column `name` of every row of a CSV file, `inf` where empty.
 fn column(path: &Path, name: &str) -> Vec<f64> {
     let (header, rows) = common::read_csv(path);
@@ -411,12 +484,6 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             format!("{base}[[random]]\npath = \"vehicle\"\ndist = \"discrete\"\nshares = [0.0]\n"),
             "random[3].shares",
             "positive sum",
-        ),
-        (
-            format!("{base}[road]\niso8608 = \"B\"\n")
-                .replace("tyre = \"linear\"", "tyre = \"unilateral\""),
-            "road",
-            "linear",
         ),
     ];
     for (study, key, words) in cases {

@@ -21,6 +21,13 @@ pub struct Workspace {
     unilateral: UnilateralWorkspace,
 }
 
+impl Workspace {
+    /// The unilateral path's buffers.
+    pub(super) fn unilateral(&mut self) -> &mut UnilateralWorkspace {
+        &mut self.unilateral
+    }
+}
+
 /// Under the unilateral tyre law, the linear solution stands while every tyre's sampled force
 /// stays above this many times the largest dip a force can make between two samples,
 /// `dt²/8·|λ|²_max·(W_i + max|F_i - W_i|)` (within a step the hold's input is linear, so the

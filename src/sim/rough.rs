@@ -5,10 +5,17 @@
 //! to the same road alone. Under linear tyres that difference is exactly the response to the
 //! difference of the inputs (superposition), which is what [`run_case`] gives of the bump's own
 //! paths: under point contact the bump itself (so the decay is the flat road's), under envelope
-//! contact the effective road over road and bump less the effective road over the road alone,
-//! zero wherever the cam does not reach the bump. The weighing errors of section 9 use the whole response: the bump's tyre forces plus the road's,
-//! the latter stepped on their own from rest with the front axle at the start of the approach
-//! to the moment the last axle leaves the platform at the end of the distance search.
+//! or rolling contact the effective road over road and bump less the effective road over the
+//! road alone, zero wherever the cam does not reach the bump. The weighing errors of section 9
+//! use the whole response: the bump's tyre forces plus the road's, the latter stepped on their
+//! own from rest with the front axle at the start of the approach to the moment the last axle
+//! leaves the platform at the end of the distance search.
+//!
+//! Under unilateral tyres a tyre that leaves the road makes road and bump interact, so the
+//! crossing is run twice under the unilateral law over the same record, on the road alone and
+//! on road and bump, and the bump's own response is their difference
+//! (`unilateral::run_on_road`); the weighing and the tyre forces are those of the run on road
+//! and bump.
 //!
 //! The road is faded in over the first third of the approach with a raised-cosine ramp, so that
 //! starting at rest on a road that is not level sets off no transient: what reaches the bump
@@ -22,7 +29,9 @@ use super::case::{Workspace, run_case, run_case_keeping_forces};
 use super::discretize::dot;
 use super::modal::{Held, ModalForm};
 use super::plant::Plant;
+use super::traversal::assemble;
 use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
+use super::unilateral;
 use super::{Settings, TyreLaw};
 use crate::model::Signal;
 use crate::road::RoadPath;
@@ -60,13 +69,12 @@ impl RoughCase<'_> {
 }
 
 /// Simulates one crossing of `paths` (the bump's own part of each axle's road: the bump under
-/// point contact, the difference of the effective roads with and without it under envelope
-/// contact) at `speed` (m/s) on the rough road `road`. Decay times, distance and peaks are the
-/// bump's own; the weighing is of the whole tyre force. The caller holds to linear tyres, where
-/// the superposition is exact.
-///
-/// # Panics
-/// Under the unilateral tyre law (a programming error: the study refuses it).
+/// point contact, the difference of the effective roads with and without it under envelope or
+/// rolling contact) at `speed` (m/s) on the rough road `road`. Decay times, distance and peaks
+/// are the bump's own; the weighing is of the whole tyre force. Under linear tyres the bump's
+/// own response is run alone and the road's added (exact superposition); under unilateral ones
+/// the crossing is run twice, on the road alone and on road and bump, and the bump's own
+/// response is their difference (docs/physics.md section 14).
 pub fn run_case_on_road(
     plant: &Plant,
     paths: &[RoadPath],
@@ -75,20 +83,43 @@ pub fn run_case_on_road(
     ws: &mut Workspace,
     road: &RoughCase<'_>,
 ) -> CaseResult {
-    assert_eq!(
-        settings.tyre,
-        TyreLaw::Linear,
-        "a rough road under linear tyres"
-    );
+    let timing = Timing::new(plant, paths, speed);
+    let c = Traversal {
+        plant,
+        paths,
+        speed,
+        settings,
+    };
+    let samples = match settings.scale.as_ref() {
+        Some(scale) => {
+            let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
+            let t_end = (scale.d_max + scale.platform + x_last) / speed;
+            ((t_end - timing.t_start) / timing.dt).ceil().max(1.0) as usize + 1
+        }
+        None => timing.k_forced + 1,
+    };
+    if settings.tyre == TyreLaw::Unilateral {
+        let input = RoadInput::new(&timing, speed, road);
+        let lead = lead(&timing, speed, road);
+        let ((timing, readings), forces) = unilateral::run_on_road(
+            c,
+            plant.modal.as_ref(),
+            ws.unilateral(),
+            &|k, w| input.at(k, w),
+            lead,
+            samples - 1,
+        );
+        let mut r = assemble(c, &timing, readings);
+        if let Some(scale) = settings.scale.as_ref() {
+            r.weighing = Some(weigh_case(c, &timing, &forces, scale, &r.signals));
+        }
+        return r;
+    }
     let Some(scale) = settings.scale.as_ref() else {
         return run_case(plant, paths, speed, settings, ws);
     };
     let (mut r, bump) = run_case_keeping_forces(plant, paths, speed, settings, ws);
     let bump = bump.expect("a case with a scale samples its tyre forces");
-    let timing = Timing::new(plant, paths, speed);
-    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
-    let t_end = (scale.d_max + scale.platform + x_last) / speed;
-    let samples = ((t_end - timing.t_start) / timing.dt).ceil().max(1.0) as usize + 1;
     let mut force = road_forces(plant, speed, &timing, samples, road);
     let w = &plant.static_loads.tyre_force;
     // The bump's forces (static load included) end with its record; beyond, only the static
@@ -98,14 +129,17 @@ pub fn run_case_on_road(
             *v += b.get(k).copied().unwrap_or(*wi);
         }
     }
-    let c = Traversal {
-        plant,
-        paths,
-        speed,
-        settings,
-    };
     r.weighing = Some(weigh_case(c, &timing, &force, scale, &r.signals));
     r
+}
+
+/// Samples before the crossing's first (sample 0) at which the road starts: the first has every
+/// axle before the road's start, on the faded-out level road.
+fn lead(timing: &Timing, speed: f64, road: &RoughCase<'_>) -> usize {
+    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
+    (((road.approach + x_last) / speed + timing.t_start) / timing.dt)
+        .ceil()
+        .max(0.0) as usize
 }
 
 /// The dynamic tyre force of every axle from the road alone, `force[i][k]` at the crossing's
@@ -119,12 +153,7 @@ fn road_forces(
     road: &RoughCase<'_>,
 ) -> Vec<Vec<f64>> {
     let (na, n) = (plant.vehicle.n_axles(), plant.disc.n_states());
-    let dt = timing.dt;
-    // The first sample has every axle before the road's start, on the faded-out level road.
-    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
-    let lead = (((road.approach + x_last) / speed + timing.t_start) / dt)
-        .ceil()
-        .max(0.0) as usize;
+    let lead = lead(timing, speed, road);
     let rows: Vec<usize> = (0..na)
         .map(|i| {
             plant
@@ -133,29 +162,7 @@ fn road_forces(
                 .expect("tyre force rows")
         })
         .collect();
-    // Each distinct road with its slopes worked out once: it is read some ten times a sample
-    // spacing's worth of road, at every step under every axle.
-    let mut sloped: Vec<(&RoughProfile, Sloped<'_>)> = Vec::new();
-    for r in &road.roads {
-        if !sloped.iter().any(|(p, _)| std::ptr::eq(*p, *r)) {
-            sloped.push((r, r.with_slopes()));
-        }
-    }
-    let input = RoadInput {
-        t_start: timing.t_start,
-        dt,
-        speed,
-        axle_x: &timing.axle_x,
-        road,
-        roads: road
-            .roads
-            .iter()
-            .map(|r| {
-                let at = sloped.iter().position(|(p, _)| std::ptr::eq(*p, *r));
-                sloped[at.expect("every road has its slopes")].1.clone()
-            })
-            .collect(),
-    };
+    let input = RoadInput::new(timing, speed, road);
     let first = -(lead as i64);
     let mut force = vec![Vec::with_capacity(samples); na];
     match &plant.modal {
@@ -198,7 +205,35 @@ struct RoadInput<'a> {
     roads: Vec<Sloped<'a>>,
 }
 
-impl RoadInput<'_> {
+impl<'a> RoadInput<'a> {
+    /// The input of `road` at the samples of `timing`. Each distinct road has its slopes worked
+    /// out once: it is read some ten times a sample spacing's worth of road, at every step under
+    /// every axle.
+    fn new(timing: &'a Timing, speed: f64, road: &'a RoughCase<'a>) -> Self {
+        let mut sloped: Vec<(&RoughProfile, Sloped<'a>)> = Vec::new();
+        for r in &road.roads {
+            if !sloped.iter().any(|(p, _)| std::ptr::eq(*p, *r)) {
+                sloped.push((r, r.with_slopes()));
+            }
+        }
+        let roads = road
+            .roads
+            .iter()
+            .map(|r| {
+                let at = sloped.iter().position(|(p, _)| std::ptr::eq(*p, *r));
+                sloped[at.expect("every road has its slopes")].1.clone()
+            })
+            .collect();
+        RoadInput {
+            t_start: timing.t_start,
+            dt: timing.dt,
+            speed,
+            axle_x: &timing.axle_x,
+            road,
+            roads,
+        }
+    }
+
     /// The input at sample `k` into `w`.
     #[inline(always)]
     fn at(&self, k: i64, w: &mut [f64]) {

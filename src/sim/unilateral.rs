@@ -722,6 +722,292 @@ fn hermite(c: &[f64; 4], len: f64, s: f64) -> f64 {
         + (s3 - s2) * len * c[3]
 }
 
+/// One run of the unilateral law under an input that never stops: its state, the input at
+/// its last sample and its tyres.
+#[derive(Debug, Clone)]
+struct OnRoad {
+    x: Vec<f64>,
+    w0: Vec<f64>,
+    w1: Vec<f64>,
+    tyres: Tyres,
+}
+
+impl OnRoad {
+    /// From sample `k` to `k + 1` under `input`.
+    fn step(
+        &mut self,
+        sets: &ContactSets,
+        timing: &Timing,
+        k: i64,
+        input: &dyn Fn(i64, &mut Vec<f64>),
+        scratch: &mut Scratch,
+    ) {
+        input(k + 1, &mut self.w1);
+        let step = Step {
+            sets,
+            w0: &self.w0,
+            w1: &self.w1,
+            t0: timing.t_start + k as f64 * timing.dt,
+            dt: timing.dt,
+        };
+        step.take(&mut self.x, &mut self.tyres, scratch);
+        std::mem::swap(&mut self.w0, &mut self.w1);
+    }
+}
+
+/// The two runs of a crossing on a rough road, recorded: see [`run_on_road`].
+struct TwoRuns {
+    alone: OnRoad,
+    with: OnRoad,
+    /// The last recorded sample, and whether both runs then hold every tyre on the road.
+    k: usize,
+    free: bool,
+    /// Where the bump's own free response starts, with its state there.
+    quiet: Option<(usize, Vec<f64>)>,
+    /// The run on road and bump: total tyre forces at samples `0..=last`, and their extremes.
+    forces: Vec<Vec<f64>>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Buffers of each sample's outputs, and the rows of the tyre forces.
+    ya: Vec<f64>,
+    yb: Vec<f64>,
+    tyre_rows: Vec<usize>,
+}
+
+/// A crossing on a rough road under the unilateral law (docs/physics.md section 14): two runs
+/// from rest at sample `-lead`, one on the road alone (`road(k, w)` writes its `[u; u̇]` at
+/// sample `k`) and one on road and bump (the road's input plus the bump's own paths
+/// `c.paths`), stepped to sample `last` and on until every tyre of both is on the road. The
+/// readings are those of the bump's own response, the difference of the two; the tyre forces,
+/// the lift-offs and the times off the road are those of the run on road and bump, and so are
+/// the total tyre forces returned for a weighing (static load included, samples `0..=last`).
+/// The free phase after the last stored sample takes both runs to keep every tyre on the road,
+/// as the road beyond the search is level.
+pub(super) fn run_on_road(
+    c: Traversal<'_>,
+    form: Option<&ModalForm>,
+    ws: &mut UnilateralWorkspace,
+    road: &dyn Fn(i64, &mut [f64]),
+    lead: usize,
+    last: usize,
+) -> (Measured, Vec<Vec<f64>>) {
+    let plant = c.plant;
+    let timing = Timing::new(plant, c.paths, c.speed);
+    let ny = plant.n_outputs();
+    let mut ext = Extremes::new(ny);
+    let mut runs = record_two_runs(c, &timing, ws, road, lead, last, &mut ext);
+    let k = runs.k;
+    runs.with.tyres.close(timing.time(k));
+    ws.record.segments.push(Segment::Stored(Stored {
+        first: 0,
+        last: k,
+        offset: 0,
+    }));
+    // From here both runs hold every tyre on the road under the same input, so their
+    // difference, the bump's own response, follows the free dynamics.
+    ws.x.clear();
+    ws.x.extend(runs.with.x.iter().zip(&runs.alone.x).map(|(b, a)| b - a));
+    let end = ws.x.clone();
+    let (settle, k_end) = if runs.free {
+        free_phase(c, &timing, form, k, &mut ext, ws)
+    } else {
+        let why = Unsettled::StillSwitching {
+            horizon_s: c.settings.max_horizon,
+        };
+        (vec![Err(why); ny], k)
+    };
+    let mut readings = ws.record.measure(c, &timing, form, &ext, settle, k_end);
+    let (from, dx) = runs.quiet.take().unwrap_or((k, end));
+    readings.base = from;
+    readings.envelope = if runs.free {
+        let z = plant.bound.modal_coordinates(&dx);
+        envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
+            *out = plant.bound.terms(r, &z);
+        })
+    } else {
+        vec![None; ny]
+    };
+    readings.forces = None;
+    readings.min_tyre_force = runs.lo;
+    readings.peak_tyre_force = runs.hi;
+    readings.lift_off = runs.with.tyres.first;
+    readings.airborne = runs.with.tyres.airborne;
+    readings.switches = runs.with.tyres.switches;
+    ((timing, readings), runs.forces)
+}
+
+/// The inputs of the two runs: the road alone's `[u; u̇; 1]` at a sample, and with the bump's
+/// own paths added over the crossing's forced samples.
+struct RoughInputs<'a> {
+    c: Traversal<'a>,
+    timing: &'a Timing,
+    road: &'a dyn Fn(i64, &mut [f64]),
+}
+
+impl RoughInputs<'_> {
+    fn alone(&self, k: i64, w: &mut Vec<f64>) {
+        let na = self.timing.axle_x.len();
+        w.clear();
+        w.resize(2 * na + 1, 0.0);
+        (self.road)(k, &mut w[..2 * na]);
+        w[2 * na] = 1.0;
+    }
+
+    fn with(&self, k: i64, w: &mut Vec<f64>) {
+        self.alone(k, w);
+        let (c, timing) = (self.c, self.timing);
+        if k >= 1 && k as usize <= timing.k_forced {
+            let mut bump = vec![0.0; 2 * timing.axle_x.len()];
+            let t = timing.time(k as usize);
+            road_input(c.paths, &timing.axle_x, c.speed, t, &mut bump);
+            for (a, b) in w.iter_mut().zip(&bump) {
+                *a += b;
+            }
+        }
+    }
+}
+
+/// Steps the two runs of [`run_on_road`], the road alone's over the approach and both from
+/// sample 0 on, recording the difference of their outputs in `ws.record` (seen by `ext`) and
+/// the run on road and bump's tyre forces.
+fn record_two_runs(
+    c: Traversal<'_>,
+    timing: &Timing,
+    ws: &mut UnilateralWorkspace,
+    road: &dyn Fn(i64, &mut [f64]),
+    lead: usize,
+    last: usize,
+    ext: &mut Extremes,
+) -> TwoRuns {
+    let plant = c.plant;
+    let sets = &plant.contacts;
+    let inputs = RoughInputs { c, timing, road };
+    let alone_input = |k: i64, w: &mut Vec<f64>| inputs.alone(k, w);
+    let with_input = |k: i64, w: &mut Vec<f64>| inputs.with(k, w);
+    let mut runs = TwoRuns::start(plant, timing, ws, &alone_input, lead, last);
+    ws.record.reset(plant.n_outputs());
+    let stop = last.max(timing.k_forced);
+    let limit = stop + (c.settings.max_horizon / timing.dt).ceil() as usize;
+    let switches = |r: &TwoRuns| r.alone.tyres.switches + r.with.tyres.switches;
+    let mut seen = switches(&runs);
+    let all = sets.all();
+    loop {
+        let k = runs.k;
+        let on = runs.alone.tyres.mask == all && runs.with.tyres.mask == all;
+        if switches(&runs) != seen {
+            seen = switches(&runs);
+            runs.quiet = None;
+        }
+        // The first sample from the bump's last forced one on (of every `CHECK_EVERY`) at which
+        // both runs hold every tyre on the road, switch no more, and the bump's own free
+        // response cannot bring a tyre force to zero by itself: where its envelope starts, as
+        // on a flat road.
+        if runs.quiet.is_none() && k >= timing.k_forced && on && k.is_multiple_of(CHECK_EVERY) {
+            let dx: Vec<f64> = runs
+                .with
+                .x
+                .iter()
+                .zip(&runs.alone.x)
+                .map(|(b, a)| b - a)
+                .collect();
+            if stays_on_road(&plant.bound, plant, &dx, &mut ws.terms) {
+                runs.quiet = Some((k, dx));
+            }
+        }
+        runs.record(plant, &mut ws.record, ext, last);
+        runs.free = k >= stop && on && k.is_multiple_of(CHECK_EVERY);
+        if runs.free || k >= limit {
+            return runs;
+        }
+        runs.alone
+            .step(sets, timing, k as i64, &alone_input, &mut ws.step);
+        runs.with
+            .step(sets, timing, k as i64, &with_input, &mut ws.step);
+        runs.k += 1;
+    }
+}
+
+impl TwoRuns {
+    /// The run on the road alone stepped over the approach to sample 0, and the run on road and
+    /// bump, the same run until then.
+    fn start(
+        plant: &super::Plant,
+        timing: &Timing,
+        ws: &mut UnilateralWorkspace,
+        alone_input: &dyn Fn(i64, &mut Vec<f64>),
+        lead: usize,
+        last: usize,
+    ) -> Self {
+        let sets = &plant.contacts;
+        let na = plant.vehicle.n_axles();
+        let first = -(lead as i64);
+        let mut alone = OnRoad {
+            x: vec![0.0; plant.disc.n_states()],
+            w0: Vec::new(),
+            w1: Vec::new(),
+            tyres: Tyres::new(sets, na),
+        };
+        alone_input(first, &mut alone.w0);
+        for k in first..0 {
+            alone.step(sets, timing, k, alone_input, &mut ws.step);
+        }
+        let w = &plant.static_loads.tyre_force;
+        TwoRuns {
+            with: alone.clone(),
+            alone,
+            k: 0,
+            free: false,
+            quiet: None,
+            forces: vec![Vec::with_capacity(last + 1); na],
+            lo: w.clone(),
+            hi: w.clone(),
+            ya: Vec::new(),
+            yb: Vec::new(),
+            tyre_rows: plant.outputs.tyre_rows(),
+        }
+    }
+
+    /// Records sample `self.k`: the difference of the two runs' outputs, and the run on road and
+    /// bump's total tyre forces (kept to sample `last`).
+    fn record(
+        &mut self,
+        plant: &super::Plant,
+        record: &mut Record,
+        ext: &mut Extremes,
+        last: usize,
+    ) {
+        let sets = &plant.contacts;
+        let (ya, yb) = (&mut self.ya, &mut self.yb);
+        ya.clear();
+        yb.clear();
+        push_outputs(
+            sets.model(self.alone.tyres.mask),
+            &self.alone.x,
+            &self.alone.w0,
+            ya,
+        );
+        push_outputs(
+            sets.model(self.with.tyres.mask),
+            &self.with.x,
+            &self.with.w0,
+            yb,
+        );
+        record
+            .ys
+            .extend(yb.iter().zip(ya.iter()).map(|(b, a)| b - a));
+        see_last(record, self.k, ext);
+        let w = &plant.static_loads.tyre_force;
+        for (i, &r) in self.tyre_rows.iter().enumerate() {
+            let total = w[i] + yb[r];
+            self.lo[i] = self.lo[i].min(total);
+            self.hi[i] = self.hi[i].max(total);
+            if self.k <= last {
+                self.forces[i].push(total);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -104,7 +104,6 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
         study.comfort = true;
     }
     check_seats(src, &raw, &study)?;
-    check_road(src, &study)?;
     check_study_samples(src, &study)?;
     Ok(study)
 }
@@ -206,30 +205,6 @@ fn check_drawn(
         };
         if let Some(message) = clash {
             return Err(src.error(k, message));
-        }
-    }
-    Ok(())
-}
-
-/// A rough road is simulated by exact superposition, which holds under linear tyres (docs/physics.md
-/// section 14), under any contact: a model with unilateral tyres is refused at `[road]`.
-fn check_road(src: &Source, study: &Study) -> Result<(), InputError> {
-    if study.road.is_none() {
-        return Ok(());
-    }
-    let key = KeyPath::root().key("road");
-    for m in &study.models {
-        if m.tyre != crate::sim::TyreLaw::Linear {
-            return Err(src.error(
-                key,
-                format!(
-                    "a rough road is simulated under linear tyres, where the bump's own \
-                     response and the road's add exactly, and model `{}` has unilateral ones: \
-                     set `tyre = \"linear\"` in `[settings]` (or in each `[[model]]`); \
-                     unilateral tyres on a rough road are not supported yet",
-                    m.name
-                ),
-            ));
         }
     }
     Ok(())
