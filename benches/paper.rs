@@ -13,6 +13,10 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+
+/// The binary's allocator (`src/main.rs`), so that the figures are the command's.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use speedbump::run::{Par, run_study};
 use speedbump::samples::{
     Oscillator, QuarterCar, paper_tyres, sx3255dr434c, tractor_semitrailer, type_b,

@@ -4,6 +4,12 @@
 
 use std::process::ExitCode;
 
+/// mimalloc keeps the memory a case frees for the next one, where the system allocator gave
+/// the large buffers of a long case (a rough road's forces) back to the kernel and took them
+/// again page by page.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use clap::Parser;
 use speedbump::cli::{Cli, Outcome, is_input_error, run};
 

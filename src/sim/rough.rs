@@ -133,13 +133,14 @@ pub fn run_case_on_road(
     r
 }
 
-/// Samples before the crossing's first (sample 0) at which the road starts: the first has every
-/// axle before the road's start, on the faded-out level road.
+/// Samples before the crossing's first (sample 0) at which the road starts: the first has the
+/// front axle a step before the road's start, and so every axle on the faded-out level road,
+/// at rest. (Starting earlier changes nothing: at rest under no input the state stays zero.)
 fn lead(timing: &Timing, speed: f64, road: &RoughCase<'_>) -> usize {
-    let x_last = timing.axle_x.iter().copied().fold(0.0, f64::max);
-    (((road.approach + x_last) / speed + timing.t_start) / timing.dt)
+    ((road.approach / speed + timing.t_start) / timing.dt)
         .ceil()
         .max(0.0) as usize
+        + 1
 }
 
 /// The dynamic tyre force of every axle from the road alone, `force[i][k]` at the crossing's
