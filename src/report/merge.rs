@@ -11,7 +11,7 @@
 //! indices) needs every case at once, so no shard can give it. Its part files carry, beside
 //! the summary's columns, each case's pointwise class verdicts (`within_{class}`, written as
 //! hexadecimal words: [`part_frame`]); the merge reads the figures and verdicts back
-//! ([`drawn_cases`]), runs the same analysis as a whole run and writes the same
+//! (`drawn_cases`), runs the same analysis as a whole run and writes the same
 //! `quantiles.csv`, `design.csv` and `sobol.csv`. Each shard also records the study file it
 //! ran (`parts/study-file.txt`), which the merge loads unless it is given one.
 //!
