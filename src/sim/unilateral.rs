@@ -34,7 +34,9 @@ use super::discretize::{Discretized, dot};
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment, Stored};
 use super::scan::{ScanBuffers, scan};
-use super::traversal::{LiftOff, Measured, Timing, Traversal, envelope_times, road_input};
+use super::traversal::{
+    LiftOff, Measured, Readings, Timing, Traversal, envelope_times, road_input,
+};
 
 /// Switch times are located to this, s.
 pub(crate) const SWITCH_TOL: f64 = 1e-10;
@@ -204,24 +206,7 @@ pub(super) fn run(
         offset: 0,
     }));
     let base = ws.x.clone();
-    let (settle, k_end) = if free {
-        free_phase(c, &timing, form, k, &mut ext, ws)
-    } else {
-        let why = Unsettled::StillSwitching {
-            horizon_s: c.settings.max_horizon,
-        };
-        (vec![Err(why); ny], k)
-    };
-    let mut readings = ws.record.measure(c, &timing, form, &ext, settle, k_end);
-    readings.base = k;
-    readings.envelope = if free {
-        let z = plant.bound.modal_coordinates(&base);
-        envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
-            *out = plant.bound.terms(r, &z);
-        })
-    } else {
-        vec![None; ny]
-    };
+    let mut readings = finish(c, &timing, form, ws, &mut ext, k, free, (k, &base));
     readings.lift_off = tyres.first;
     readings.airborne = tyres.airborne;
     readings.switches = tyres.switches;
@@ -244,6 +229,43 @@ fn input(c: Traversal<'_>, timing: &Timing, k: usize, w: &mut Vec<f64>) {
         );
     }
     w[2 * na] = 1.0;
+}
+
+/// The readings of a record stepped to sample `k`: its free phase from `ws.x` there when
+/// every tyre is on the road for good (`free`), each output's settling decision, and its
+/// envelope times from the state `x` at sample `from` on (the free response's start).
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    c: Traversal<'_>,
+    timing: &Timing,
+    form: Option<&ModalForm>,
+    ws: &mut UnilateralWorkspace,
+    ext: &mut Extremes,
+    k: usize,
+    free: bool,
+    (from, x): (usize, &[f64]),
+) -> Readings {
+    let plant = c.plant;
+    let ny = plant.n_outputs();
+    let (settle, k_end) = if free {
+        free_phase(c, timing, form, k, ext, ws)
+    } else {
+        let why = Unsettled::StillSwitching {
+            horizon_s: c.settings.max_horizon,
+        };
+        (vec![Err(why); ny], k)
+    };
+    let mut readings = ws.record.measure(c, timing, form, ext, settle, k_end);
+    readings.base = from;
+    readings.envelope = if free {
+        let z = plant.bound.modal_coordinates(x);
+        envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
+            *out = plant.bound.terms(r, &z);
+        })
+    } else {
+        vec![None; ny]
+    };
+    readings
 }
 
 /// Whether, with every tyre on the road and no more input, the envelope of each dynamic tyre
@@ -808,25 +830,8 @@ pub(super) fn run_on_road(
     ws.x.clear();
     ws.x.extend(runs.with.x.iter().zip(&runs.alone.x).map(|(b, a)| b - a));
     let end = ws.x.clone();
-    let (settle, k_end) = if runs.free {
-        free_phase(c, &timing, form, k, &mut ext, ws)
-    } else {
-        let why = Unsettled::StillSwitching {
-            horizon_s: c.settings.max_horizon,
-        };
-        (vec![Err(why); ny], k)
-    };
-    let mut readings = ws.record.measure(c, &timing, form, &ext, settle, k_end);
     let (from, dx) = runs.quiet.take().unwrap_or((k, end));
-    readings.base = from;
-    readings.envelope = if runs.free {
-        let z = plant.bound.modal_coordinates(&dx);
-        envelope_times(&readings.peaks, c.settings.epsilon, |r, out| {
-            *out = plant.bound.terms(r, &z);
-        })
-    } else {
-        vec![None; ny]
-    };
+    let mut readings = finish(c, &timing, form, ws, &mut ext, k, runs.free, (from, &dx));
     readings.forces = None;
     readings.min_tyre_force = runs.lo;
     readings.peak_tyre_force = runs.hi;
