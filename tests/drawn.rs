@@ -177,14 +177,7 @@ fn outcomes(study: &Study) -> Vec<(f64, f64, Option<f64>, f64, bool)> {
         .iter()
         .map(|r| {
             let x = r.result.as_ref().unwrap();
-            let crossing = x
-                .signals
-                .iter()
-                .find(|s| s.signal == x.signals[0].signal)
-                .unwrap()
-                .decay_crossing
-                .clone()
-                .unwrap();
+            let crossing = x.signals[0].decay_crossing.clone().unwrap();
             let w = x.weighing.as_ref().unwrap();
             (
                 x.required_distance.clone().unwrap(),

@@ -14,7 +14,7 @@
 //! References: docs/physics.md sections 9 and 14; `crate::uq` for the estimators.
 
 use crate::run::CaseRow;
-use crate::sim::weigh::{OIML_CLASSES, Scale};
+use crate::sim::weigh::{OIML_CLASSES, Scale, within_at};
 use crate::study::{Case, Study};
 use crate::uq::{Indices, Quantile, quantile, sobol_indices};
 
@@ -100,11 +100,7 @@ impl DrawnCase {
 
     /// Whether every error is within built-in class `class` at grid point `k`.
     fn is_within(&self, class: usize, k: usize) -> bool {
-        self.within
-            .as_ref()
-            .and_then(|w| w.get(class))
-            .and_then(|w| w.get(k / 64))
-            .is_some_and(|word| word >> (k % 64) & 1 == 1)
+        self.within.as_ref().is_some_and(|w| within_at(w, class, k))
     }
 }
 

@@ -29,8 +29,7 @@ use super::case::{Workspace, run_case, run_case_keeping_forces};
 use super::discretize::dot;
 use super::modal::{Held, ModalForm};
 use super::plant::Plant;
-use super::traversal::assemble;
-use super::traversal::{CaseResult, Timing, Traversal, weigh_case};
+use super::traversal::{CaseResult, Timing, Traversal, assemble, weigh_case};
 use super::unilateral;
 use super::{Settings, TyreLaw};
 use crate::model::Signal;
@@ -101,8 +100,9 @@ pub fn run_case_on_road(
     if settings.tyre == TyreLaw::Unilateral {
         let input = RoadInput::new(&timing, speed, road);
         let lead = lead(&timing, speed, road);
-        let ((timing, readings), forces) = unilateral::run_on_road(
+        let (readings, forces) = unilateral::run_on_road(
             c,
+            &timing,
             plant.modal.as_ref(),
             ws.unilateral(),
             &|k, w| input.at(k, w),
@@ -202,8 +202,9 @@ struct RoadInput<'a> {
     speed: f64,
     axle_x: &'a [f64],
     road: &'a RoughCase<'a>,
-    /// Axle i's road with its slopes.
+    /// Each distinct road with its slopes, and the one under each axle.
     roads: Vec<Sloped<'a>>,
+    of: Vec<usize>,
 }
 
 impl<'a> RoadInput<'a> {
@@ -211,18 +212,18 @@ impl<'a> RoadInput<'a> {
     /// out once: it is read some ten times a sample spacing's worth of road, at every step under
     /// every axle.
     fn new(timing: &'a Timing, speed: f64, road: &'a RoughCase<'a>) -> Self {
-        let mut sloped: Vec<(&RoughProfile, Sloped<'a>)> = Vec::new();
-        for r in &road.roads {
-            if !sloped.iter().any(|(p, _)| std::ptr::eq(*p, *r)) {
-                sloped.push((r, r.with_slopes()));
-            }
-        }
-        let roads = road
+        let mut distinct: Vec<&RoughProfile> = Vec::new();
+        let of = road
             .roads
             .iter()
             .map(|r| {
-                let at = sloped.iter().position(|(p, _)| std::ptr::eq(*p, *r));
-                sloped[at.expect("every road has its slopes")].1.clone()
+                distinct
+                    .iter()
+                    .position(|p| std::ptr::eq(*p, *r))
+                    .unwrap_or_else(|| {
+                        distinct.push(r);
+                        distinct.len() - 1
+                    })
             })
             .collect();
         RoadInput {
@@ -231,7 +232,8 @@ impl<'a> RoadInput<'a> {
             speed,
             axle_x: &timing.axle_x,
             road,
-            roads,
+            roads: distinct.iter().map(|r| r.with_slopes()).collect(),
+            of,
         }
     }
 
@@ -240,9 +242,9 @@ impl<'a> RoadInput<'a> {
     fn at(&self, k: i64, w: &mut [f64]) {
         let na = self.axle_x.len();
         let t = self.t_start + k as f64 * self.dt;
-        for (i, (x, r)) in self.axle_x.iter().zip(&self.roads).enumerate() {
+        for (i, (x, &r)) in self.axle_x.iter().zip(&self.of).enumerate() {
             let s = self.speed * t - x;
-            let (h, dh) = self.road.faded(s, r.eval(s));
+            let (h, dh) = self.road.faded(s, self.roads[r].eval(s));
             w[i] = h;
             w[na + i] = self.speed * dh;
         }

@@ -807,17 +807,17 @@ struct TwoRuns {
 /// as the road beyond the search is level.
 pub(super) fn run_on_road(
     c: Traversal<'_>,
+    timing: &Timing,
     form: Option<&ModalForm>,
     ws: &mut UnilateralWorkspace,
     road: &dyn Fn(i64, &mut [f64]),
     lead: usize,
     last: usize,
-) -> (Measured, Vec<Vec<f64>>) {
+) -> (Readings, Vec<Vec<f64>>) {
     let plant = c.plant;
-    let timing = Timing::new(plant, c.paths, c.speed);
     let ny = plant.n_outputs();
     let mut ext = Extremes::new(ny);
-    let mut runs = record_two_runs(c, &timing, ws, road, lead, last, &mut ext);
+    let mut runs = record_two_runs(c, timing, ws, road, lead, last, &mut ext);
     let k = runs.k;
     runs.with.tyres.close(timing.time(k));
     ws.record.segments.push(Segment::Stored(Stored {
@@ -831,14 +831,14 @@ pub(super) fn run_on_road(
     ws.x.extend(runs.with.x.iter().zip(&runs.alone.x).map(|(b, a)| b - a));
     let end = ws.x.clone();
     let (from, dx) = runs.quiet.take().unwrap_or((k, end));
-    let mut readings = finish(c, &timing, form, ws, &mut ext, k, runs.free, (from, &dx));
+    let mut readings = finish(c, timing, form, ws, &mut ext, k, runs.free, (from, &dx));
     readings.forces = None;
     readings.min_tyre_force = runs.lo;
     readings.peak_tyre_force = runs.hi;
     readings.lift_off = runs.with.tyres.first;
     readings.airborne = runs.with.tyres.airborne;
     readings.switches = runs.with.tyres.switches;
-    ((timing, readings), runs.forces)
+    (readings, runs.forces)
 }
 
 /// The inputs of the two runs: the road alone's `[u; u̇; 1]` at a sample, and with the bump's
@@ -847,6 +847,8 @@ struct RoughInputs<'a> {
     c: Traversal<'a>,
     timing: &'a Timing,
     road: &'a dyn Fn(i64, &mut [f64]),
+    /// The bump's own input at a sample.
+    bump: std::cell::RefCell<Vec<f64>>,
 }
 
 impl RoughInputs<'_> {
@@ -862,10 +864,11 @@ impl RoughInputs<'_> {
         self.alone(k, w);
         let (c, timing) = (self.c, self.timing);
         if k >= 1 && k as usize <= timing.k_forced {
-            let mut bump = vec![0.0; 2 * timing.axle_x.len()];
+            let mut bump = self.bump.borrow_mut();
+            bump.resize(2 * timing.axle_x.len(), 0.0);
             let t = timing.time(k as usize);
             road_input(c.paths, &timing.axle_x, c.speed, t, &mut bump);
-            for (a, b) in w.iter_mut().zip(&bump) {
+            for (a, b) in w.iter_mut().zip(bump.iter()) {
                 *a += b;
             }
         }
@@ -886,7 +889,12 @@ fn record_two_runs(
 ) -> TwoRuns {
     let plant = c.plant;
     let sets = &plant.contacts;
-    let inputs = RoughInputs { c, timing, road };
+    let inputs = RoughInputs {
+        c,
+        timing,
+        road,
+        bump: Default::default(),
+    };
     let alone_input = |k: i64, w: &mut Vec<f64>| inputs.alone(k, w);
     let with_input = |k: i64, w: &mut Vec<f64>| inputs.with(k, w);
     let mut runs = TwoRuns::start(plant, timing, ws, &alone_input, lead, last);

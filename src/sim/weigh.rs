@@ -505,9 +505,15 @@ pub struct WeighSummary {
 impl WeighSummary {
     /// Whether every error is within built-in class `class` at grid point `k`.
     pub fn is_within(&self, class: usize, k: usize) -> bool {
-        self.within
-            .get(class)
-            .and_then(|w| w.get(k / 64))
-            .is_some_and(|word| word >> (k % 64) & 1 == 1)
+        within_at(&self.within, class, k)
     }
+}
+
+/// Whether the verdicts `within` ([`WeighSummary::within`]'s words) hold every error within
+/// built-in class `class` at grid point `k`.
+pub fn within_at(within: &[Vec<u64>], class: usize, k: usize) -> bool {
+    within
+        .get(class)
+        .and_then(|w| w.get(k / 64))
+        .is_some_and(|word| word >> (k % 64) & 1 == 1)
 }
