@@ -344,18 +344,91 @@ fn interpolate(
 
 /// A [`RoughProfile`] with its segments' slopes at hand ([`RoughProfile::with_slopes`]).
 #[derive(Debug, Clone)]
-pub struct Sloped<'a> {
+pub struct Sloped {
     x0: f64,
     dx: f64,
-    heights: &'a [f64],
+    heights: Vec<f64>,
     slopes: Vec<f64>,
 }
 
-impl Sloped<'_> {
+impl Sloped {
     /// [`RoughProfile::eval`], bit for bit.
     #[inline(always)]
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        interpolate(self.x0, self.dx, self.heights, x, |j, _| self.slopes[j])
+        interpolate(self.x0, self.dx, &self.heights, x, |j, _| self.slopes[j])
+    }
+
+    /// [`Self::eval`] at every point of `xs`, which do not decrease, into the heights `h` and
+    /// slopes `dh` (of the same length), bit for bit. Where every point lies inside the
+    /// samples, an x86-64 processor with AVX2 evaluates four at a time.
+    pub fn eval_rising(&self, xs: &[f64], h: &mut [f64], dh: &mut [f64]) {
+        assert!(h.len() == xs.len() && dh.len() == xs.len());
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.inside(xs) && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2, and every point's segment `j` has
+                // `j + 1 < heights.len() <= i32::MAX` (`inside`), so every gather is in bounds.
+                return unsafe { self.eval_inside_avx2(xs, h, dh) };
+            }
+        }
+        for ((x, h), dh) in xs.iter().zip(h).zip(dh) {
+            (*h, *dh) = self.eval(*x);
+        }
+    }
+
+    /// Whether `interpolate` takes every point of the non-decreasing `xs` inside the samples
+    /// (`0 <= t < last_index`), with every index fitting an `i32`.
+    fn inside(&self, xs: &[f64]) -> bool {
+        let (Some(&first), Some(&last)) = (xs.first(), xs.last()) else {
+            return false;
+        };
+        let last_index = self.heights.len().saturating_sub(1);
+        let t = |x: f64| (x - self.x0) / self.dx;
+        self.heights.len() <= i32::MAX as usize && t(first) >= 0.0 && t(last) < last_index as f64
+    }
+
+    /// `interpolate`'s arithmetic four points at a time: `t = (x - x0)/dx`, `j = ⌊t⌋` (the
+    /// truncation, as `t >= 0`), `h = h_j + (t - j)·(h_{j+1} - h_j)`, the slope of segment `j`.
+    ///
+    /// # Safety
+    /// The processor has AVX2, and [`Self::inside`] holds for `xs`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn eval_inside_avx2(&self, xs: &[f64], h: &mut [f64], dh: &mut [f64]) {
+        use std::arch::x86_64::*;
+        let (x0, dx) = (_mm256_set1_pd(self.x0), _mm256_set1_pd(self.dx));
+        let (heights, slopes) = (self.heights.as_ptr(), self.slopes.as_ptr());
+        let (xs4, rest) = xs.as_chunks::<4>();
+        let (h4, _) = h.as_chunks_mut::<4>();
+        let (dh4, _) = dh.as_chunks_mut::<4>();
+        for ((x, h), dh) in xs4.iter().zip(h4).zip(dh4) {
+            // SAFETY: four values read from and written to arrays of four.
+            let x = unsafe { _mm256_loadu_pd(x.as_ptr()) };
+            let t = _mm256_div_pd(_mm256_sub_pd(x, x0), dx);
+            let jf = _mm256_floor_pd(t);
+            let j = _mm256_cvttpd_epi32(jf);
+            // SAFETY: every `j` is a segment of the profile (`inside`).
+            let (h0, h1, slope) = unsafe {
+                (
+                    _mm256_i32gather_pd::<8>(heights, j),
+                    _mm256_i32gather_pd::<8>(heights.add(1), j),
+                    _mm256_i32gather_pd::<8>(slopes, j),
+                )
+            };
+            let v = _mm256_add_pd(
+                h0,
+                _mm256_mul_pd(_mm256_sub_pd(t, jf), _mm256_sub_pd(h1, h0)),
+            );
+            // SAFETY: as the load.
+            unsafe {
+                _mm256_storeu_pd(h.as_mut_ptr(), v);
+                _mm256_storeu_pd(dh.as_mut_ptr(), slope);
+            }
+        }
+        let done = xs.len() - rest.len();
+        for ((x, h), dh) in rest.iter().zip(&mut h[done..]).zip(&mut dh[done..]) {
+            (*h, *dh) = self.eval(*x);
+        }
     }
 }
 
@@ -374,11 +447,11 @@ impl RoughProfile {
 
     /// The profile with each segment's slope worked out once, for evaluating it at many more
     /// points than it has samples; it gives [`Self::eval`]'s values bit for bit.
-    pub fn with_slopes(&self) -> Sloped<'_> {
+    pub fn with_slopes(&self) -> Sloped {
         Sloped {
             x0: self.x0,
             dx: self.dx,
-            heights: &self.heights,
+            heights: self.heights.clone(),
             slopes: self
                 .heights
                 .windows(2)
@@ -401,6 +474,30 @@ impl RoughProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Evaluating a rising run of points at once gives each point's own evaluation, bit for
+    /// bit, inside the samples (four at a time where the processor allows) and across their
+    /// ends.
+    #[test]
+    fn a_rising_run_evaluates_as_each_point() {
+        let road = RoughRoad::class("C")
+            .unwrap()
+            .realise(5, 1, -2.0, 4.0, DEFAULT_DX);
+        let sloped = road.with_slopes();
+        for (from, step) in [(-1.9, 0.0013), (-2.1, 0.0011), (1.5, 0.0017)] {
+            let xs: Vec<f64> = (0..1003).map(|j| from + j as f64 * step).collect();
+            let (mut h, mut dh) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
+            sloped.eval_rising(&xs, &mut h, &mut dh);
+            for ((x, h), dh) in xs.iter().zip(&h).zip(&dh) {
+                let (eh, edh) = road.eval(*x);
+                assert_eq!(
+                    (h.to_bits(), dh.to_bits()),
+                    (eh.to_bits(), edh.to_bits()),
+                    "at {x}"
+                );
+            }
+        }
+    }
 
     /// Σ A_k²/2 = Σ G_d(n_k)·Δn over the in-band bins `0 < k < N/2` of an `N`-point grid at
     /// spacing `dx`, m², summed here independently of the synthesis.

@@ -264,6 +264,12 @@ impl ModalForm {
         turn(zeta, &self.fwd.0, &self.fwd.1);
     }
 
+    /// The lanes `(c, s)` of one step, `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}`, as [`Self::step`]
+    /// applies them.
+    pub(crate) fn forward_turn(&self) -> (&[[f64; 4]], &[[f64; 4]]) {
+        (&self.fwd.0, &self.fwd.1)
+    }
+
     /// `ζ ← R(-1)·ζ`: one step back. Each part is scaled and turned on its own, so stepping
     /// back is as accurate as stepping forward: the relative error of every part grows by
     /// about one rounding per step.

@@ -17,9 +17,10 @@
 //! (`unilateral::run_on_road`); the weighing and the tyre forces are those of the run on road
 //! and bump.
 //!
-//! The road is faded in over the first third of the approach with a raised-cosine ramp, so that
-//! starting at rest on a road that is not level sets off no transient: what reaches the bump
-//! and the scale is the road's steady response. (A tyre's road is the profile under it, and
+//! The road is faded in over the first third of the approach, its heights scaled by a raised
+//! cosine and linearly interpolated between them as the road is, so that starting at rest on a
+//! road that is not level sets off no transient: what reaches the bump and the scale is the
+//! road's steady response. (A tyre's road is the profile under it, and
 //! every axle meets the same road later by its own distance behind the front axle; under
 //! envelope contact each tyre follows its own cam's effective road.)
 //!
@@ -46,24 +47,29 @@ pub struct RoughCase<'a> {
 }
 
 impl RoughCase<'_> {
-    /// A road's height and slope `(h, dh)` at `s`, faded in over the first third of the
-    /// approach.
-    #[inline(always)]
-    fn faded(&self, s: f64, (h, dh): (f64, f64)) -> (f64, f64) {
+    /// `profile` faded in over the first third of the approach: each height times a raised
+    /// cosine of its position, rising from 0 at the approach's start to 1 a third of the way
+    /// in. Between its nodes the faded road is their linear interpolant, as the road itself is,
+    /// so that its slope is the interpolant's; beyond the fade it is the profile, bit for bit.
+    fn faded(&self, profile: &RoughProfile) -> RoughProfile {
         let start = -self.approach;
         let fade = self.approach / 3.0;
-        if fade <= 0.0 || s >= start + fade {
-            return (h, dh);
+        let ramp = |s: f64| {
+            if fade <= 0.0 || s >= start + fade {
+                1.0
+            } else if s <= start {
+                0.0
+            } else {
+                0.5 * (1.0 - (std::f64::consts::PI * (s - start) / fade).cos())
+            }
+        };
+        let heights = (profile.heights.iter().enumerate())
+            .map(|(j, &h)| h * ramp(profile.x0 + j as f64 * profile.dx))
+            .collect();
+        RoughProfile {
+            heights,
+            ..profile.clone()
         }
-        if s <= start {
-            return (0.0, 0.0);
-        }
-        let a = std::f64::consts::PI * (s - start) / fade;
-        let (ramp, dramp) = (
-            0.5 * (1.0 - a.cos()),
-            0.5 * a.sin() * std::f64::consts::PI / fade,
-        );
-        (h * ramp, dh * ramp + h * dramp)
     }
 }
 
@@ -125,8 +131,12 @@ pub fn run_case_on_road(
     // The bump's forces (static load included) end with its record; beyond, only the static
     // load is left of them.
     for ((f, b), wi) in force.iter_mut().zip(&bump).zip(w) {
-        for (k, v) in f.iter_mut().enumerate() {
-            *v += b.get(k).copied().unwrap_or(*wi);
+        let both = b.len().min(f.len());
+        for (v, b) in f[..both].iter_mut().zip(b) {
+            *v += b;
+        }
+        for v in &mut f[both..] {
+            *v += wi;
         }
     }
     r.weighing = Some(weigh_case(c, &timing, &force, scale, &r.signals));
@@ -201,16 +211,15 @@ struct RoadInput<'a> {
     dt: f64,
     speed: f64,
     axle_x: &'a [f64],
-    road: &'a RoughCase<'a>,
-    /// Each distinct road with its slopes, and the one under each axle.
-    roads: Vec<Sloped<'a>>,
+    /// Each distinct road, faded in and with its slopes, and the one under each axle.
+    roads: Vec<Sloped>,
     of: Vec<usize>,
 }
 
 impl<'a> RoadInput<'a> {
-    /// The input of `road` at the samples of `timing`. Each distinct road has its slopes worked
-    /// out once: it is read some ten times a sample spacing's worth of road, at every step under
-    /// every axle.
+    /// The input of `road` at the samples of `timing`. Each distinct road is faded in and has
+    /// its slopes worked out once: it is read some ten times a sample spacing's worth of road,
+    /// at every step under every axle.
     fn new(timing: &'a Timing, speed: f64, road: &'a RoughCase<'a>) -> Self {
         let mut distinct: Vec<&RoughProfile> = Vec::new();
         let of = road
@@ -231,9 +240,34 @@ impl<'a> RoadInput<'a> {
             dt: timing.dt,
             speed,
             axle_x: &timing.axle_x,
-            road,
-            roads: distinct.iter().map(|r| r.with_slopes()).collect(),
+            roads: (distinct.iter())
+                .map(|r| road.faded(r).with_slopes())
+                .collect(),
             of,
+        }
+    }
+
+    /// The inputs at samples `k0..k0 + len` into `block`, input `c` of sample `k0 + j` at
+    /// `block[c·BLOCK + j]`: the same values as [`Self::at`], bit for bit.
+    #[inline(always)]
+    fn fill(&self, k0: i64, len: usize, block: &mut [f64]) {
+        let na = self.axle_x.len();
+        let mut s = [0.0; BLOCK];
+        let (heights, slopes) = block.split_at_mut(na * BLOCK);
+        for (i, (x, &r)) in self.axle_x.iter().zip(&self.of).enumerate() {
+            // `k0 + j` as a float is `k0` plus `j` as floats, exactly (both are integers far
+            // below 2^53), and so it runs four lanes at a time.
+            let k0 = k0 as f64;
+            for (s, j) in s[..len].iter_mut().zip(&OFFSETS) {
+                let t = self.t_start + (k0 + j) * self.dt;
+                *s = self.speed * t - x;
+            }
+            let slopes = &mut slopes[i * BLOCK..i * BLOCK + len];
+            let heights = &mut heights[i * BLOCK..i * BLOCK + len];
+            self.roads[r].eval_rising(&s[..len], heights, slopes);
+            for d in slopes {
+                *d *= self.speed;
+            }
         }
     }
 
@@ -244,7 +278,7 @@ impl<'a> RoadInput<'a> {
         let t = self.t_start + k as f64 * self.dt;
         for (i, (x, &r)) in self.axle_x.iter().zip(&self.of).enumerate() {
             let s = self.speed * t - x;
-            let (h, dh) = self.road.faded(s, self.roads[r].eval(s));
+            let (h, dh) = self.roads[r].eval(s);
             w[i] = h;
             w[na + i] = self.speed * dh;
         }
@@ -294,42 +328,181 @@ fn held_steps_any(
     input: &RoadInput<'_>,
     force: &mut [Vec<f64>],
 ) {
-    let nw = held.input.cols();
-    let lanes = form.n_pad / 4;
-    let (mut xi, mut bw) = (vec![[0.0; 4]; lanes], vec![[0.0; 4]; lanes]);
-    let (mut yg, mut ye) = (vec![[0.0; 4]; held.g.nb], vec![[0.0; 4]; held.g.nb]);
-    let mut w = vec![0.0; nw];
-    input.at(first, &mut w);
-    // ξ = ζ - S·Γ1·w, at rest.
-    held.later.mul(&w, &mut bw);
-    for (x, b) in xi.iter_mut().zip(&bw) {
-        for l in 0..4 {
-            x[l] -= b[l];
-        }
-    }
-    for k in first..samples as i64 {
-        // The input's product does not wait on the state: only the turn and one sum do.
-        held.input.mul(&w, &mut bw);
-        if k >= 0 {
-            held.g.mul(xi.as_flattened(), &mut yg);
-            held.e.mul(&w, &mut ye);
-            for ((f, g), e) in force
-                .iter_mut()
-                .zip(yg.as_flattened())
-                .zip(ye.as_flattened())
-            {
-                f.push(g + e);
-            }
-        }
-        form.step(xi.as_flattened_mut());
-        for (x, b) in xi.iter_mut().zip(&bw) {
-            for l in 0..4 {
-                x[l] += b[l];
-            }
-        }
-        input.at(k + 1, &mut w);
+    let s = Steps {
+        form,
+        held,
+        first,
+        samples,
+        input,
+    };
+    // The state and the outputs held in registers, for the lane counts of two to six axles.
+    // The state and the outputs held in registers, in the fewest lanes of those compiled that
+    // hold them (the lanes beyond stay zero).
+    match (form.n_pad / 4, held.g.nb) {
+        (1, 1) => s.fixed::<1, 1>(force),
+        (2, 1) => s.fixed::<2, 1>(force),
+        (3, 1) => s.fixed::<3, 1>(force),
+        (4, 1) => s.fixed::<4, 1>(force),
+        (..=4, ..=2) => s.fixed::<4, 2>(force),
+        (..=6, ..=2) => s.fixed::<6, 2>(force),
+        (..=8, ..=4) => s.fixed::<8, 4>(force),
+        _ => s.any(force),
     }
 }
+
+/// The road alone's stepping in modal form (see [`held_steps`]).
+struct Steps<'a> {
+    form: &'a ModalForm,
+    held: &'a Held,
+    first: i64,
+    samples: usize,
+    input: &'a RoadInput<'a>,
+}
+
+impl Steps<'_> {
+    /// `ξ_first = -S·Γ1·w_first` (rest), with `w_first` into `w`.
+    #[inline(always)]
+    fn at_rest(&self, w: &mut [f64], xi: &mut [[f64; 4]]) {
+        self.input.at(self.first, w);
+        let mut bw = vec![[0.0; 4]; xi.len()];
+        self.held.later.mul(w, &mut bw);
+        for (x, b) in xi.iter_mut().zip(&bw) {
+            for l in 0..4 {
+                x[l] = 0.0 - b[l];
+            }
+        }
+    }
+
+    /// Each block of samples from the first, `(k0, len)`: samples `k0..k0 + len`, whose
+    /// inputs are worked out together. No block holds samples on both sides of 0, so that a
+    /// block either only steps (the approach) or also records.
+    fn blocks(&self) -> impl Iterator<Item = (i64, usize)> + use<> {
+        let (first, samples) = (self.first, self.samples as i64);
+        let split = |from: i64, to: i64| {
+            (from..to)
+                .step_by(BLOCK)
+                .map(move |k0| (k0, (to - k0).min(BLOCK as i64) as usize))
+        };
+        split(first, 0.min(samples)).chain(split(0.max(first), samples))
+    }
+
+    /// With `NB` lanes of state and `NY` of outputs, all on the stack.
+    #[inline(always)]
+    fn fixed<const NB: usize, const NY: usize>(&self, force: &mut [Vec<f64>]) {
+        let (held, nw) = (self.held, self.held.input.cols());
+        let (turn_c, turn_s) = self.form.forward_turn();
+        let mut turn = ([[0.0; 4]; NB], [[0.0; 4]; NB]);
+        turn.0[..turn_c.len()].copy_from_slice(turn_c);
+        turn.1[..turn_s.len()].copy_from_slice(turn_s);
+        let (mut xi, mut bw) = ([[0.0; 4]; NB], [[0.0; 4]; NB]);
+        let (mut yg, mut ye) = ([[0.0; 4]; NY], [[0.0; 4]; NY]);
+        let mut w = vec![0.0; nw];
+        self.at_rest(&mut w, &mut xi);
+        let mut block = vec![0.0; nw * BLOCK];
+        let mut out = vec![[0.0; BLOCK]; force.len()];
+        for (k0, len) in self.blocks() {
+            // The inputs of samples k0 + 1 ..= k0 + len: each step needs the next sample's.
+            self.input.fill(k0 + 1, len, &mut block);
+            if k0 < 0 {
+                for j in 0..len {
+                    held.input.mul(&w, &mut bw);
+                    turn_and_add(&mut xi, &bw, &turn);
+                    next_input(&mut w, &block, j);
+                }
+                continue;
+            }
+            for j in 0..len {
+                // The input's product does not wait on the state: only the turn and one sum do.
+                held.input.mul(&w, &mut bw);
+                held.g.mul(xi.as_flattened(), &mut yg);
+                held.e.mul(&w, &mut ye);
+                for ((o, g), e) in out.iter_mut().zip(yg.as_flattened()).zip(ye.as_flattened()) {
+                    o[j] = g + e;
+                }
+                turn_and_add(&mut xi, &bw, &turn);
+                next_input(&mut w, &block, j);
+            }
+            for (f, o) in force.iter_mut().zip(&out) {
+                f.extend_from_slice(&o[..len]);
+            }
+        }
+    }
+
+    /// Any number of lanes.
+    fn any(&self, force: &mut [Vec<f64>]) {
+        let (form, held, nw) = (self.form, self.held, self.held.input.cols());
+        let lanes = form.n_pad / 4;
+        let (mut xi, mut bw) = (vec![[0.0; 4]; lanes], vec![[0.0; 4]; lanes]);
+        let (mut yg, mut ye) = (vec![[0.0; 4]; held.g.nb], vec![[0.0; 4]; held.g.nb]);
+        let mut w = vec![0.0; nw];
+        self.at_rest(&mut w, &mut xi);
+        let mut block = vec![0.0; nw * BLOCK];
+        for (k0, len) in self.blocks() {
+            self.input.fill(k0 + 1, len, &mut block);
+            for j in 0..len {
+                held.input.mul(&w, &mut bw);
+                if k0 + j as i64 >= 0 {
+                    held.g.mul(xi.as_flattened(), &mut yg);
+                    held.e.mul(&w, &mut ye);
+                    for ((f, g), e) in force
+                        .iter_mut()
+                        .zip(yg.as_flattened())
+                        .zip(ye.as_flattened())
+                    {
+                        f.push(g + e);
+                    }
+                }
+                form.step(xi.as_flattened_mut());
+                for (x, b) in xi.iter_mut().zip(&bw) {
+                    for l in 0..4 {
+                        x[l] += b[l];
+                    }
+                }
+                next_input(&mut w, &block, j);
+            }
+        }
+    }
+}
+
+/// `ξ ← R(1)·ξ + b`, the turn's lanes `(c, s)` as [`ModalForm::step`] applies them.
+#[inline(always)]
+fn turn_and_add<const NB: usize>(
+    xi: &mut [[f64; 4]; NB],
+    b: &[[f64; 4]; NB],
+    (c, s): &([[f64; 4]; NB], [[f64; 4]; NB]),
+) {
+    for i in 0..NB {
+        let (z, c, s, b) = (xi[i], c[i], s[i], b[i]);
+        xi[i] = [
+            (c[0] * z[0] + s[0] * z[1]) + b[0],
+            (c[1] * z[1] + s[1] * z[0]) + b[1],
+            (c[2] * z[2] + s[2] * z[3]) + b[2],
+            (c[3] * z[3] + s[3] * z[2]) + b[3],
+        ];
+    }
+}
+
+/// The inputs of sample `j` of `block` into `w`.
+#[inline(always)]
+fn next_input(w: &mut [f64], block: &[f64], j: usize) {
+    for (c, v) in w.iter_mut().enumerate() {
+        *v = block[c * BLOCK + j];
+    }
+}
+
+/// Samples whose road inputs [`held_steps`] works out together.
+const BLOCK: usize = 256;
+
+/// `0, 1, ..., BLOCK - 1` as floats.
+const OFFSETS: [f64; BLOCK] = {
+    let mut o = [0.0; BLOCK];
+    let mut j = 0;
+    while j < BLOCK {
+        o[j] = j as f64;
+        j += 1;
+    }
+    o
+};
 
 /// Output `row` of state `x` under input `w`: `C_row·x + D_row·w`, from the plant's row-major
 /// output matrices as plain stepping evaluates them.
@@ -379,5 +552,49 @@ mod tests {
                 .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
             assert!(worst <= 1e-9 * scale, "axle {i}: {worst} N of {scale} N");
         }
+    }
+
+    /// The stepping in the fewest lanes, in padded lanes and in lanes on the heap gives the
+    /// same tyre forces, bit for bit.
+    #[test]
+    fn every_lane_layout_gives_the_same_bits() {
+        let plant = Plant::new(sx3255dr434c().with_payload(12_500.0), 1e-3).unwrap();
+        let form = plant.modal.as_ref().expect("a modal form");
+        let paths = vec![type_b(); 3];
+        let speed = 4.0 / 3.6;
+        let timing = Timing::new(&plant, &paths, speed);
+        let profile = RoughRoad::class("B")
+            .unwrap()
+            .realise(1, 2, -40.0, 70.0, DEFAULT_DX);
+        let road = RoughCase {
+            roads: vec![&profile; 3],
+            approach: 30.0,
+        };
+        let rows: Vec<usize> = (0..3)
+            .map(|i| plant.outputs.row(Signal::TyreForce(i)).unwrap())
+            .collect();
+        let held = form.held(&plant.d_rm, &rows);
+        let input = RoadInput::new(&timing, speed, &road);
+        let steps = Steps {
+            form,
+            held: &held,
+            first: -(lead(&timing, speed, &road) as i64),
+            samples: 5_000,
+            input: &input,
+        };
+        assert_eq!((form.n_pad / 4, held.g.nb), (3, 1), "the 6x4's lanes");
+        let run = |f: &dyn Fn(&mut [Vec<f64>])| {
+            let mut force = vec![Vec::new(); 3];
+            f(&mut force);
+            force
+        };
+        let fewest = run(&|f| steps.fixed::<3, 1>(f));
+        assert_eq!(fewest[0].len(), 5_000);
+        assert!(
+            fewest[0].iter().any(|v| v.abs() > 1.0),
+            "the road moves the tyre"
+        );
+        assert_eq!(fewest, run(&|f| steps.fixed::<8, 4>(f)));
+        assert_eq!(fewest, run(&|f| steps.any(f)));
     }
 }
