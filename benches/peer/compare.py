@@ -1,15 +1,25 @@
 #!/usr/bin/env python3
 """Peer comparison: speedbump against scipy.signal.lsim (first-order hold) and python-control's
-forced_response, on exactly the same case, input samples and time step.
+forced_response, on exactly the same input samples and time step.
 
     python3 benches/peer/compare.py [--study studies/paper.toml] [--case 11] [--repeats 5]
                                     [--seconds 15]
+    python3 benches/peer/compare.py --grid [--sample 24] [--repeats 3] [--quick]
 
 It installs its own dependencies (numpy, scipy, control) into benches/peer/.venv on first use,
-builds and runs `speedbump export` for the case, checks that both peers' outputs agree with the
-engine's to 1e-6 of the peak, and prints each tool's time per case and the ratio: first on the
-engine's own record (the horizon its bound proves), then with the peers on a fixed record of
---seconds, as a script without that bound would run them. It exits non-zero when they disagree.
+builds and runs `speedbump export`, checks that both peers' outputs agree with the engine's to
+1e-6 of the peak, and prints each tool's time per case and the ratio. It exits non-zero when
+they disagree.
+
+One case (the default): the engine's time is the export's own median over the case; the peers
+run first on the engine's own record (the horizon its bound proves), then on a fixed record of
+--seconds, as a script without that bound would run them.
+
+--grid: the engine's time per case is the whole command `speedbump study
+benches/peer/grid_paper.toml` (the 2 420-case grid of studies/grid.toml under the paper's model,
+every core, tables, charts and report written) over its cases, the median of --repeats runs;
+the peers' is their mean over --sample cases spread evenly over the grid, each on its own
+exported samples (the median of --repeats runs of each). --quick (for CI): 3 cases, 1 run.
 """
 
 import argparse
@@ -62,8 +72,88 @@ def timed(fn, repeats):
     return statistics.median(times), result
 
 
+def binary():
+    """The release binary, built first: timing `cargo run` would time cargo as well."""
+    subprocess.check_call(["cargo", "build", "--quiet", "--release"], cwd=ROOT)
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return (target if target.is_absolute() else ROOT / target) / "release" / "speedbump"
+
+
+def peer_runs(np, scipy, control):
+    """Each peer as (name, version, run(e, u, tt)): the outputs of exported case `e` under the
+    input samples `u` at times `tt` (from 0), from rest."""
+
+    def run_scipy(e, u, tt):
+        system = scipy.signal.StateSpace(*(np.array(e[k]) for k in ("a", "b", "c", "d")))
+        _, y, _ = scipy.signal.lsim(system, u, tt, X0=np.zeros(len(e["a"])), interp=True)
+        return y
+
+    def run_control(e, u, tt):
+        system = control.ss(*(np.array(e[k]) for k in ("a", "b", "c", "d")))
+        response = control.forced_response(system, T=tt, U=u.T, X0=np.zeros(len(e["a"])))
+        return np.asarray(response.outputs).T
+
+    return (
+        ("scipy.signal.lsim (interp=True)", scipy.__version__, run_scipy),
+        ("control.forced_response", control.__version__, run_control),
+    )
+
+
+def grid(args, np, scipy, control):
+    """The whole command on the paper-model grid against the peers on a sample of its cases."""
+    exe = binary()
+    study = "benches/peer/grid_paper.toml"
+    work = ROOT / "target" / "peer"
+    work.mkdir(parents=True, exist_ok=True)
+    walls = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        subprocess.check_call([str(exe), "study", study, "--out", str(work / "grid"), "--quiet"],
+                              cwd=ROOT, stdout=subprocess.DEVNULL)
+        walls.append(time.perf_counter() - start)
+    with open(work / "grid" / "summary.csv") as f:
+        n = sum(1 for _ in f) - 1
+    engine_ms = statistics.median(walls) * 1e3 / n
+    k = max(2, min(args.sample, n))
+    cases = sorted({round(i * (n - 1) / (k - 1)) for i in range(k)})
+    per_peer = {}
+    worst = 0.0
+    samples = 0
+    for case in cases:
+        out = work / f"grid_case{case}.json"
+        subprocess.check_call([str(exe), "export", study, "--case", str(case), "--out", str(out),
+                               "--repeats", "1"], cwd=ROOT, stdout=subprocess.DEVNULL)
+        e = json.loads(out.read_text())
+        t, u, y_engine = (np.array(e[k]) for k in ("t", "u", "y"))
+        samples += len(t)
+        peak = np.max(np.abs(y_engine), axis=0)
+        for name, version, fn in peer_runs(np, scipy, control):
+            ms, y = timed(lambda: fn(e, u, t - t[0]), args.repeats)
+            worst = max(worst, float(np.max(np.abs(y - y_engine) / peak)))
+            per_peer.setdefault(f"{name} {version}", []).append(ms)
+    print(f"{study}: {n} cases; the engine's whole command, every core: median of {args.repeats} "
+          f"runs {statistics.median(walls):.3f} s (runs {min(walls):.3f} to {max(walls):.3f} s)")
+    print(f"the peers on {len(cases)} of its cases spread evenly ({samples / len(cases):.0f} samples "
+          f"a case on average), each the median of {args.repeats} runs")
+    print(f"{'tool':<44} {'ms/case':>10} {'range over the sample':>24} {'engine faster by':>17}")
+    print(f"{'speedbump (whole command / cases)':<44} {engine_ms:>10.3f}")
+    for name, times in per_peer.items():
+        mean = statistics.fmean(times)
+        print(f"{name:<44} {mean:>10.3f} {min(times):>11.2f} to {max(times):>9.2f} "
+              f"{mean / engine_ms:>16.1f}x")
+    fastest = min(statistics.fmean(v) for v in per_peer.values())
+    print(f"against the faster peer, the same samples: {fastest / engine_ms:.1f}x")
+    if worst > TOLERANCE:
+        sys.exit(f"the peers disagree with the engine by {worst:.2e} of the peak (> {TOLERANCE})")
+    print(f"outputs agree to {worst:.2e} of the peak (tolerance {TOLERANCE})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grid", action="store_true",
+                    help="the whole command on the paper-model grid against the peers on a sample of its cases")
+    ap.add_argument("--sample", type=int, default=24, help="--grid: cases the peers run")
+    ap.add_argument("--quick", action="store_true", help="--grid: 3 cases, 1 run (for CI)")
     ap.add_argument("--study", default="studies/paper.toml")
     ap.add_argument("--case", type=int, default=11, help="case number (paper study: 11 = laden, 7.0 km/h, the paper's model)")
     ap.add_argument("--repeats", type=int, default=5)
@@ -77,6 +167,11 @@ def main():
     import scipy
     import scipy.signal
     import control
+
+    if args.grid:
+        if args.quick:
+            args.sample, args.repeats = 3, 1
+        return grid(args, np, scipy, control)
 
     out = ROOT / "target" / "peer" / f"case{args.case}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
