@@ -286,10 +286,10 @@ pub(super) fn envelope_times(
 /// Road inputs `w = [u; u̇]` of every axle at time `t`; `paths[i]` is the path axle i follows.
 pub fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mut [f64]) {
     let n = axle_x.len();
+    let t_exit = exit_time(paths, axle_x, speed);
     for (i, (x, path)) in axle_x.iter().zip(paths).enumerate() {
-        let (s0, s1) = path.support();
         let s = speed * t - x;
-        let (p, dp) = if s > s0 && s < s1 {
+        let (p, dp) = if on_path(s, path.support(), t, t_exit) {
             path.eval(s)
         } else {
             (0.0, 0.0)
@@ -297,6 +297,25 @@ pub fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mu
         w[i] = p;
         w[n + i] = speed * dp;
     }
+}
+
+/// Whether an axle is on its path at time `t`, at `s = speed·t - x` along it: inside the
+/// path's support `(s0, s1)` and before `t_exit`, the instant the last tyre leaves the bump
+/// ([`exit_time`]). From the first sample at or after `t_exit` (the last forced one) the motion
+/// is free, with no input; without the last test that sample could still fall inside the last
+/// tyre's support by rounding and carry the path's end slope into the step out of it.
+#[inline(always)]
+pub(super) fn on_path(s: f64, (s0, s1): (f64, f64), t: f64, t_exit: f64) -> bool {
+    s > s0 && s < s1 && t < t_exit
+}
+
+/// The instant the last tyre leaves the bump, s: the latest `(x_i + s1_i)/speed`.
+pub(super) fn exit_time(paths: &[RoadPath], axle_x: &[f64], speed: f64) -> f64 {
+    axle_x
+        .iter()
+        .zip(paths)
+        .map(|(x, p)| (x + p.support().1) / speed)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// One traversal: a plant at a speed over the paths its axles follow.
@@ -334,11 +353,7 @@ impl Timing {
             .zip(paths)
             .map(|(x, p)| (x + p.support().0) / speed)
             .fold(f64::INFINITY, f64::min);
-        let t_exit = axle_x
-            .iter()
-            .zip(paths)
-            .map(|(x, p)| (x + p.support().1) / speed)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let t_exit = exit_time(paths, &axle_x, speed);
         let dt = plant.disc.dt;
         let t_start = t_first - dt;
         let time = |k: usize| t_start + k as f64 * dt;

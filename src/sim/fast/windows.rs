@@ -14,7 +14,7 @@ use super::Job;
 use crate::sim::kernel::{Lane, axpy};
 use crate::sim::modal::ModalForm;
 use crate::sim::record::{Free, Segment, Stored};
-use crate::sim::traversal::{Timing, road_input};
+use crate::sim::traversal::{Timing, on_path, road_input};
 
 /// Input-free gaps shorter than this many samples are stepped with the windows around them.
 const MIN_GAP: usize = 16;
@@ -190,9 +190,9 @@ fn step_once(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize) {
     let t1 = timing.time(k + 1);
     for (i, path) in c.paths.iter().enumerate() {
         let (lo, hi) = ws.own[i];
-        let (s0, s1) = ws.supports[i];
         let s = c.speed * t1 - timing.axle_x[i];
-        let (p, dp) = if (lo..=hi).contains(&(k + 1)) && s > s0 && s < s1 {
+        let on = on_path(s, ws.supports[i], t1, timing.t_exit);
+        let (p, dp) = if (lo..=hi).contains(&(k + 1)) && on {
             path.eval(s)
         } else {
             (0.0, 0.0)
