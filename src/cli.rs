@@ -218,8 +218,18 @@ fn run_export(file: &Path, case: usize, out: &Path, repeats: usize) -> anyhow::R
         crate::export::export(&study, case, repeats).with_context(|| file.display().to_string())?;
     let json = serde_json::to_vec(&e).context("formatting the export")?;
     output::write_atomic(out, &json)?;
+    let own = if e.tyre_law == "linear" {
+        String::new()
+    } else {
+        format!(
+            "; under {} tyres {} samples, {:.3} ms a case",
+            e.tyre_law,
+            e.t_model.len(),
+            e.engine_ms_model
+        )
+    };
     println!(
-        "wrote {} ({}: {} samples, engine {:.3} ms a case, median of {})",
+        "wrote {} ({}: under linear tyres {} samples, engine {:.3} ms a case{own}; medians of {})",
         out.display(),
         e.description,
         e.t.len(),

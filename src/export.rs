@@ -4,11 +4,15 @@
 //! same samples, and the engine's time per case. `benches/peer/compare.py` runs
 //! `scipy.signal.lsim` (first-order hold) and python-control's `forced_response` on it.
 //!
-//! The peer tools simulate one linear system, so the case is exported under the linear tyre law
+//! The linear peers simulate one linear system, so `y` is the case under the linear tyre law
 //! whatever its model says (under the unilateral law the two agree only while every tyre stays
 //! on the road, docs/physics.md section 10); its contact and tyre damping are its model's, and
 //! it is set up as the runner sets it up (`run::setup`), the seat's filter states included when
-//! the study measures comfort.
+//! the study measures comfort. For a peer of the unilateral law the export adds each tyre's two
+//! contact functions (its compression force and the force it would carry, linear in the state
+//! and the input, plus its static load), the state's rate per newton of that tyre's force, and
+//! the engine's outputs under the case's own tyre law at its own samples (`t_model`, `u_model`,
+//! `y_model`), with its time per case.
 
 use std::time::Instant;
 
@@ -60,6 +64,24 @@ pub struct Exported {
     /// Median wall time of one case over `repeats` runs, ms (the run, not this export).
     pub engine_ms: f64,
     pub repeats: usize,
+    /// The case's own tyre law: `linear` or `unilateral`.
+    pub tyre_law: String,
+    /// Static load of each tyre `W_i`, N.
+    pub static_load: Vec<f64>,
+    /// Each tyre's contact functions as rows over the state and over `w`: `[compression,
+    /// force]`, `kt_i·δ_i = W_i + kt_i·(u_i - z_i)` and `F_i = kt_i·δ_i + ct_i·(u̇_i - ż_i)`, each
+    /// `W_i + row_x·x + row_w·w` (docs/physics.md section 10.2).
+    pub contact_x: Vec<[Vec<f64>; 2]>,
+    pub contact_w: Vec<[Vec<f64>; 2]>,
+    /// `∂ẋ/∂F_i`, the state's rate per newton of tyre i's force: off the road, `ẋ = A·x + B·w -
+    /// push_i·F_i`, the dynamic force `F_i - W_i` replaced by `-W_i`.
+    pub push: Vec<Vec<f64>>,
+    /// The engine under the case's own tyre law: sample times, inputs, outputs (the rows of
+    /// `c`), and the median time per case over `repeats` runs, ms.
+    pub t_model: Vec<f64>,
+    pub u_model: Vec<Vec<f64>>,
+    pub y_model: Vec<Vec<f64>>,
+    pub engine_ms_model: f64,
 }
 
 fn rows(m: &faer::Mat<f64>, rows: &[usize]) -> Vec<Vec<f64>> {
@@ -86,21 +108,23 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         tyre: TyreLaw::Linear,
         ..setup.settings.clone()
     };
-    let mut ws = Workspace::default();
-    let mut times = Vec::with_capacity(repeats.max(1));
-    for _ in 0..repeats.max(1) {
-        let start = Instant::now();
-        std::hint::black_box(run_case(plant, paths, speed, &base, &mut ws));
-        times.push(start.elapsed().as_secs_f64() * 1e3);
-    }
-    times.sort_by(f64::total_cmp);
-    let engine_ms = times[times.len() / 2];
-    let with_series = Settings {
-        keep_series: true,
-        ..base
+    let own = Settings {
+        tyre: setup.settings.tyre,
+        ..base.clone()
     };
-    let r = run_case(plant, paths, speed, &with_series, &mut ws);
-    let series = r.series.expect("the series was asked for");
+    let mut ws = Workspace::default();
+    let engine_ms = median_ms(repeats, || run_case(plant, paths, speed, &base, &mut ws));
+    let engine_ms_model = median_ms(repeats, || run_case(plant, paths, speed, &own, &mut ws));
+    let series_of = |settings: &Settings, ws: &mut Workspace| {
+        let with_series = Settings {
+            keep_series: true,
+            ..settings.clone()
+        };
+        let r = run_case(plant, paths, speed, &with_series, ws);
+        r.series.expect("the series was asked for")
+    };
+    let series = series_of(&base, &mut ws);
+    let model = series_of(&own, &mut ws);
     let n = plant.vehicle.n_axles();
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
     signals.extend((0..n).map(Signal::AxleAcc));
@@ -109,28 +133,38 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         .map(|s| plant.outputs.row(*s).expect("acceleration rows"))
         .collect();
     let x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
-    let mut w = vec![0.0; 2 * n];
-    let u: Vec<Vec<f64>> = series
-        .time
-        .iter()
-        .map(|&t| {
-            road_input(paths, &x, speed, t, &mut w);
-            w.clone()
-        })
-        .collect();
-    let y: Vec<Vec<f64>> = (0..series.time.len())
-        .map(|k| out_rows.iter().map(|&r| series.outputs[r][k]).collect())
-        .collect();
+    let inputs = |time: &[f64]| -> Vec<Vec<f64>> {
+        let mut w = vec![0.0; 2 * n];
+        time.iter()
+            .map(|&t| {
+                road_input(paths, &x, speed, t, &mut w);
+                w.clone()
+            })
+            .collect()
+    };
+    let outputs = |s: &crate::sim::Series| -> Vec<Vec<f64>> {
+        (0..s.time.len())
+            .map(|k| out_rows.iter().map(|&r| s.outputs[r][k]).collect())
+            .collect()
+    };
+    let (u, y) = (inputs(&series.time), outputs(&series));
+    let (u_model, y_model) = (inputs(&model.time), outputs(&model));
     let all_a: Vec<usize> = (0..plant.state_space.a.nrows()).collect();
+    let contact = Contact::of(plant);
+    let law = match setup.settings.tyre {
+        TyreLaw::Linear => "linear",
+        TyreLaw::Unilateral => "unilateral",
+    };
     Ok(Exported {
         study: study.name.clone(),
         case: index,
         description: format!(
-            "{}, {}, model `{}` ({} contact, linear tyres), bump `{}`, {} km/h",
+            "{}, {}, model `{}` ({} contact, {} tyres), bump `{}`, {} km/h",
             plant.vehicle.name,
             study.loads[case.load].name,
             study.models[case.model].name,
             study.contact(&case).name(),
+            law,
             bump.name,
             case.speed_kmh
         ),
@@ -145,5 +179,62 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         y,
         engine_ms,
         repeats: repeats.max(1),
+        tyre_law: law.into(),
+        static_load: plant.static_loads.tyre_force.clone(),
+        contact_x: contact.x,
+        contact_w: contact.w,
+        push: contact.push,
+        t_model: model.time,
+        u_model,
+        y_model,
+        engine_ms_model,
     })
+}
+
+/// Median wall time of `repeats` runs (at least one) of `run`, ms.
+fn median_ms<T>(repeats: usize, mut run: impl FnMut() -> T) -> f64 {
+    let mut times: Vec<f64> = (0..repeats.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(run());
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// Each tyre's contact functions and the state's rate per newton of its force.
+struct Contact {
+    x: Vec<[Vec<f64>; 2]>,
+    w: Vec<[Vec<f64>; 2]>,
+    push: Vec<Vec<f64>>,
+}
+
+impl Contact {
+    fn of(plant: &crate::sim::Plant) -> Self {
+        let v = &plant.vehicle;
+        let (n, nd) = (v.n_axles(), v.n_dof());
+        let (a, b) = (&plant.state_space.a, &plant.state_space.b);
+        let nx = a.nrows();
+        let mut out = Contact {
+            x: Vec::new(),
+            w: Vec::new(),
+            push: Vec::new(),
+        };
+        for (i, axle) in v.axles.iter().enumerate() {
+            let (kt, ct) = (axle.tyre_stiffness, axle.tyre_damping);
+            let (mut cx, mut cw) = (vec![0.0; nx], vec![0.0; 2 * n]);
+            cx[v.axle_dof(i)] = -kt;
+            cw[i] = kt;
+            let compression = (cx.clone(), cw.clone());
+            cx[nd + v.axle_dof(i)] = -ct;
+            cw[n + i] = ct;
+            out.x.push([compression.0, cx]);
+            out.w.push([compression.1, cw]);
+            // The road height under tyre i enters only through its force, `kt_i` a metre.
+            out.push.push((0..nx).map(|r| b[(r, i)] / kt).collect());
+        }
+        out
+    }
 }

@@ -551,3 +551,40 @@ fn horizon_is_long_enough() {
         );
     }
 }
+
+/// The free motion starts at the last forced sample, the first at or after `t_exit`, with no
+/// input: there every axle's road input is zero, even where the sample lands on the last
+/// tyre's exit instant (within rounding, `v·t - x` may fall a hair inside its path's support).
+/// The grid's speeds and widths put many exits on a sample: at 1.8 km/h (0.5 m/s) a 0.30 m arc
+/// under envelope contact does (case 0), whose end slope once reached the step into it. Every
+/// tenth case of the grid, with its series kept (the engine's own sample times).
+#[test]
+fn the_last_forced_sample_has_no_input() {
+    let study = speedbump::study::load_study(std::path::Path::new("studies/grid.toml")).unwrap();
+    let mut ws = Workspace::default();
+    let mut on_exit = 0;
+    for case in study.cases().into_iter().step_by(10) {
+        let mut setup = speedbump::run::case_setup(&study, &case).unwrap();
+        setup.settings.keep_series = true;
+        let r = setup.run(&mut ws);
+        let time = &r.series.as_ref().expect("kept").time;
+        let k = time
+            .iter()
+            .position(|&t| t >= r.t_exit)
+            .expect("a forced end");
+        let x: Vec<f64> = setup.plant.vehicle.axles.iter().map(|a| a.x).collect();
+        let mut w = vec![1.0; 2 * x.len()];
+        speedbump::sim::road_input(&setup.paths, &x, setup.speed(), time[k], &mut w);
+        assert!(w.iter().all(|v| *v == 0.0), "case {}: {w:?}", case.index);
+        // Samples whose own `v·t - x` is inside the last tyre's support by rounding.
+        let (last, path) = x
+            .iter()
+            .zip(&setup.paths)
+            .max_by(|a, b| (a.0 + a.1.support().1).total_cmp(&(b.0 + b.1.support().1)))
+            .unwrap();
+        if setup.speed() * time[k] - last < path.support().1 {
+            on_exit += 1;
+        }
+    }
+    assert!(on_exit > 0, "some exits land on a sample, within rounding");
+}

@@ -148,12 +148,144 @@ def grid(args, np, scipy, control):
     print(f"outputs agree to {worst:.2e} of the peak (tolerance {TOLERANCE})")
 
 
+def unilateral_peer(np, solve_ivp, e, rtol=1e-10, atol=1e-10):
+    """The engine's outputs under unilateral tyres as a scipy user would compute them: from
+    rest, `solve_ivp` (DOP853) over each sample interval, where the engine's first-order hold
+    makes the input linear, with an event for each tyre's contact (it leaves the road when the
+    force it carries falls to zero, and lands when both its compression and the force it would
+    carry are positive again, docs/physics.md section 10.2), restarted at every switch with the
+    tyre's force taken out. Returns the outputs at the samples and the number of switches."""
+    a, b, c, d = (np.array(e[k]) for k in ("a", "b", "c", "d"))
+    t, u = np.array(e["t_model"]), np.array(e["u_model"])
+    w_static, push = np.array(e["static_load"]), np.array(e["push"])
+    cx, cw = np.array(e["contact_x"]), np.array(e["contact_w"])
+    n = len(w_static)
+    # The outputs' change per newton of tyre i's force: the road height enters only through it.
+    kt = cw[:, 0, :n].diagonal()
+    y_push = d[:, :n].T / kt[:, None]
+    on = np.ones(n, bool)
+
+    def force(i, f, x, w):
+        return w_static[i] + cx[i, f] @ x + cw[i, f] @ w
+
+    def outputs(x, w):
+        y = c @ x + d @ w
+        for i in np.flatnonzero(~on):
+            y -= y_push[i] * force(i, 1, x, w)
+        return y
+
+    x = np.zeros(a.shape[0])
+    y = np.empty((len(t), c.shape[0]))
+    y[0] = outputs(x, u[0])
+    switches = 0
+    for k in range(len(t) - 1):
+        ta, tb, w0 = t[k], t[k + 1], u[k]
+        slope = (u[k + 1] - w0) / (tb - ta)
+        start = ta
+        while True:
+            off = np.flatnonzero(~on)
+
+            def rhs(tt, x, off=off):
+                w = w0 + (tt - ta) * slope
+                dx = a @ x + b @ w
+                for i in off:
+                    dx -= push[i] * force(i, 1, x, w)
+                return dx
+
+            def event(i, leaves):
+                if leaves:
+                    def g(tt, x):
+                        return force(i, 1, x, w0 + (tt - ta) * slope)
+                else:
+                    def g(tt, x):
+                        w = w0 + (tt - ta) * slope
+                        return min(force(i, 0, x, w), force(i, 1, x, w))
+                g.terminal, g.direction = True, -1 if leaves else 1
+                return g
+
+            sol = solve_ivp(rhs, (start, tb), x, method="DOP853", rtol=rtol, atol=atol,
+                            events=[event(i, on[i]) for i in range(n)], first_step=tb - start)
+            x = sol.y[:, -1]
+            if sol.status != 1:
+                break
+            j = next(j for j, te in enumerate(sol.t_events) if len(te))
+            start, x = sol.t_events[j][0], sol.y_events[j][0]
+            on[j] = not on[j]
+            switches += 1
+        y[k + 1] = outputs(x, u[k + 1])
+    return y, switches
+
+
+def realistic(args, np):
+    """The whole command on the grid under the defaults (envelope contact, unilateral damped
+    tyres) against solve_ivp with events on a sample of its cases."""
+    from scipy.integrate import solve_ivp
+    import scipy
+
+    exe = binary()
+    study = "studies/grid.toml"
+    work = ROOT / "target" / "peer"
+    work.mkdir(parents=True, exist_ok=True)
+    walls = []
+    for _ in range(args.repeats):
+        begin = time.perf_counter()
+        subprocess.check_call([str(exe), "study", study, "--out", str(work / "grid_defaults"), "--quiet"],
+                              cwd=ROOT, stdout=subprocess.DEVNULL)
+        walls.append(time.perf_counter() - begin)
+    with open(work / "grid_defaults" / "summary.csv") as f:
+        import csv
+        rows = list(csv.DictReader(f))
+    n = len(rows)
+    engine_ms = statistics.median(walls) * 1e3 / n
+    k = max(2, min(args.sample, n))
+    spread = sorted({round(i * (n - 1) / (k - 1)) for i in range(k)})
+    # The cases whose tyres switch most, so that the events are checked too.
+    switching = [int(r["case"]) for r in sorted(rows, key=lambda r: -int(r["switches"] or 0))
+                 if int(r["switches"] or 0) > 0][: args.switching]
+    print(f"{study}: {n} cases under the defaults; the engine's whole command, every core: median of "
+          f"{args.repeats} runs {statistics.median(walls):.3f} s, {engine_ms:.3f} ms a case")
+    print(f"the peer: scipy {scipy.__version__} solve_ivp (DOP853, rtol = atol = 1e-10) over each "
+          f"sample interval, an event per tyre, restarted at every switch")
+    print(f"{'case':>6} {'samples':>8} {'switches':>8} {'engine ms':>10} {'peer ms':>10} {'ratio':>9} "
+          f"{'max |Δy|/peak':>14}")
+    worst, peer_spread, engine_spread = 0.0, [], []
+    for case in spread + [c for c in switching if c not in spread]:
+        out = work / f"realistic_case{case}.json"
+        subprocess.check_call([str(exe), "export", study, "--case", str(case), "--out", str(out),
+                               "--repeats", "5"], cwd=ROOT, stdout=subprocess.DEVNULL)
+        e = json.loads(out.read_text())
+        begin = time.perf_counter()
+        y, switches = unilateral_peer(np, solve_ivp, e)
+        ms = (time.perf_counter() - begin) * 1e3
+        y_engine = np.array(e["y_model"])
+        err = float(np.max(np.abs(y - y_engine) / np.max(np.abs(y_engine), axis=0)))
+        worst = max(worst, err)
+        if case in spread:
+            peer_spread.append(ms)
+            engine_spread.append(e["engine_ms_model"])
+        tag = "" if case in spread else "  (most switches)"
+        print(f"{case:>6} {len(e['t_model']):>8} {switches:>8} {e['engine_ms_model']:>10.3f} {ms:>10.1f} "
+              f"{ms / e['engine_ms_model']:>8.0f}x {err:>14.2e}{tag}")
+    mean_peer = statistics.fmean(peer_spread)
+    print(f"over the {len(spread)} cases spread evenly: the peer {mean_peer:.1f} ms a case; the engine "
+          f"{statistics.fmean(engine_spread):.3f} ms a case alone ({mean_peer / statistics.fmean(engine_spread):.0f}x), "
+          f"{engine_ms:.3f} ms a case in its whole command ({mean_peer / engine_ms:.0f}x)")
+    if worst > TOLERANCE:
+        sys.exit(f"the peer disagrees with the engine by {worst:.2e} of the peak (> {TOLERANCE})")
+    print(f"outputs agree to {worst:.2e} of the peak (tolerance {TOLERANCE})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--grid", action="store_true",
                     help="the whole command on the paper-model grid against the peers on a sample of its cases")
-    ap.add_argument("--sample", type=int, default=24, help="--grid: cases the peers run")
-    ap.add_argument("--quick", action="store_true", help="--grid: 3 cases, 1 run (for CI)")
+    ap.add_argument("--realistic", action="store_true",
+                    help="the whole command on the grid under the defaults against solve_ivp with events")
+    ap.add_argument("--sample", type=int, default=24, help="--grid, --realistic: cases spread evenly")
+    ap.add_argument("--switching", type=int, default=2,
+                    help="--realistic: also the cases whose tyres switch most")
+    ap.add_argument("--quick", action="store_true",
+                    help="--grid: 3 cases, 1 run; --realistic: 2 cases and 1 switching, 1 run (for CI)")
     ap.add_argument("--study", default="studies/paper.toml")
     ap.add_argument("--case", type=int, default=11, help="case number (paper study: 11 = laden, 7.0 km/h, the paper's model)")
     ap.add_argument("--repeats", type=int, default=5)
@@ -172,6 +304,10 @@ def main():
         if args.quick:
             args.sample, args.repeats = 3, 1
         return grid(args, np, scipy, control)
+    if args.realistic:
+        if args.quick:
+            args.sample, args.switching, args.repeats = 2, 1, 1
+        return realistic(args, np)
 
     out = ROOT / "target" / "peer" / f"case{args.case}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
