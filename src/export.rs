@@ -100,8 +100,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
     })?;
     let setup = case_setup(study, &case)?;
     let bump = &study.bumps[case.bump];
-    let speed = setup.speed();
-    let (plant, paths) = (&setup.plant, &setup.paths);
+    let plant = &setup.plant;
     let base = Settings {
         scale: None,
         keep_series: false,
@@ -112,19 +111,6 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         tyre: setup.settings.tyre,
         ..base.clone()
     };
-    let mut ws = Workspace::default();
-    let engine_ms = median_ms(repeats, || run_case(plant, paths, speed, &base, &mut ws));
-    let engine_ms_model = median_ms(repeats, || run_case(plant, paths, speed, &own, &mut ws));
-    let series_of = |settings: &Settings, ws: &mut Workspace| {
-        let with_series = Settings {
-            keep_series: true,
-            ..settings.clone()
-        };
-        let r = run_case(plant, paths, speed, &with_series, ws);
-        r.series.expect("the series was asked for")
-    };
-    let series = series_of(&base, &mut ws);
-    let model = series_of(&own, &mut ws);
     let n = plant.vehicle.n_axles();
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
     signals.extend((0..n).map(Signal::AxleAcc));
@@ -132,23 +118,9 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         .iter()
         .map(|s| plant.outputs.row(*s).expect("acceleration rows"))
         .collect();
-    let x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
-    let inputs = |time: &[f64]| -> Vec<Vec<f64>> {
-        let mut w = vec![0.0; 2 * n];
-        time.iter()
-            .map(|&t| {
-                road_input(paths, &x, speed, t, &mut w);
-                w.clone()
-            })
-            .collect()
-    };
-    let outputs = |s: &crate::sim::Series| -> Vec<Vec<f64>> {
-        (0..s.time.len())
-            .map(|k| out_rows.iter().map(|&r| s.outputs[r][k]).collect())
-            .collect()
-    };
-    let (u, y) = (inputs(&series.time), outputs(&series));
-    let (u_model, y_model) = (inputs(&model.time), outputs(&model));
+    let mut ws = Workspace::default();
+    let linear = Sampled::run(&setup, &base, &out_rows, repeats, &mut ws);
+    let model = Sampled::run(&setup, &own, &out_rows, repeats, &mut ws);
     let all_a: Vec<usize> = (0..plant.state_space.a.nrows()).collect();
     let contact = Contact::of(plant);
     let law = match setup.settings.tyre {
@@ -174,21 +146,66 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         c: rows(&plant.outputs.c, &out_rows),
         d: rows(&plant.outputs.d, &out_rows),
         outputs: signals.iter().map(Signal::name).collect(),
-        t: series.time,
-        u,
-        y,
-        engine_ms,
+        t: linear.t,
+        u: linear.u,
+        y: linear.y,
+        engine_ms: linear.ms,
         repeats: repeats.max(1),
         tyre_law: law.into(),
         static_load: plant.static_loads.tyre_force.clone(),
         contact_x: contact.x,
         contact_w: contact.w,
         push: contact.push,
-        t_model: model.time,
-        u_model,
-        y_model,
-        engine_ms_model,
+        t_model: model.t,
+        u_model: model.u,
+        y_model: model.y,
+        engine_ms_model: model.ms,
     })
+}
+
+/// One case under some settings, sampled: its sample times, inputs and outputs (the rows
+/// `out_rows`), and the median time of `repeats` runs of it without the series, ms.
+struct Sampled {
+    t: Vec<f64>,
+    u: Vec<Vec<f64>>,
+    y: Vec<Vec<f64>>,
+    ms: f64,
+}
+
+impl Sampled {
+    fn run(
+        setup: &crate::run::CaseSetup,
+        settings: &Settings,
+        out_rows: &[usize],
+        repeats: usize,
+        ws: &mut Workspace,
+    ) -> Self {
+        let (plant, paths, speed) = (&setup.plant, &setup.paths, setup.speed());
+        let ms = median_ms(repeats, || run_case(plant, paths, speed, settings, ws));
+        let with_series = Settings {
+            keep_series: true,
+            ..settings.clone()
+        };
+        let r = run_case(plant, paths, speed, &with_series, ws);
+        let series = r.series.expect("the series was asked for");
+        let x: Vec<f64> = plant.vehicle.axles.iter().map(|a| a.x).collect();
+        let mut w = vec![0.0; 2 * x.len()];
+        let u = (series.time.iter())
+            .map(|&t| {
+                road_input(paths, &x, speed, t, &mut w);
+                w.clone()
+            })
+            .collect();
+        let y = (0..series.time.len())
+            .map(|k| out_rows.iter().map(|&r| series.outputs[r][k]).collect())
+            .collect();
+        Sampled {
+            t: series.time,
+            u,
+            y,
+            ms,
+        }
+    }
 }
 
 /// Median wall time of `repeats` runs (at least one) of `run`, ms.
