@@ -280,7 +280,7 @@ fn run_study(
     let bar = progress_bar(n, quiet);
     let run = pipeline::run_with(&study, shard, Par::Threads(threads), &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let written = report::write_results(&out_dir, &run)?;
+    let written = report::write_results_on(&out_dir, &run, Par::Threads(threads))?;
     for line in console::decision_lines(&run) {
         println!("{line}");
     }

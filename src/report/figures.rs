@@ -25,43 +25,93 @@ pub struct Figure {
 
 /// Draws every figure the run supports into `dir/plots/`.
 pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure>, ChartError> {
+    draw_all_on(dir, study, rows, false)
+}
+
+/// [`draw_all`], the charts drawn on the current pool's threads if `parallel` (each chart is
+/// drawn alone, so the files are the same either way); the figures come back in the same order.
+pub fn draw_all_on(
+    dir: &Path,
+    study: &Study,
+    rows: &[CaseRow],
+    parallel: bool,
+) -> Result<Vec<Figure>, ChartError> {
     let plots = dir.join("plots");
     std::fs::create_dir_all(&plots).map_err(|e| ChartError {
         file: plots.display().to_string(),
         message: e.to_string(),
     })?;
-    let mut out = Vec::new();
-    out.push(distance_vs_speed(dir, study, rows)?);
+    let drawn = crate::run::map_items(parallel, &jobs(study, rows), |job| {
+        job.draw(dir, study, rows)
+    });
+    drawn.into_iter().collect()
+}
+
+/// One chart of [`draw_all`].
+enum Job<'a> {
+    Distance,
+    Vdv,
+    Peaks,
+    Map(MapSpec),
+    History(&'a CaseRow),
+    DClass,
+    Cheating,
+    Weighing(&'a CaseRow),
+}
+
+/// Every chart of the study, in the order the report lists them.
+fn jobs<'a>(study: &Study, rows: &'a [CaseRow]) -> Vec<Job<'a>> {
+    let mut jobs = vec![Job::Distance];
     if study.comfort {
-        out.push(vdv_vs_speed(dir, study, rows)?);
+        jobs.push(Job::Vdv);
     }
-    out.push(peaks_vs_speed(dir, study, rows)?);
-    out.extend(design_maps(dir, study, rows)?);
-    for r in rows
-        .iter()
-        .filter(|r| r.result.as_ref().is_some_and(|c| c.series.is_some()))
-    {
-        out.push(time_histories(dir, study, r)?);
-    }
-    if let Some(scale) = &study.settings.scale {
+    jobs.push(Job::Peaks);
+    jobs.extend(design_maps(study).into_iter().map(Job::Map));
+    jobs.extend(
+        rows.iter()
+            .filter(|r| r.result.as_ref().is_some_and(|c| c.series.is_some()))
+            .map(Job::History),
+    );
+    if study.settings.scale.is_some() {
         // A drawn study's answer per class is its exceedance chart (report::drawn): its cases
         // differ in more than the speed, so the worst per speed says little.
         if study.drawn.is_none() {
-            out.push(d_class_vs_speed(dir, study, rows)?);
+            jobs.push(Job::DClass);
         }
-        out.push(cheating(dir, study)?);
-        for r in rows {
-            let curves = r
-                .result
-                .as_ref()
-                .and_then(|c| c.weighing.as_ref())
-                .and_then(|w| w.curves.as_ref());
-            if let Some(curves) = curves {
-                out.push(weighing_errors(dir, study, scale, r, curves)?);
+        jobs.push(Job::Cheating);
+        jobs.extend(
+            rows.iter()
+                .filter(|r| curves(r).is_some())
+                .map(Job::Weighing),
+        );
+    }
+    jobs
+}
+
+/// The weighing curves a case kept with its time series.
+fn curves(r: &CaseRow) -> Option<&crate::sim::weigh::Weighing> {
+    r.result
+        .as_ref()
+        .and_then(|c| c.weighing.as_ref())
+        .and_then(|w| w.curves.as_ref())
+}
+
+impl Job<'_> {
+    fn draw(&self, dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+        match self {
+            Job::Distance => distance_vs_speed(dir, study, rows),
+            Job::Vdv => vdv_vs_speed(dir, study, rows),
+            Job::Peaks => peaks_vs_speed(dir, study, rows),
+            Job::Map(spec) => design_map(dir, study, rows, spec),
+            Job::History(r) => time_histories(dir, study, r),
+            Job::DClass => d_class_vs_speed(dir, study, rows),
+            Job::Cheating => cheating(dir, study),
+            Job::Weighing(r) => {
+                let scale = study.settings.scale.as_ref().expect("a scale weighs");
+                weighing_errors(dir, study, scale, r, curves(r).expect("kept curves"))
             }
         }
     }
-    Ok(out)
 }
 
 /// The label of a case's line: what distinguishes it from the other lines of the study.
@@ -532,7 +582,7 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
 /// largest valid distance over the other parameters in each cell, grey where any case is
 /// flagged. The distance is by the study's decay criterion, which the title names when it is the
 /// crossing (docs/physics.md section 12: its maps show the staircase as bands).
-fn design_maps(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure>, ChartError> {
+fn design_maps(study: &Study) -> Vec<MapSpec> {
     let mut out = Vec::new();
     let mut names: Vec<&str> = study.bumps.iter().map(|b| b.name.as_str()).collect();
     names.dedup();
@@ -561,28 +611,29 @@ fn design_maps(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure
         for model in 0..study.models.len() {
             for &v in &study.speeds_kmh {
                 for &quantity in quantities {
-                    let grid = Grid {
-                        idx: &idx,
-                        hs: &hs,
-                        ws: &ws,
+                    out.push(MapSpec {
+                        name: name.to_string(),
+                        idx: idx.clone(),
+                        hs: hs.clone(),
+                        ws: ws.clone(),
                         model,
                         speed_kmh: v,
                         quantity,
-                    };
-                    out.push(design_map(dir, study, rows, name, &grid)?);
+                    });
                 }
             }
         }
     }
-    Ok(out)
+    out
 }
 
-/// The cells of one design map: the bumps `idx` over heights `hs` × widths `ws`, under one
+/// One design map: the bumps `idx` named `name` over heights `hs` × widths `ws`, under one
 /// model at one speed, of one quantity.
-struct Grid<'a> {
-    idx: &'a [usize],
-    hs: &'a [f64],
-    ws: &'a [f64],
+struct MapSpec {
+    name: String,
+    idx: Vec<usize>,
+    hs: Vec<f64>,
+    ws: Vec<f64>,
     model: usize,
     speed_kmh: f64,
     quantity: MapQuantity,
@@ -612,14 +663,21 @@ fn design_map(
     dir: &Path,
     study: &Study,
     rows: &[CaseRow],
-    name: &str,
-    g: &Grid<'_>,
+    g: &MapSpec,
 ) -> Result<Figure, ChartError> {
+    let name = g.name.as_str();
     let v = g.speed_kmh;
     let cells = MapCells::gather(study, rows, g);
     let bump = &study.bumps[g.idx[0]];
     let contact = study.models[g.model].contact_on(bump);
-    let contour = map_contour(study, bump, contact, v / 3.6, (g.hs, g.ws), &cells.critical);
+    let contour = map_contour(
+        study,
+        bump,
+        contact,
+        v / 3.6,
+        (&g.hs, &g.ws),
+        &cells.critical,
+    );
     let map = HeatMap {
         xs: g.ws.iter().map(|w| w * 1e3).collect(),
         ys: g.hs.iter().map(|h| h * 1e3).collect(),
@@ -654,8 +712,8 @@ struct MapCells {
 
 impl MapCells {
     /// The cells of grid `g` from the rows of its bumps, model and speed.
-    fn gather(study: &Study, rows: &[CaseRow], g: &Grid<'_>) -> MapCells {
-        let (hs, ws) = (g.hs, g.ws);
+    fn gather(study: &Study, rows: &[CaseRow], g: &MapSpec) -> MapCells {
+        let (hs, ws) = (&g.hs, &g.ws);
         let find = |x: f64, grid: &[f64]| {
             grid.iter()
                 .position(|g| (g - x).abs() <= 1e-12 * g.abs().max(1.0))
@@ -698,7 +756,7 @@ struct MapText {
 }
 
 impl MapText {
-    fn new(study: &Study, name: &str, g: &Grid<'_>) -> MapText {
+    fn new(study: &Study, name: &str, g: &MapSpec) -> MapText {
         let v = g.speed_kmh;
         let model = &study.models[g.model];
         let (model_slug, model_words) = if study.compares_models() {

@@ -25,7 +25,7 @@ pub mod traffic;
 pub use calibration::write_calibration;
 pub use merge::{MergeError, merge, part_path};
 pub use output::WriteError;
-pub use results::{Written, default_dir, write_results};
+pub use results::{Written, default_dir, write_results, write_results_on};
 
 use polars::error::PolarsError;
 

@@ -14,7 +14,7 @@ use super::merge::{part_frame, part_path, study_record};
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, figures, markdown, optimization, summary, table_error, traffic};
 use crate::pipeline::Run;
-use crate::run::Shard;
+use crate::run::{Par, Shard};
 use crate::study;
 
 /// What [`write_results`] wrote.
@@ -39,9 +39,15 @@ pub fn default_dir(name: &str) -> PathBuf {
 /// Writes `run` into the results folder `dir`: the whole folder, replaced as one, or for a
 /// shard its part file in `dir/parts/`.
 pub fn write_results(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
+    write_results_on(dir, run, Par::Seq)
+}
+
+/// [`write_results`], the charts drawn as `par` says (the files are the same for every `par`;
+/// where its pool of threads cannot be started they are drawn on this thread).
+pub fn write_results_on(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
     match run.shard {
         Some(shard) => write_part(dir, run, shard),
-        None => write_folder(dir, run),
+        None => write_folder(dir, run, par),
     }
 }
 
@@ -61,7 +67,7 @@ fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, Report
     Ok(Written { files, path })
 }
 
-fn write_folder(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
+fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
     let study = run.study;
     let mut df =
         summary::summary_frame(study, &run.rows).map_err(table_error("the summary table"))?;
@@ -88,7 +94,9 @@ fn write_folder(dir: &Path, run: &Run<'_>) -> Result<Written, ReportError> {
         ));
     }
     let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
-        let figures = figures::draw_all(staging, study, &run.rows)?;
+        let figures = par
+            .install(|parallel| figures::draw_all_on(staging, study, &run.rows, parallel))
+            .unwrap_or_else(|_| figures::draw_all(staging, study, &run.rows))?;
         let sections = decision_sections(staging, run)?;
         let command = format!("cargo run --release -- study {}", study.file.display());
         let md = markdown::report(study, &run.rows, &figures, &command, &sections);
