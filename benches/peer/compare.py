@@ -5,6 +5,7 @@ forced_response, on exactly the same input samples and time step.
     python3 benches/peer/compare.py [--study studies/paper.toml] [--case 11] [--repeats 5]
                                     [--seconds 15]
     python3 benches/peer/compare.py --grid [--sample 24] [--repeats 3] [--quick]
+    python3 benches/peer/compare.py --realistic [--study FILE] [--sample 24] [--switching 2] [--quick]
 
 It installs its own dependencies (numpy, scipy, control) into benches/peer/.venv on first use,
 builds and runs `speedbump export`, checks that both peers' outputs agree with the engine's to
@@ -20,6 +21,11 @@ benches/peer/grid_paper.toml` (the 2 420-case grid of studies/grid.toml under th
 every core, tables, charts and report written) over its cases, the median of --repeats runs;
 the peers' is their mean over --sample cases spread evenly over the grid, each on its own
 exported samples (the median of --repeats runs of each). --quick (for CI): 3 cases, 1 run.
+
+--realistic [--study FILE]: the same against solve_ivp with an event per tyre, on
+studies/grid.toml under the defaults (envelope contact, unilateral damped tyres) unless another
+study is given, over --sample cases spread evenly and the --switching cases whose tyres switch
+most. --quick (for CI): 2 cases and 1 switching, 1 run.
 """
 
 import argparse
@@ -217,22 +223,24 @@ def unilateral_peer(np, solve_ivp, e, rtol=1e-10, atol=1e-10):
 
 
 def realistic(args, np):
-    """The whole command on the grid under the defaults (envelope contact, unilateral damped
-    tyres) against solve_ivp with events on a sample of its cases."""
+    """The whole command on a study under the unilateral law (by default the grid under the
+    defaults: envelope contact, unilateral damped tyres) against solve_ivp with events on a
+    sample of its cases."""
     from scipy.integrate import solve_ivp
     import scipy
 
     exe = binary()
-    study = "studies/grid.toml"
+    study = args.study or "studies/grid.toml"
     work = ROOT / "target" / "peer"
     work.mkdir(parents=True, exist_ok=True)
+    results = work / ("realistic_" + pathlib.Path(study).stem)
     walls = []
     for _ in range(args.repeats):
         begin = time.perf_counter()
-        subprocess.check_call([str(exe), "study", study, "--out", str(work / "grid_defaults"), "--quiet"],
+        subprocess.check_call([str(exe), "study", study, "--out", str(results), "--quiet"],
                               cwd=ROOT, stdout=subprocess.DEVNULL)
         walls.append(time.perf_counter() - begin)
-    with open(work / "grid_defaults" / "summary.csv") as f:
+    with open(results / "summary.csv") as f:
         import csv
         rows = list(csv.DictReader(f))
     n = len(rows)
@@ -242,7 +250,7 @@ def realistic(args, np):
     # The cases whose tyres switch most, so that the events are checked too.
     switching = [int(r["case"]) for r in sorted(rows, key=lambda r: -int(r["switches"] or 0))
                  if int(r["switches"] or 0) > 0][: args.switching]
-    print(f"{study}: {n} cases under the defaults; the engine's whole command, every core: median of "
+    print(f"{study}: {n} cases; the engine's whole command, every core: median of "
           f"{args.repeats} runs {statistics.median(walls):.3f} s, {engine_ms:.3f} ms a case")
     print(f"the peer: scipy {scipy.__version__} solve_ivp (DOP853, rtol = atol = 1e-10) over each "
           f"sample interval, an event per tyre, restarted at every switch")
@@ -286,7 +294,8 @@ def main():
                     help="--realistic: also the cases whose tyres switch most")
     ap.add_argument("--quick", action="store_true",
                     help="--grid: 3 cases, 1 run; --realistic: 2 cases and 1 switching, 1 run (for CI)")
-    ap.add_argument("--study", default="studies/paper.toml")
+    ap.add_argument("--study", default=None,
+                    help="one case: studies/paper.toml unless given; --realistic: studies/grid.toml unless given")
     ap.add_argument("--case", type=int, default=11, help="case number (paper study: 11 = laden, 7.0 km/h, the paper's model)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=15.0,
@@ -308,6 +317,7 @@ def main():
         if args.quick:
             args.sample, args.switching, args.repeats = 2, 1, 1
         return realistic(args, np)
+    args.study = args.study or "studies/paper.toml"
 
     out = ROOT / "target" / "peer" / f"case{args.case}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
