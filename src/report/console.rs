@@ -180,14 +180,9 @@ pub fn decision_lines(run: &Run<'_>) -> Vec<String> {
 /// Each line ends with a newline.
 pub fn check_text(file: &Path, study: &Study) -> String {
     let mut s = format!(
-        "{}: ok, {} cases = {} vehicle variants × {} loads × {} models × {} bumps × {} speeds\n",
+        "{}: ok, {}\n",
         file.display(),
-        study.n_cases(),
-        study.vehicles.len(),
-        study.loads.len(),
-        study.models.len(),
-        study.bumps.len(),
-        study.speeds_kmh.len()
+        super::markdown::case_count(study, study.n_cases())
     );
     if !study.params.is_empty() {
         s.push_str(&format!("overrides: {}\n", study.params.join(", ")));

@@ -11,6 +11,7 @@ use crate::model::{Signal, Vehicle};
 use crate::run::{CaseOutcome, CaseRow};
 use crate::sim::{DecayCriterion, Plant, TyreLaw};
 use crate::study::Study;
+use crate::study::drawn::Target;
 
 /// Most rows the summary table lists; a larger run lists its largest distances.
 pub const MAX_TABLE_ROWS: usize = 60;
@@ -59,6 +60,33 @@ pub fn report(
     s
 }
 
+/// How the cases are made: the product of the listed dimensions, in expansion order, and in a
+/// drawn study its runs, a drawn vehicle or speed taking its listed dimension's place.
+pub(crate) fn case_count(study: &Study, cases: usize) -> String {
+    let mut dims = Vec::new();
+    let draws = |t: &Target| study.drawn.as_ref().is_some_and(|d| d.draws(t));
+    if !draws(&Target::Vehicle) {
+        dims.push(format!("{} vehicle variants", study.vehicles.len()));
+    }
+    dims.push(format!("{} load states", study.loads.len()));
+    dims.push(format!("{} models", study.models.len()));
+    dims.push(format!("{} bumps", study.bumps.len()));
+    if !draws(&Target::Speed) {
+        dims.push(format!("{} speeds", study.speeds_kmh.len()));
+    }
+    let fastest = match &study.drawn {
+        Some(d) => {
+            dims.push(format!("{} drawn runs", d.n_runs()));
+            "the drawn run fastest"
+        }
+        None => "speed fastest",
+    };
+    format!(
+        "{cases} cases = {}, in that order ({fastest})",
+        dims.join(" × ")
+    )
+}
+
 fn what_was_run(s: &mut String, study: &Study, rows: &[CaseRow], command: &str) {
     let st = &study.settings;
     let _ = writeln!(s, "## What was run\n");
@@ -66,26 +94,25 @@ fn what_was_run(s: &mut String, study: &Study, rows: &[CaseRow], command: &str) 
     let _ = writeln!(s, "- Reproduce: `{command}`");
     let _ = writeln!(
         s,
-        "- {} cases = {} vehicle variants × {} load states × {} models × {} bumps × {} speeds, in \
-         that order (speed fastest); `case` numbers rows from 0",
-        rows.len(),
-        study.vehicles.len(),
-        study.loads.len(),
-        study.models.len(),
-        study.bumps.len(),
-        study.speeds_kmh.len()
+        "- {}; `case` numbers rows from 0",
+        case_count(study, rows.len())
     );
     models(s, study);
-    let _ = writeln!(
-        s,
-        "- Speeds: {} km/h",
-        study
-            .speeds_kmh
-            .iter()
-            .map(|v| v.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let drawn_speed = (study.drawn.as_ref()).is_some_and(|d| d.draws(&Target::Speed));
+    if drawn_speed {
+        let _ = writeln!(s, "- Speeds: drawn (see \"Drawn cases\" below)");
+    } else {
+        let _ = writeln!(
+            s,
+            "- Speeds: {} km/h",
+            study
+                .speeds_kmh
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let decay_words = match st.decay {
         DecayCriterion::Crossing => {
             "the last instant the signal is outside the band (the paper's definition, a \
@@ -677,6 +704,36 @@ fn cheating(s: &mut String, study: &Study) {
                 let _ = writeln!(s, " {:+.2} |", 100.0 * e.vehicle);
             }
             let _ = writeln!(s);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The case count the report and `check` print is a product of its factors that gives the
+    /// number of cases the study expands to, listed or drawn.
+    #[test]
+    fn the_case_count_is_the_product_of_its_factors() {
+        for file in ["paper", "grid", "fleet", "traffic", "sobol"] {
+            let path = format!("studies/{file}.toml");
+            let study = crate::study::load_study(std::path::Path::new(&path)).unwrap();
+            let text = case_count(&study, study.n_cases());
+            let (total, rest) = text
+                .split_once(" cases = ")
+                .expect("a count and its factors");
+            let factors = rest.split(", in that order").next().unwrap();
+            let product: usize = factors
+                .split(" × ")
+                .map(|f| f.split(' ').next().unwrap().parse::<usize>().unwrap())
+                .product();
+            assert_eq!(
+                total.parse::<usize>().unwrap(),
+                study.cases().len(),
+                "{file}"
+            );
+            assert_eq!(product, study.cases().len(), "{file}: {text}");
         }
     }
 }
