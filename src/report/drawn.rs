@@ -229,6 +229,39 @@ fn sobol_chart(path: &Path, study: &Study, g: &GroupResult) -> Result<(), Report
     Ok(())
 }
 
+/// What an infinite `d_p` means, for the classes that have one: the fraction of crossings
+/// within the class never stays at `p` to the end of the search; the most it reaches, and where.
+fn unreached(s: &mut String, p: f64, g: &GroupResult) {
+    let Some(end) = g.distances.last() else {
+        return;
+    };
+    let most: Vec<String> = (g.design.iter())
+        .filter(|x| x.quantile.value.is_infinite())
+        .filter_map(|x| {
+            let (_, beyond) = g.exceedance.iter().find(|(c, _)| *c == x.class)?;
+            let (within, at) = (beyond.iter().zip(&g.distances))
+                .map(|(b, d)| (1.0 - b, *d))
+                .fold(
+                    (f64::NEG_INFINITY, 0.0),
+                    |m, c| if c.0 > m.0 { c } else { m },
+                );
+            Some(format!(
+                "class {} at most {:.1} % (at {at:.2} m)",
+                x.class,
+                100.0 * within
+            ))
+        })
+        .collect();
+    if !most.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n∞: the fraction of crossings within the class does not stay at p = {p} or more \
+             to the end of the search ({end:.2} m); the most it reaches: {}.",
+            most.join(", ")
+        );
+    }
+}
+
 /// The report's section on a drawn study.
 pub fn drawn_section(study: &Study, groups: &[GroupResult]) -> String {
     let d = study.drawn.as_ref().expect("a drawn study");
@@ -352,6 +385,7 @@ fn group_section(s: &mut String, p: f64, g: &GroupResult) {
                 m(q.hi)
             );
         }
+        unreached(s, p, g);
     }
     if !g.sobol.is_empty() {
         let _ = writeln!(
@@ -432,4 +466,49 @@ pub fn drawn_lines(study: &Study, groups: &[GroupResult]) -> Vec<String> {
             line
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::drawn::DesignDistance;
+    use crate::uq::quantile::Quantile;
+
+    /// An infinite `d_p` is explained by the most the within-class fraction reaches, worked out
+    /// here by hand: beyond the class at 60 %, 10 % and 30 % of the crossings at 1, 2 and 3 m
+    /// is at most 90 % within, at 2 m; a finite `d_p` says nothing.
+    #[test]
+    fn an_infinite_design_distance_says_the_most_that_is_reached() {
+        let q = |value: f64| Quantile {
+            p: 0.95,
+            value,
+            lo: value,
+            hi: value,
+        };
+        let g = GroupResult {
+            label: String::new(),
+            n: 10,
+            flagged: 0,
+            outputs: Vec::new(),
+            design: vec![
+                DesignDistance {
+                    class: "1",
+                    quantile: q(f64::INFINITY),
+                },
+                DesignDistance {
+                    class: "2",
+                    quantile: q(1.0),
+                },
+            ],
+            distances: vec![1.0, 2.0, 3.0],
+            exceedance: vec![("1", vec![0.6, 0.1, 0.3]), ("2", vec![0.0, 0.0, 0.0])],
+            sobol: Vec::new(),
+            sobol_missing: Vec::new(),
+        };
+        let mut s = String::new();
+        unreached(&mut s, 0.95, &g);
+        assert!(s.contains("(3.00 m)"), "{s}");
+        assert!(s.contains("class 1 at most 90.0 % (at 2.00 m)"), "{s}");
+        assert!(!s.contains("class 2"), "{s}");
+    }
 }
