@@ -226,11 +226,22 @@ fn vehicle_tables(
     label: &str,
     loaded: &Vehicle,
 ) {
-    let _ = write!(
-        s,
-        "### {} · {} ({:.0} kg payload){label}",
-        loaded.name, load, loaded.payload
-    );
+    let payload_drawn = (study.drawn.as_ref())
+        .is_some_and(|d| d.draws(&Target::PayloadKg) || d.draws(&Target::PayloadFraction));
+    if payload_drawn && load == "drawn" {
+        // The load state each case replaces with its drawn payload.
+        let _ = write!(
+            s,
+            "### {} · payload drawn, shown empty ({:.0} kg){label}",
+            loaded.name, loaded.payload
+        );
+    } else {
+        let _ = write!(
+            s,
+            "### {} · {} ({:.0} kg payload){label}",
+            loaded.name, load, loaded.payload
+        );
+    }
     if !study.params.is_empty() {
         let set: Vec<String> = study
             .params
@@ -711,6 +722,24 @@ fn cheating(s: &mut String, study: &Study) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A drawn payload's vehicle tables say that the payload is drawn and the tables are of the
+    /// empty vehicle; a listed load's say its name and payload.
+    #[test]
+    fn a_drawn_payload_is_said_to_be_drawn() {
+        for (file, drawn) in [("traffic", true), ("fleet", false)] {
+            let path = format!("studies/{file}.toml");
+            let study = crate::study::load_study(std::path::Path::new(&path)).unwrap();
+            let mut s = String::new();
+            vehicles(&mut s, &study);
+            assert_eq!(
+                s.contains("· payload drawn, shown empty (0 kg)"),
+                drawn,
+                "{file}"
+            );
+            assert!(!s.contains("· drawn ("), "{file}");
+        }
+    }
 
     /// The case count the report and `check` print is a product of its factors that gives the
     /// number of cases the study expands to, listed or drawn.
