@@ -86,17 +86,17 @@ def binary():
 
 
 def peer_runs(np, scipy, control):
-    """Each peer as (name, version, run(e, u, tt)): the outputs of exported case `e` under the
-    input samples `u` at times `tt` (from 0), from rest."""
+    """Each peer as (name, version, run(abcd, u, tt)): the outputs of the system `abcd` (A, B,
+    C, D as arrays) under the input samples `u` at times `tt` (from 0), from rest."""
 
-    def run_scipy(e, u, tt):
-        system = scipy.signal.StateSpace(*(np.array(e[k]) for k in ("a", "b", "c", "d")))
-        _, y, _ = scipy.signal.lsim(system, u, tt, X0=np.zeros(len(e["a"])), interp=True)
+    def run_scipy(abcd, u, tt):
+        system = scipy.signal.StateSpace(*abcd)
+        _, y, _ = scipy.signal.lsim(system, u, tt, X0=np.zeros(abcd[0].shape[0]), interp=True)
         return y
 
-    def run_control(e, u, tt):
-        system = control.ss(*(np.array(e[k]) for k in ("a", "b", "c", "d")))
-        response = control.forced_response(system, T=tt, U=u.T, X0=np.zeros(len(e["a"])))
+    def run_control(abcd, u, tt):
+        system = control.ss(*abcd)
+        response = control.forced_response(system, T=tt, U=u.T, X0=np.zeros(abcd[0].shape[0]))
         return np.asarray(response.outputs).T
 
     return (
@@ -131,10 +131,11 @@ def grid(args, np, scipy, control):
                                "--repeats", "1"], cwd=ROOT, stdout=subprocess.DEVNULL)
         e = json.loads(out.read_text())
         t, u, y_engine = (np.array(e[k]) for k in ("t", "u", "y"))
+        abcd = tuple(np.array(e[k]) for k in ("a", "b", "c", "d"))
         samples += len(t)
         peak = np.max(np.abs(y_engine), axis=0)
         for name, version, fn in peer_runs(np, scipy, control):
-            ms, y = timed(lambda: fn(e, u, t - t[0]), args.repeats)
+            ms, y = timed(lambda: fn(abcd, u, t - t[0]), args.repeats)
             worst = max(worst, float(np.max(np.abs(y - y_engine) / peak)))
             per_peer.setdefault(f"{name} {version}", []).append(ms)
     print(f"{study}: {n} cases; the engine's whole command, every core: median of {args.repeats} "
@@ -322,23 +323,13 @@ def main():
     out = ROOT / "target" / "peer" / f"case{args.case}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     e = export(args.study, args.case, out)
-    a, b, c, d = (np.array(e[k]) for k in ("a", "b", "c", "d"))
+    abcd = tuple(np.array(e[k]) for k in ("a", "b", "c", "d"))
     t = np.array(e["t"])
     u = np.array(e["u"])
     y_engine = np.array(e["y"])
     # lsim wants times from 0; the system is time invariant, so shifting the clock changes nothing.
     tt = t - t[0]
-    x0 = np.zeros(a.shape[0])
-
-    def run_scipy(u=u, tt=tt):
-        system = scipy.signal.StateSpace(a, b, c, d)
-        _, y, _ = scipy.signal.lsim(system, u, tt, X0=x0, interp=True)
-        return y
-
-    def run_control(u=u, tt=tt):
-        system = control.ss(a, b, c, d)
-        response = control.forced_response(system, T=tt, U=u.T, X0=x0)
-        return np.asarray(response.outputs).T
+    peers = peer_runs(np, scipy, control)
 
     # The same case on a fixed record of --seconds: the input is zero after the engine's record.
     n_long = max(len(tt), int(round(args.seconds / e["dt"])) + 1)
@@ -349,11 +340,8 @@ def main():
     peak = np.max(np.abs(y_engine), axis=0)
     rows = []
     worst = 0.0
-    for name, version, fn in (
-        ("scipy.signal.lsim (interp=True)", scipy.__version__, run_scipy),
-        ("control.forced_response", control.__version__, run_control),
-    ):
-        ms, y = timed(fn, args.repeats)
+    for name, version, fn in peers:
+        ms, y = timed(lambda: fn(abcd, u, tt), args.repeats)
         err = float(np.max(np.abs(y - y_engine) / peak))
         worst = max(worst, err)
         rows.append((f"{name} {version}", ms, err))
@@ -367,11 +355,8 @@ def main():
     fastest = min(ms for _, ms, _ in rows)
     print(f"against the faster peer, same samples: {fastest / e['engine_ms']:.1f}x")
     long_rows = []
-    for name, version, fn in (
-        ("scipy.signal.lsim (interp=True)", scipy.__version__, run_scipy),
-        ("control.forced_response", control.__version__, run_control),
-    ):
-        ms, y = timed(lambda: fn(u_long, tt_long), args.repeats)
+    for name, version, fn in peers:
+        ms, y = timed(lambda: fn(abcd, u_long, tt_long), args.repeats)
         err = float(np.max(np.abs(y[: len(t)] - y_engine) / peak))
         worst = max(worst, err)
         long_rows.append((f"{name} {version}", ms, err))

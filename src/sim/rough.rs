@@ -252,15 +252,18 @@ impl<'a> RoadInput<'a> {
     #[inline(always)]
     fn fill(&self, k0: i64, len: usize, block: &mut [f64]) {
         let na = self.axle_x.len();
-        let mut s = [0.0; BLOCK];
+        // `v·t` of each sample, once for every axle. `k0 + j` as a float is `k0` plus `j` as
+        // floats, exactly (both are integers far below 2^53), and so it runs four lanes at a
+        // time.
+        let (mut vt, mut s) = ([0.0; BLOCK], [0.0; BLOCK]);
+        let k0 = k0 as f64;
+        for (vt, j) in vt[..len].iter_mut().zip(&OFFSETS) {
+            *vt = self.speed * (self.t_start + (k0 + j) * self.dt);
+        }
         let (heights, slopes) = block.split_at_mut(na * BLOCK);
         for (i, (x, &r)) in self.axle_x.iter().zip(&self.of).enumerate() {
-            // `k0 + j` as a float is `k0` plus `j` as floats, exactly (both are integers far
-            // below 2^53), and so it runs four lanes at a time.
-            let k0 = k0 as f64;
-            for (s, j) in s[..len].iter_mut().zip(&OFFSETS) {
-                let t = self.t_start + (k0 + j) * self.dt;
-                *s = self.speed * t - x;
+            for (s, vt) in s[..len].iter_mut().zip(&vt) {
+                *s = vt - x;
             }
             let slopes = &mut slopes[i * BLOCK..i * BLOCK + len];
             let heights = &mut heights[i * BLOCK..i * BLOCK + len];

@@ -9,7 +9,7 @@ use super::decay_bound::DecayBound;
 use super::discretize::dot;
 use super::plant::Plant;
 use super::record::{Extremes, Record, Segment, Stored};
-use super::traversal::{Measured, Timing, Traversal, envelope_times, road_input};
+use super::traversal::{Measured, Timing, Traversal, envelope_times};
 
 /// Buffers of plain stepping, reused from case to case.
 #[derive(Debug, Default)]
@@ -76,7 +76,7 @@ fn step_forced(c: Traversal<'_>, timing: &Timing, ws: &mut SteppedWorkspace, ext
     push_outputs(plant, &ws.x, Some(&ws.w0), &mut ws.record.ys);
     see_last(&ws.record, 0, ext);
     for k in 1..=timing.k_forced {
-        road_input(c.paths, &timing.axle_x, c.speed, timing.time(k), &mut ws.w1);
+        timing.road_input(c.paths, c.speed, k, &mut ws.w1);
         plant.disc.step(&ws.x, &ws.w0, &ws.w1, &mut ws.next);
         std::mem::swap(&mut ws.x, &mut ws.next);
         std::mem::swap(&mut ws.w0, &mut ws.w1);

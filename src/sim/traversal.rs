@@ -285,8 +285,20 @@ pub(super) fn envelope_times(
 
 /// Road inputs `w = [u; u̇]` of every axle at time `t`; `paths[i]` is the path axle i follows.
 pub fn road_input(paths: &[RoadPath], axle_x: &[f64], speed: f64, t: f64, w: &mut [f64]) {
+    inputs_before(paths, axle_x, speed, t, exit_time(paths, axle_x, speed), w);
+}
+
+/// [`road_input`] with the last tyre's exit instant `t_exit` given ([`exit_time`]).
+#[inline]
+fn inputs_before(
+    paths: &[RoadPath],
+    axle_x: &[f64],
+    speed: f64,
+    t: f64,
+    t_exit: f64,
+    w: &mut [f64],
+) {
     let n = axle_x.len();
-    let t_exit = exit_time(paths, axle_x, speed);
     for (i, (x, path)) in axle_x.iter().zip(paths).enumerate() {
         let s = speed * t - x;
         let (p, dp) = if on_path(s, path.support(), t, t_exit) {
@@ -373,6 +385,13 @@ impl Timing {
             dt,
             k_forced,
         }
+    }
+
+    /// [`road_input`] of `paths` at `speed` at sample `k`, taking the exit instant this timing
+    /// worked out once rather than again at every sample.
+    #[inline]
+    pub(super) fn road_input(&self, paths: &[RoadPath], speed: f64, k: usize, w: &mut [f64]) {
+        inputs_before(paths, &self.axle_x, speed, self.time(k), self.t_exit, w);
     }
 
     /// Time of sample `k`, s.
@@ -621,7 +640,7 @@ fn road_series(c: Traversal<'_>, timing: &Timing, k_end: usize) -> Vec<Vec<f64>>
     let mut w = vec![0.0; 2 * na];
     let mut road = vec![vec![0.0; k_end + 1]; na];
     for k in 1..=timing.k_forced.min(k_end) {
-        road_input(c.paths, &timing.axle_x, c.speed, timing.time(k), &mut w);
+        timing.road_input(c.paths, c.speed, k, &mut w);
         for (i, r) in road.iter_mut().enumerate() {
             r[k] = w[i];
         }

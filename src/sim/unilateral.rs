@@ -34,9 +34,7 @@ use super::discretize::{Discretized, dot};
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment, Stored};
 use super::scan::{ScanBuffers, scan};
-use super::traversal::{
-    LiftOff, Measured, Readings, Timing, Traversal, envelope_times, road_input,
-};
+use super::traversal::{LiftOff, Measured, Readings, Timing, Traversal, envelope_times};
 
 /// Switch times are located to this, s.
 pub(crate) const SWITCH_TOL: f64 = 1e-10;
@@ -220,13 +218,7 @@ fn input(c: Traversal<'_>, timing: &Timing, k: usize, w: &mut Vec<f64>) {
     w.clear();
     w.resize(2 * na + 1, 0.0);
     if (1..=timing.k_forced).contains(&k) {
-        road_input(
-            c.paths,
-            &timing.axle_x,
-            c.speed,
-            timing.time(k),
-            &mut w[..2 * na],
-        );
+        timing.road_input(c.paths, c.speed, k, &mut w[..2 * na]);
     }
     w[2 * na] = 1.0;
 }
@@ -866,8 +858,7 @@ impl RoughInputs<'_> {
         if k >= 1 && k as usize <= timing.k_forced {
             let mut bump = self.bump.borrow_mut();
             bump.resize(2 * timing.axle_x.len(), 0.0);
-            let t = timing.time(k as usize);
-            road_input(c.paths, &timing.axle_x, c.speed, t, &mut bump);
+            timing.road_input(c.paths, c.speed, k as usize, &mut bump);
             for (a, b) in w.iter_mut().zip(bump.iter()) {
                 *a += b;
             }

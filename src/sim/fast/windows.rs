@@ -14,7 +14,7 @@ use super::Job;
 use crate::sim::kernel::{Lane, axpy};
 use crate::sim::modal::ModalForm;
 use crate::sim::record::{Free, Segment, Stored};
-use crate::sim::traversal::{Timing, on_path, road_input};
+use crate::sim::traversal::{Timing, on_path};
 
 /// Input-free gaps shorter than this many samples are stepped with the windows around them.
 const MIN_GAP: usize = 16;
@@ -165,13 +165,7 @@ fn jump_gap(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize, lo:
     }));
     form.advance(ws.zeta.as_flattened_mut(), lo - k);
     let c = job.c;
-    road_input(
-        c.paths,
-        &timing.axle_x,
-        c.speed,
-        timing.time(lo),
-        &mut ws.w0,
-    );
+    timing.road_input(c.paths, c.speed, lo, &mut ws.w0);
     outputs(form, ws.zeta.as_flattened(), &ws.w0, &mut ws.y);
     ws.record
         .ys
