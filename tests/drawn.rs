@@ -404,6 +404,13 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
         assert_eq!(read("sharded").unwrap(), whole, "{name}");
         assert!(whole.lines().count() > 2, "{name}");
     }
+    // Read a few cases at a time, in ranges across the shards, the merge analyses the same.
+    let study = speedbump::study::load_study(&dir.path().join(file)).unwrap();
+    speedbump::report::merge::merge_by(&dir.path().join("sharded"), Some(&study), 5).unwrap();
+    for name in ["summary.csv", "quantiles.csv", "design.csv", "sobol.csv"] {
+        let read = |folder: &str| std::fs::read_to_string(dir.path().join(folder).join(name));
+        assert_eq!(read("sharded").unwrap(), read("whole").unwrap(), "{name}");
+    }
     // Another study's draws are not analysed as these.
     let other = "studies/other.toml";
     let text = std::fs::read_to_string(dir.path().join(file)).unwrap();

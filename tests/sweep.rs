@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use speedbump::model::Signal;
+use speedbump::report::summary;
 use speedbump::run::{Par, run_study};
 
 #[test]
@@ -306,6 +307,62 @@ fn merged_shards_equal_a_single_run() {
     let out = run_in(dir.path(), ["merge", "sharded"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
+}
+
+/// The summary written a few rows at a time is the whole table: the same CSV bytes, and a
+/// Parquet file of one row group per range whose rows are the table's.
+#[test]
+fn tables_written_in_row_groups_are_the_whole_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = speedbump::study::load_study(&write_study(dir.path(), "small", SMALL)).unwrap();
+    let rows = run_study(&study, Par::Seq).unwrap();
+    assert_eq!(rows.len(), 16);
+    let mut whole = summary::summary_frame(&study, &rows).unwrap();
+    let csv = summary::to_csv(&mut whole).unwrap();
+    let (pq, cs) = (dir.path().join("t.parquet"), dir.path().join("t.csv"));
+    let mut ranges = Vec::new();
+    summary::write_tables(Some(&pq), Some(&cs), rows.len(), 5, &mut |r| {
+        ranges.push(r.clone());
+        summary::summary_frame(&study, &rows[r])
+    })
+    .unwrap();
+    assert_eq!(ranges, [0..5, 5..10, 10..15, 15..16]);
+    assert_eq!(std::fs::read(&cs).unwrap(), csv);
+    let mut reader = ParquetReader::new(std::fs::File::open(&pq).unwrap());
+    assert_eq!(reader.get_metadata().unwrap().row_groups.len(), 4);
+    assert!(reader.finish().unwrap().equals_missing(&whole));
+}
+
+/// A merge that reads the parts a few cases at a time, in ranges that do not line up with the
+/// shards, gives the same summary as one that reads them at once, and as a single run.
+#[test]
+fn a_merge_in_ranges_is_the_whole_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = write_study(dir.path(), "small", SMALL);
+    let s = study.to_str().unwrap();
+    run_ok(dir.path(), &["study", s, "-q", "--out", "whole"]);
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        run_ok(
+            dir.path(),
+            &["study", s, "-q", "--out", "sharded", "--shard", &shard],
+        );
+    }
+    let merged = speedbump::report::merge::merge_by(&dir.path().join("sharded"), None, 4).unwrap();
+    assert_eq!(merged.cases, 16);
+    let csv = |p: &str| std::fs::read(dir.path().join(p)).unwrap();
+    assert_eq!(csv("whole/summary.csv"), csv("sharded/summary.csv"));
+    // A part that holds a case too few is not one of the set.
+    let part = dir.path().join("sharded/parts/part-2-of-3.parquet");
+    let df = ParquetReader::new(std::fs::File::open(&part).unwrap())
+        .finish()
+        .unwrap();
+    let mut short = df.slice(0, df.height() - 1);
+    ParquetWriter::new(std::fs::File::create(&part).unwrap())
+        .finish(&mut short)
+        .unwrap();
+    let err = speedbump::report::merge::merge_by(&dir.path().join("sharded"), None, 4).unwrap_err();
+    assert!(err.is_input(), "{err}");
 }
 
 /// Killed at any moment, a run leaves the previous complete results or none: every summary

@@ -20,14 +20,14 @@
 use std::path::{Path, PathBuf};
 
 use polars::error::PolarsError;
-use polars::prelude::{Column, DataFrame};
+use polars::prelude::{Column, DataFrame, IdxCa, IdxSize, ParquetReader, SerReader};
 
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, summary, table_error};
 use crate::optimize::drawn::{DrawnCase, GroupResult, analyse_cases, figure_columns};
 use crate::run::{CaseRow, Shard};
 use crate::sim::weigh::OIML_CLASSES;
-use crate::study::Study;
+use crate::study::{Case, Study};
 
 /// The folder of the results folder `dir` that holds the shards' part files.
 pub fn parts_dir(dir: &Path) -> PathBuf {
@@ -142,7 +142,7 @@ pub enum MergeError {
         #[source]
         source: PolarsError,
     },
-    /// The joined table could not be sorted by its `case` column.
+    /// The parts' rows could not be put in case order.
     #[error("sorting by case")]
     Sort(#[source] PolarsError),
     /// The joined table has no `case` column of whole numbers.
@@ -150,7 +150,7 @@ pub enum MergeError {
     CaseColumn(PolarsError),
     /// The merged summary could not be encoded.
     #[error(transparent)]
-    Encode(PolarsError),
+    Encode(#[from] PolarsError),
     /// A drawn study's tables could not be made.
     #[error(transparent)]
     Tables(#[from] ReportError),
@@ -191,44 +191,84 @@ pub struct Merged {
 /// order, once they prove to be one complete set. The parts of a drawn study are analysed as
 /// one run of `study` would analyse them, and its tables written beside the summary; `study`
 /// must then be the study the parts were run from.
+///
+/// The parts are read and the summary written [`summary::ROW_GROUP`] cases at a time, so the
+/// merge holds one row group of the summary, not the whole of it: shard `K` of `N` holds cases
+/// `K, K + N, ...` in order, and each range of cases takes its consecutive rows from every part.
 pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
+    merge_by(dir, study, summary::ROW_GROUP)
+}
+
+/// [`merge`], reading and writing `group` cases at a time (`summary.csv` is the same for every
+/// `group`; `summary.parquet` has row groups of `group` cases).
+pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merged, MergeError> {
     let parts_dir = parts_dir(dir);
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
-    let mut df = join(&parts)?
-        .sort(["case"], Default::default())
-        .map_err(MergeError::Sort)?;
-    let cases = df.height();
-    check_case_numbers(&df, &parts_dir)?;
-    let verdicts = within_names();
-    let drawn = if df.column("draw").is_ok() {
-        let study = study.ok_or_else(|| MergeError::NeedsStudy {
-            dir: parts_dir.clone(),
-        })?;
-        let other = |why: String| MergeError::OtherStudy {
-            dir: parts_dir.clone(),
-            study: study.file.clone(),
-            why,
-        };
-        let drawn = drawn_cases(study, &df).map_err(other)?;
-        analyse_cases(study, &study.cases(), &drawn)
-    } else {
-        None
+    let heights = parts
+        .iter()
+        .map(|p| part_height(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let cases: usize = heights.iter().sum();
+    let n = parts.len();
+    // Shard K holds the cases c < cases with c % N == K.
+    let in_shard = |k: usize, below: usize| (below + n - 1 - k) / n;
+    if heights
+        .iter()
+        .enumerate()
+        .any(|(k, h)| *h != in_shard(k, cases))
+    {
+        return Err(MergeError::CaseNumbers {
+            dir: parts_dir,
+            cases,
+        });
+    }
+    let drawn_study = match (is_drawn(&parts[0])?, study) {
+        (false, _) => None,
+        (true, None) => {
+            return Err(MergeError::NeedsStudy {
+                dir: parts_dir.clone(),
+            });
+        }
+        (true, Some(study)) => Some(study),
     };
-    df = df.drop_many(verdicts.iter().filter(|n| df.column(n).is_ok()).cloned());
-    let csv = summary::to_csv(&mut df).map_err(MergeError::Encode)?;
-    let parquet = summary::to_parquet(&mut df).map_err(MergeError::Encode)?;
-    let mut tables = Vec::new();
+    let other = |study: &Study, why: String| MergeError::OtherStudy {
+        dir: parts_dir.clone(),
+        study: study.file.clone(),
+        why,
+    };
+    let study_cases = match drawn_study {
+        Some(study) if study.n_cases() != cases => {
+            return Err(other(
+                study,
+                format!("it has {} cases, the parts {cases}", study.n_cases()),
+            ));
+        }
+        Some(study) => study.cases(),
+        None => Vec::new(),
+    };
+    let verdicts = within_names();
+    let mut drawn: Vec<DrawnCase> = Vec::new();
+    let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
+        let df = read_range(&parts, r.clone())?;
+        check_case_numbers(&df, r.start, &parts_dir)?;
+        if let Some(study) = drawn_study {
+            drawn.extend(drawn_cases(study, &study_cases[r], &df).map_err(|w| other(study, w))?);
+        }
+        Ok(df.drop_many(verdicts.iter().filter(|n| df.column(n).is_ok()).cloned()))
+    };
+    let path = dir.join("summary.parquet");
+    let csv = dir.join("summary.csv");
+    output::write_atomic_with(&path, |tp| {
+        output::write_atomic_with(&csv, |tc| {
+            summary::write_tables(Some(tp), Some(tc), cases, group, &mut range)
+        })
+    })?;
+    let drawn = drawn_study.and_then(|study| analyse_cases(study, &study_cases, &drawn));
     if let Some(groups) = &drawn {
         for (name, mut t) in drawn::drawn_tables(groups)? {
             let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
-            tables.push((dir.join(format!("{name}.csv")), bytes));
+            output::write_atomic(&dir.join(format!("{name}.csv")), &bytes)?;
         }
-    }
-    let path = dir.join("summary.parquet");
-    output::write_atomic(&path, &parquet)?;
-    output::write_atomic(&dir.join("summary.csv"), &csv)?;
-    for (path, bytes) in &tables {
-        output::write_atomic(path, bytes)?;
     }
     Ok(Merged {
         parts: parts.len(),
@@ -236,6 +276,68 @@ pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
         path,
         drawn,
     })
+}
+
+/// The number of rows of a part file.
+fn part_height(path: &PathBuf) -> Result<usize, MergeError> {
+    let read = |source| MergeError::Read {
+        path: path.clone(),
+        source,
+    };
+    let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
+    ParquetReader::new(f).num_rows().map_err(read)
+}
+
+/// Whether a part file is of a drawn study (it has a `draw` column).
+fn is_drawn(path: &PathBuf) -> Result<bool, MergeError> {
+    let read = |source| MergeError::Read {
+        path: path.clone(),
+        source,
+    };
+    let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
+    let schema = ParquetReader::new(f).schema().map_err(read)?;
+    Ok(schema.contains("draw"))
+}
+
+/// Cases `range` of the parts (shards `0..N` in order), in case order: each part's rows of
+/// the range, read alone, interleaved.
+fn read_range(parts: &[PathBuf], range: std::ops::Range<usize>) -> Result<DataFrame, MergeError> {
+    let n = parts.len();
+    let below = |k: usize, c: usize| (c + n - 1 - k) / n;
+    let mut stacked: Option<DataFrame> = None;
+    let mut offsets = Vec::with_capacity(n);
+    for (k, path) in parts.iter().enumerate() {
+        let (first, end) = (below(k, range.start), below(k, range.end));
+        let read = |source| MergeError::Read {
+            path: path.clone(),
+            source,
+        };
+        let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
+        let df = ParquetReader::new(f)
+            .with_slice(Some((first, end - first)))
+            .finish()
+            .map_err(read)?;
+        offsets.push((first, stacked.as_ref().map_or(0, DataFrame::height)));
+        match &mut stacked {
+            None => stacked = Some(df),
+            Some(all) => {
+                all.vstack_mut(&df).map_err(|source| MergeError::Columns {
+                    path: path.clone(),
+                    source,
+                })?;
+            }
+        }
+    }
+    let stacked = stacked.expect("one part at least");
+    let order: Vec<IdxSize> = range
+        .map(|c| {
+            let (first, at) = offsets[c % n];
+            (at + c / n - first) as IdxSize
+        })
+        .collect();
+    stacked
+        .take(&IdxCa::from_vec("order".into(), order))
+        .map_err(MergeError::Sort)
 }
 
 /// The names of the part files' verdict columns, one per OIML class: `within_{class}`.
@@ -250,8 +352,8 @@ fn within_names() -> Vec<String> {
 /// pointwise class verdicts, `within_{class}`: its words of
 /// [`crate::sim::weigh::WeighSummary::within`] as 16 hexadecimal digits each, empty where the
 /// case has no weighing.
-pub fn part_frame(study: &Study, rows: &[CaseRow]) -> Result<DataFrame, ReportError> {
-    let mut df = summary::summary_frame(study, rows).map_err(table_error("the part file"))?;
+pub fn part_frame(study: &Study, rows: &[CaseRow]) -> Result<DataFrame, PolarsError> {
+    let mut df = summary::summary_frame(study, rows)?;
     if study.drawn.is_some() && study.settings.scale.is_some() {
         for (k, name) in within_names().into_iter().enumerate() {
             let words: Vec<Option<String>> = rows
@@ -263,8 +365,7 @@ pub fn part_frame(study: &Study, rows: &[CaseRow]) -> Result<DataFrame, ReportEr
                     }))
                 })
                 .collect();
-            df.with_column(Column::new(name.into(), words))
-                .map_err(table_error("the part file"))?;
+            df.with_column(Column::new(name.into(), words))?;
         }
     }
     Ok(df)
@@ -273,15 +374,7 @@ pub fn part_frame(study: &Study, rows: &[CaseRow]) -> Result<DataFrame, ReportEr
 /// What the analysis of a drawn study reads of each case, from the merged parts (in case
 /// order): the same as [`DrawnCase::of`] gives of the rows. Fails, saying why, where the parts
 /// do not fit `study`: another number of cases, other draws or speeds, a missing column.
-fn drawn_cases(study: &Study, df: &DataFrame) -> Result<Vec<DrawnCase>, String> {
-    let cases = study.cases();
-    if cases.len() != df.height() {
-        return Err(format!(
-            "it has {} cases, the parts {}",
-            cases.len(),
-            df.height()
-        ));
-    }
+fn drawn_cases(study: &Study, cases: &[Case], df: &DataFrame) -> Result<Vec<DrawnCase>, String> {
     let f64s = |name: &str| -> Result<Vec<Option<f64>>, String> {
         let c = df
             .column(name)
@@ -295,7 +388,7 @@ fn drawn_cases(study: &Study, df: &DataFrame) -> Result<Vec<DrawnCase>, String> 
     let speed = f64s("speed_kmh")?;
     for (i, c) in cases.iter().enumerate() {
         if draw[i] != c.draw.map(|j| j as f64) || speed[i] != Some(c.speed_kmh) {
-            return Err(format!("case {i} has another draw or speed"));
+            return Err(format!("case {} has another draw or speed", c.index));
         }
     }
     let figures = figure_columns(study)
@@ -408,36 +501,20 @@ fn one_set(parts_dir: &Path, parts: Vec<(PartFile, PathBuf)>) -> Result<Vec<Path
     Ok(parts.into_iter().map(|(_, path)| path).collect())
 }
 
-/// The parts' rows one after the other, in the order given; `paths` is not empty.
-fn join(paths: &[PathBuf]) -> Result<DataFrame, MergeError> {
-    let read = |path: &PathBuf| {
-        summary::read_parquet(path).map_err(|source| MergeError::Read {
-            path: path.clone(),
-            source,
-        })
-    };
-    let mut merged = read(&paths[0])?;
-    for path in &paths[1..] {
-        merged
-            .vstack_mut(&read(path)?)
-            .map_err(|source| MergeError::Columns {
-                path: path.clone(),
-                source,
-            })?;
-    }
-    Ok(merged)
-}
-
-/// Checks that the sorted table's case numbers are `0..rows`, each once.
-fn check_case_numbers(df: &DataFrame, parts_dir: &Path) -> Result<(), MergeError> {
+/// Checks that the table's case numbers are `start, start + 1, ...`, one a row.
+fn check_case_numbers(df: &DataFrame, start: usize, parts_dir: &Path) -> Result<(), MergeError> {
     let cases = df
         .column("case")
         .and_then(|c| c.u64())
         .map_err(MergeError::CaseColumn)?;
-    if cases.iter().enumerate().any(|(i, c)| c != Some(i as u64)) {
+    if cases
+        .iter()
+        .enumerate()
+        .any(|(i, c)| c != Some((start + i) as u64))
+    {
         return Err(MergeError::CaseNumbers {
             dir: parts_dir.to_owned(),
-            cases: df.height(),
+            cases: start + df.height(),
         });
     }
     Ok(())

@@ -46,6 +46,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     result.map_err(WriteError::at(path))
 }
 
+/// Writes `path` through a temporary file in the same folder, which `write` fills (and syncs),
+/// and a rename; on an error the temporary file is removed and `path` left as it was.
+pub fn write_atomic_with<E: From<WriteError>>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let tmp = hidden_sibling(path, "tmp");
+    std::fs::create_dir_all(dir).map_err(WriteError::at(path))?;
+    let result = write(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path)
+            .map_err(WriteError::at(path))
+            .map_err(E::from)
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 /// `.{name}.{tag}` next to `path`.
 fn hidden_sibling(path: &Path, tag: &str) -> PathBuf {
     let name = path

@@ -52,8 +52,6 @@ pub fn write_results_on(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, 
 }
 
 fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, ReportError> {
-    let mut df = part_frame(run.study, &run.rows)?;
-    let bytes = summary::to_parquet(&mut df).map_err(table_error("the part file"))?;
     let path = part_path(dir, shard);
     let mut files = vec![path.clone()];
     if run.study.drawn.is_some() {
@@ -63,28 +61,25 @@ fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, Report
         output::write_atomic(&record, file.to_string_lossy().as_bytes())?;
         files.push(record);
     }
-    output::write_atomic(&path, &bytes)?;
+    output::write_atomic_with(&path, |tmp| {
+        summary::write_tables(
+            Some(tmp),
+            None,
+            run.rows.len(),
+            summary::ROW_GROUP,
+            &mut |r| part_frame(run.study, &run.rows[r]),
+        )
+        .map_err(table_error("the part file"))
+    })?;
     Ok(Written { files, path })
 }
 
 fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
     let study = run.study;
-    let mut df =
-        summary::summary_frame(study, &run.rows).map_err(table_error("the summary table"))?;
-    let mut files = vec![
-        (
-            "summary.parquet".to_string(),
-            summary::to_parquet(&mut df).map_err(table_error("summary.parquet"))?,
-        ),
-        (
-            "summary.csv".to_string(),
-            summary::to_csv(&mut df).map_err(table_error("summary.csv"))?,
-        ),
-        (
-            "study.toml".to_string(),
-            study::copy::resolved_toml(study).into_bytes(),
-        ),
-    ];
+    let mut files = vec![(
+        "study.toml".to_string(),
+        study::copy::resolved_toml(study).into_bytes(),
+    )];
     if !study.series_cases.is_empty() {
         let mut series =
             summary::series_frame(&run.rows).map_err(table_error("the time series"))?;
@@ -94,6 +89,7 @@ fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportEr
         ));
     }
     let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
+        write_summary(staging, run)?;
         let figures = par
             .install(|parallel| figures::draw_all_on(staging, study, &run.rows, parallel))
             .unwrap_or_else(|_| figures::draw_all(staging, study, &run.rows))?;
@@ -108,6 +104,18 @@ fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportEr
         path: dir.to_owned(),
         files: written.into_iter().map(|f| dir.join(f)).collect(),
     })
+}
+
+/// `summary.parquet` and `summary.csv` of `run` into `staging`, a row group at a time.
+fn write_summary(staging: &Path, run: &Run<'_>) -> Result<(), ReportError> {
+    summary::write_tables(
+        Some(&staging.join("summary.parquet")),
+        Some(&staging.join("summary.csv")),
+        run.rows.len(),
+        summary::ROW_GROUP,
+        &mut |r| summary::summary_frame(run.study, &run.rows[r]),
+    )
+    .map_err(table_error("the summary tables"))
 }
 
 /// The optimisation's and the screening's files, written into `staging`, and their report

@@ -465,6 +465,77 @@ fn outcome_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
     }
 }
 
+/// Rows the summary tables encode at once: each Parquet row group holds this many (the last
+/// fewer), and no more are held as a table at a time, so that writing a large run's tables
+/// costs memory for one row group, not for every case. A run of fewer cases is one row group,
+/// as [`to_parquet`] writes it.
+pub const ROW_GROUP: usize = 65_536;
+
+/// Writes a table of `rows` rows, `frame(range)` giving the rows of each range of at most
+/// `group` rows in turn, as Parquet to `parquet` (one row group per range) and as CSV to `csv`,
+/// either or both, each file synced to disk. The files are those [`to_parquet`] and [`to_csv`]
+/// give of the whole table when it fits one range, and the CSV is always the same bytes. Every
+/// range's columns must have the first range's types.
+pub fn write_tables<E: From<PolarsError>>(
+    parquet: Option<&Path>,
+    csv: Option<&Path>,
+    rows: usize,
+    group: usize,
+    frame: &mut dyn FnMut(std::ops::Range<usize>) -> Result<DataFrame, E>,
+) -> Result<(), E> {
+    let create =
+        |p: Option<&Path>| -> PolarsResult<_> { Ok(p.map(std::fs::File::create).transpose()?) };
+    let (pf, cf) = (create(parquet)?, create(csv)?);
+    let mut pbuf = pf.as_ref().map(std::io::BufWriter::new);
+    let mut cbuf = cf.as_ref().map(std::io::BufWriter::new);
+    {
+        let first = frame(0..rows.min(group))?;
+        let schema = first.schema().clone();
+        let mut pw = pbuf
+            .as_mut()
+            .map(|w| ParquetWriter::new(w).batched(&schema))
+            .transpose()?;
+        let mut cw = cbuf
+            .as_mut()
+            .map(|w| CsvWriter::new(w).batched(&schema))
+            .transpose()?;
+        let mut write = |df: &DataFrame| -> Result<(), E> {
+            if df.schema() != &schema {
+                return Err(polars_err!(SchemaMismatch: "a later range of the table has other column types").into());
+            }
+            if let Some(w) = &mut pw {
+                w.write_batch(df)?;
+            }
+            if let Some(w) = &mut cw {
+                w.write_batch(df)?;
+            }
+            Ok(())
+        };
+        write(&first)?;
+        drop(first);
+        let mut start = group;
+        while start < rows {
+            let end = (start + group).min(rows);
+            write(&frame(start..end)?)?;
+            start = end;
+        }
+        if let Some(w) = &pw {
+            w.finish()?;
+        }
+        if let Some(w) = &mut cw {
+            w.finish()?;
+        }
+    }
+    for (buf, file) in [(pbuf, &pf), (cbuf, &cf)] {
+        if let (Some(mut buf), Some(file)) = (buf, file) {
+            use std::io::Write;
+            buf.flush().map_err(PolarsError::from)?;
+            file.sync_all().map_err(PolarsError::from)?;
+        }
+    }
+    Ok(())
+}
+
 /// A table as CSV bytes.
 pub fn to_csv(df: &mut DataFrame) -> PolarsResult<Vec<u8>> {
     let mut buf = Vec::new();
