@@ -53,7 +53,8 @@ fn benches(c: &mut Criterion) {
     let rows = run_study(&study, Par::Threads(0)).unwrap();
     let dir = tempfile::tempdir().unwrap();
     g.bench_function("charts (distance, peaks, 4 design maps)", |b| {
-        b.iter(|| figures::draw_all(dir.path(), black_box(&study), &rows).unwrap())
+        let digest = speedbump::digest::Digest::of(&study, &rows, true);
+        b.iter(|| figures::draw_all(dir.path(), black_box(&study), &digest).unwrap())
     });
     g.finish();
 }

@@ -17,7 +17,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use crate::export::ExportError;
 use crate::model::ModelError;
 use crate::optimize::{self, OptimizeError};
-use crate::pipeline::{self, PipelineError};
+use crate::pipeline::PipelineError;
 use crate::report::{self, MergeError, console, output, table};
 use crate::road::ProfileError;
 use crate::run::{Par, Shard};
@@ -177,6 +177,8 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
                 .is_some_and(ExportError::is_input)
             || c.downcast_ref::<MergeError>()
                 .is_some_and(MergeError::is_input)
+            || c.downcast_ref::<report::ReportError>()
+                .is_some_and(report::ReportError::is_input)
     })
 }
 
@@ -278,28 +280,29 @@ fn run_study(
     let out_dir = out.unwrap_or_else(|| report::default_dir(&study.name));
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
-    let run = pipeline::run_with(&study, shard, Par::Threads(threads), &|| bar.inc(1))?;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let par = Par::Threads(threads);
+    let (run, written) = report::run_into(&out_dir, &study, shard, par, &|| bar.inc(1), &never)?;
     bar.finish_and_clear();
-    let written = report::write_results_on(&out_dir, &run, Par::Threads(threads))?;
     for line in console::decision_lines(&run) {
         println!("{line}");
     }
-    if !quiet && run.rows.len() <= MAX_PRINTED_CASES {
-        print!("{}", table::render(&study, &run.rows));
+    let n = run.digest.len();
+    if !quiet && n <= MAX_PRINTED_CASES {
+        print!("{}", table::render(&study, run.digest.first(n)));
         println!();
     } else if !quiet {
         println!(
-            "({} cases: tables are printed up to {MAX_PRINTED_CASES}; the summary has them all)",
-            run.rows.len()
+            "({n} cases: tables are printed up to {MAX_PRINTED_CASES}; the summary has them all)"
         );
     }
     println!("wrote {}", written.path.display());
-    println!("{}", console::Headline::new(&study, &run.rows));
+    println!("{}", console::Headline::new(&study, &run.digest));
     Ok(run.flagged() > 0)
 }
 
 /// Largest run whose tables are printed; beyond it they would bury the summary.
-const MAX_PRINTED_CASES: usize = 200;
+const MAX_PRINTED_CASES: usize = crate::digest::KEPT_FIRST;
 
 fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
     let s = study::load_study_with(file, force)?;

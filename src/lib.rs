@@ -10,6 +10,7 @@
 //! exponential revisited", SIAM J. Matrix Anal. Appl. 26(4), 2005.
 
 pub mod cli;
+pub mod digest;
 pub mod export;
 pub mod keypath;
 pub mod model;

@@ -22,12 +22,13 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::digest::Digest;
 use crate::optimize::OptimizeError;
 use crate::optimize::design::{DesignResult, optimize};
-use crate::optimize::drawn::{GroupResult, analyse};
+use crate::optimize::drawn::{GroupResult, analyse_cases};
 use crate::optimize::sensitivity::{Sensitivity, screen};
-use crate::optimize::traffic::{TrafficNeed, traffic_needs};
-use crate::run::{CaseRow, Par, RunError, Shard, run_cases_until};
+use crate::optimize::traffic::{Crossing, TrafficNeed, traffic_needs};
+use crate::run::{BLOCK, CaseRow, Par, RunError, Shard, run_blocks, run_cases_until};
 use crate::study::Study;
 
 /// What a study gave.
@@ -36,8 +37,11 @@ pub struct Run<'s> {
     pub study: &'s Study,
     /// The shard that was run, `None` for the whole study.
     pub shard: Option<Shard>,
-    /// One row per case run, in case order.
+    /// One row per case run, in case order; none for a run whose rows went to a sink as they
+    /// came ([`run_streamed`]).
     pub rows: Vec<CaseRow>,
+    /// What the charts, the report and the decisions read of the rows.
+    pub digest: Digest,
     /// The optimisation, when the study has `[optimize]` and the whole study was run.
     pub design: Option<DesignResult>,
     /// The screening, when the study has `[sensitivity]` and the whole study was run.
@@ -52,7 +56,7 @@ pub struct Run<'s> {
 impl Run<'_> {
     /// Cases whose outcome is not `ok` (jumps, lift_off, not_settled, invalid).
     pub fn flagged(&self) -> usize {
-        flagged(&self.rows)
+        self.digest.flagged()
     }
 }
 
@@ -111,6 +115,59 @@ pub fn run_until<'s>(
         Some(s) => s.cases(study),
         None => study.cases(),
     };
+    let rows = run_cases_until(study, &cases, par, done, stop)?;
+    let whole = shard.is_none();
+    let digest = Digest::of(study, &rows, whole);
+    finish(study, shard, rows, digest, par, stop)
+}
+
+/// As [`run_until`], but the rows are handed to `each` a block of [`BLOCK`] cases at a time, in
+/// case order, and not kept: the run holds one block's rows at a time, and its [`Run::rows`]
+/// is empty. Its digest, decisions and everything else are those of [`run_until`]. An error of
+/// `each` ends the run at once.
+pub fn run_streamed<'s, E>(
+    study: &'s Study,
+    shard: Option<Shard>,
+    par: Par,
+    done: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+    each: &mut (dyn FnMut(&[CaseRow]) -> Result<(), E> + Send),
+) -> Result<Run<'s>, E>
+where
+    E: From<PipelineError> + From<RunError> + Send,
+{
+    let (first, step) = shard.map_or((0, 1), |s| (s.index(), s.count()));
+    let mut indices = (first..study.n_cases()).step_by(step).peekable();
+    let mut blocks = std::iter::from_fn(|| {
+        indices.peek()?;
+        Some(
+            indices
+                .by_ref()
+                .take(BLOCK)
+                .map(|i| study.case(i))
+                .collect(),
+        )
+    });
+    let mut digest = Digest::new(study, shard.is_none());
+    run_blocks::<E>(study, &mut blocks, par, done, stop, &mut |rows| {
+        each(&rows)?;
+        for r in &rows {
+            digest.add(study, r);
+        }
+        Ok(())
+    })?;
+    Ok(finish(study, shard, Vec::new(), digest, par, stop)?)
+}
+
+/// The run of `rows` (and `digest`) with the decisions of a whole run.
+fn finish<'s>(
+    study: &'s Study,
+    shard: Option<Shard>,
+    rows: Vec<CaseRow>,
+    digest: Digest,
+    par: Par,
+    stop: &AtomicBool,
+) -> Result<Run<'s>, PipelineError> {
     let stopped = || -> Result<(), PipelineError> {
         if stop.load(Ordering::Relaxed) {
             Err(RunError::Stopped.into())
@@ -118,7 +175,6 @@ pub fn run_until<'s>(
             Ok(())
         }
     };
-    let rows = run_cases_until(study, &cases, par, done, stop)?;
     let whole = shard.is_none();
     let design = match (&study.optimize, whole) {
         (Some(spec), true) => {
@@ -134,19 +190,46 @@ pub fn run_until<'s>(
         }
         _ => None,
     };
-    let traffic = if whole {
-        traffic_needs(study, &rows)
+    let (traffic, drawn) = if whole {
+        decide(study, &digest)
     } else {
-        None
+        (None, None)
     };
-    let drawn = if whole { analyse(study, &rows) } else { None };
     Ok(Run {
         study,
         shard,
         rows,
+        digest,
         design,
         sensitivity,
         traffic,
         drawn,
     })
+}
+
+/// What the traffic needs and what a drawn study answers, from the digest of a whole run.
+pub fn decide(
+    study: &Study,
+    digest: &Digest,
+) -> (Option<Vec<TrafficNeed>>, Option<Vec<GroupResult>>) {
+    let traffic = study.traffic.as_ref().and_then(|_| {
+        let crossings: Vec<Crossing> = digest
+            .briefs()
+            .map(|b| {
+                let valid = !b.flagged();
+                Crossing {
+                    case: b.case(),
+                    flagged: !valid,
+                    distance: b.distance().filter(|_| valid),
+                    d_class: b.d_class().filter(|_| valid),
+                }
+            })
+            .collect();
+        traffic_needs(study, &crossings)
+    });
+    let drawn = digest.drawn().and_then(|drawn| {
+        let cases: Vec<_> = digest.briefs().map(|b| b.case()).collect();
+        analyse_cases(study, &cases, drawn)
+    });
+    (traffic, drawn)
 }

@@ -8,6 +8,7 @@ use common::*;
 
 use std::path::{Path, PathBuf};
 
+use polars::prelude::{ParquetReader, SerReader};
 use speedbump::report::charts::{self, Axes, HeatMap, Line, Marker, Panel};
 
 /// Runs a shipped study into a temporary folder; returns the folder and the results path.
@@ -296,6 +297,75 @@ fn every_shipped_study_is_checked_for_freshness() {
     let mut checked: Vec<String> = FRESHNESS_CHECKED.iter().map(|s| s.to_string()).collect();
     checked.sort();
     assert_eq!(shipped, checked);
+}
+
+/// A run of more cases than a block, written as it goes (`report::run_into`, as `speedbump
+/// study` writes it), is the same folder byte for byte as the whole run held in memory and
+/// written at its end (`pipeline::run`, `report::write_results`): the summary in row groups of
+/// a block, the time series of a case in each block, the charts and the report, whose tables
+/// list the longest distances of both blocks.
+#[test]
+fn a_run_written_as_it_goes_is_the_run_written_at_its_end() {
+    use speedbump::run::{BLOCK, Par};
+    use speedbump::{pipeline, report};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("blocks.toml");
+    let text = format!(
+        r#"
+name = "blocks"
+vehicles = ["{}"]
+speeds_kmh = {{ from = 1.8, to = 7.0, n = 8200 }}
+[[load]]
+name = "unladen"
+payload = 0.0
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+contact = "point"
+[settings]
+tyre = "linear"
+[output]
+series_cases = [5, 16390]
+"#,
+        common::preset_file().display()
+    );
+    std::fs::write(&file, text).unwrap();
+    let study = speedbump::study::load_study(&file).unwrap();
+    assert!(study.n_cases() > BLOCK);
+    let streamed = dir.path().join("streamed");
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let (run, written) =
+        report::run_into(&streamed, &study, None, Par::Threads(2), &|| {}, &never).unwrap();
+    assert!(run.rows.is_empty());
+    assert_eq!(run.digest.len(), study.n_cases());
+    let whole = pipeline::run(&study, Par::Threads(2)).unwrap();
+    let held = dir.path().join("held");
+    let held_files = report::write_results(&held, &whole).unwrap();
+    let rel = |root: &Path, files: &[PathBuf]| -> Vec<PathBuf> {
+        files
+            .iter()
+            .map(|f| f.strip_prefix(root).unwrap().to_owned())
+            .collect()
+    };
+    let files = rel(&streamed, &written.files);
+    assert_eq!(files, rel(&held, &held_files.files));
+    assert!(
+        files
+            .iter()
+            .any(|f| f.ends_with("case16390_time_histories.png"))
+    );
+    for f in &files {
+        let (a, b) = (std::fs::read(streamed.join(f)), std::fs::read(held.join(f)));
+        assert!(a.unwrap() == b.unwrap(), "{} differs", f.display());
+    }
+    let mut reader =
+        ParquetReader::new(std::fs::File::open(streamed.join("summary.parquet")).unwrap());
+    assert_eq!(reader.get_metadata().unwrap().row_groups.len(), 2);
 }
 
 /// The library's pipeline writes what `speedbump study` writes: `study::load_study`,

@@ -309,6 +309,32 @@ fn merged_shards_equal_a_single_run() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
 }
 
+/// `Study::case(i)` is case `i` of the expansion order (vehicle, load, model, bump, speed, the
+/// speed fastest), worked out here from each dimension's place.
+#[test]
+fn a_case_by_its_number_is_that_case_of_the_expansion() {
+    let study = study_file("grid");
+    let (nl, nm, nb, ns) = (
+        study.loads.len(),
+        study.models.len(),
+        study.bumps.len(),
+        study.speeds_kmh.len(),
+    );
+    assert!(nl > 1 && nb > 1 && ns > 1);
+    let cases = study.cases();
+    assert_eq!(cases.len(), study.n_cases());
+    for (i, c) in cases.iter().enumerate() {
+        let s = study
+            .speeds_kmh
+            .iter()
+            .position(|v| *v == c.speed_kmh)
+            .unwrap();
+        let at = (((c.vehicle * nl + c.load) * nm + c.model) * nb + c.bump) * ns + s;
+        assert_eq!((c.index, at), (i, i));
+        assert_eq!(study.case(i), *c);
+    }
+}
+
 /// The summary written a few rows at a time is the whole table: the same CSV bytes, and a
 /// Parquet file of one row group per range whose rows are the table's.
 #[test]

@@ -143,14 +143,17 @@ impl StudyRun {
 
 impl StudyRun {
     fn run(&self) -> Run<'_> {
+        let digest = speedbump::digest::Digest::of(&self.study, &self.rows, true);
+        let (traffic, drawn) = pipeline::decide(&self.study, &digest);
         Run {
             study: &self.study,
             shard: None,
             rows: self.rows.clone(),
+            digest,
             design: self.design.clone(),
             sensitivity: self.sensitivity.clone(),
-            traffic: speedbump::optimize::traffic::traffic_needs(&self.study, &self.rows),
-            drawn: speedbump::optimize::drawn::analyse(&self.study, &self.rows),
+            traffic,
+            drawn,
         }
     }
 }

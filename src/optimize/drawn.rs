@@ -104,13 +104,6 @@ impl DrawnCase {
     }
 }
 
-/// The analysis of a drawn study's rows, `None` for a listed study.
-pub fn analyse(study: &Study, rows: &[CaseRow]) -> Option<Vec<GroupResult>> {
-    let cases: Vec<Case> = rows.iter().map(|r| r.case).collect();
-    let drawn: Vec<DrawnCase> = rows.iter().map(|r| DrawnCase::of(study, r)).collect();
-    analyse_cases(study, &cases, &drawn)
-}
-
 /// The analysis of a drawn study's cases (`cases[i]` is the case `drawn[i]` reads), `None` for
 /// a listed study.
 pub fn analyse_cases(

@@ -13,8 +13,7 @@
 //! A crossing whose figure is missing (it never settles, the class is not reached within the
 //! search, or the case is flagged) makes its vehicle's figure missing: no distance serves it.
 
-use crate::run::{CaseOutcome, CaseRow};
-use crate::study::{Study, Traffic};
+use crate::study::{Case, Study, Traffic};
 
 /// One vehicle file's figures at one (model, bump, speed).
 #[derive(Debug, Clone, PartialEq)]
@@ -49,15 +48,25 @@ pub struct TrafficNeed {
     pub served_at_own_d_class: Vec<f64>,
 }
 
-/// The traffic's needs of every (model, bump, speed) of `study` from its rows (every case of a
-/// whole run), `None` without a traffic mix.
-pub fn traffic_needs(study: &Study, rows: &[CaseRow]) -> Option<Vec<TrafficNeed>> {
+/// What the traffic's answer reads of one case: the case, whether it is flagged, and, for a
+/// valid case, its `v·t_s` and `d_class`, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    pub case: Case,
+    pub flagged: bool,
+    pub distance: Option<f64>,
+    pub d_class: Option<f64>,
+}
+
+/// The traffic's needs of every (model, bump, speed) of `study` from its crossings (every case
+/// of a whole run), `None` without a traffic mix.
+pub fn traffic_needs(study: &Study, crossings: &[Crossing]) -> Option<Vec<TrafficNeed>> {
     let traffic = study.traffic.as_ref()?;
     let mut out = Vec::new();
     for model in 0..study.models.len() {
         for bump in 0..study.bumps.len() {
             for &speed_kmh in &study.speeds_kmh {
-                let at: Vec<&CaseRow> = rows
+                let at: Vec<&Crossing> = crossings
                     .iter()
                     .filter(|r| {
                         let c = &r.case;
@@ -84,12 +93,12 @@ fn need(
     model: usize,
     bump: usize,
     speed_kmh: f64,
-    at: &[&CaseRow],
+    at: &[&Crossing],
 ) -> TrafficNeed {
-    let share_of = |r: &CaseRow| traffic.share[r.case.vehicle][r.case.load];
+    let share_of = |r: &Crossing| traffic.share[r.case.vehicle][r.case.load];
     let vehicles: Vec<VehicleNeed> = (0..traffic.files.len())
         .filter_map(|file| {
-            let mine: Vec<&&CaseRow> = at
+            let mine: Vec<&&Crossing> = at
                 .iter()
                 .filter(|r| traffic.file_of[r.case.vehicle] == file && share_of(r) > 0.0)
                 .collect();
@@ -97,9 +106,9 @@ fn need(
             (share > 0.0).then(|| VehicleNeed {
                 file,
                 share,
-                distance_m: worst(mine.iter().map(|r| distance(r))),
-                d_class_m: worst(mine.iter().map(|r| d_class(r))),
-                flagged: mine.iter().filter(|r| r.outcome != CaseOutcome::Ok).count(),
+                distance_m: worst(mine.iter().map(|r| r.distance)),
+                d_class_m: worst(mine.iter().map(|r| r.d_class)),
+                flagged: mine.iter().filter(|r| r.flagged).count(),
             })
         })
         .collect();
@@ -119,7 +128,7 @@ fn need(
         .map(|v| {
             let Some(d) = v.d_class_m else { return 0.0 };
             at.iter()
-                .filter(|r| share_of(r) > 0.0 && d_class(r).is_some_and(|x| x <= d))
+                .filter(|r| share_of(r) > 0.0 && r.d_class.is_some_and(|x| x <= d))
                 .map(|r| share_of(r))
                 .sum()
         })
@@ -133,20 +142,4 @@ fn need(
         vehicles,
         served_at_own_d_class,
     }
-}
-
-/// A valid case's `v·t_s`, m.
-fn distance(r: &CaseRow) -> Option<f64> {
-    if r.outcome != CaseOutcome::Ok {
-        return None;
-    }
-    r.result.as_ref()?.required_distance.clone().ok()
-}
-
-/// A valid case's `d_class`, m.
-fn d_class(r: &CaseRow) -> Option<f64> {
-    if r.outcome != CaseOutcome::Ok {
-        return None;
-    }
-    r.result.as_ref()?.weighing.as_ref()?.d_class
 }

@@ -12,9 +12,10 @@ use std::fmt;
 use std::path::Path;
 
 use super::optimization::critical_speeds;
-use crate::pipeline::{self, Run};
-use crate::run::{CaseOutcome, CaseRow};
-use crate::study::Study;
+use crate::digest::Digest;
+use crate::pipeline::Run;
+use crate::run::CaseOutcome;
+use crate::study::{Case, Study};
 
 /// One line on a run's rows, as `speedbump study` ends with it:
 /// `70 cases, 0 flagged; valid cases need 6.92 to 13.85 m; worst: case 195 (...)`.
@@ -23,59 +24,42 @@ pub struct Headline<'r> {
     study: &'r Study,
     /// How many cases were run.
     pub cases: usize,
-    /// How many are flagged (`pipeline::flagged`).
+    /// How many are flagged.
     pub flagged: usize,
     /// How many are flagged by each outcome, in the order the outcomes first appear.
     pub by_outcome: Vec<(CaseOutcome, usize)>,
     /// The valid cases' distances; `None` when no valid case gave one.
-    pub valid: Option<ValidRange<'r>>,
+    pub valid: Option<ValidRange>,
 }
 
 /// The range of the valid cases' required distances.
 #[derive(Debug, Clone, Copy)]
-pub struct ValidRange<'r> {
+pub struct ValidRange {
     /// The shortest required distance, m.
     pub shortest_m: f64,
     /// The longest required distance, m.
     pub longest_m: f64,
     /// The case that needs the longest (the last of equals).
-    pub worst: &'r CaseRow,
+    pub worst: Case,
 }
 
 impl<'r> Headline<'r> {
-    /// The headline of `rows`, cases of `study`.
-    pub fn new(study: &'r Study, rows: &'r [CaseRow]) -> Self {
-        let mut by_outcome: Vec<(CaseOutcome, usize)> = Vec::new();
-        for r in rows.iter().filter(|r| r.outcome != CaseOutcome::Ok) {
-            match by_outcome.iter_mut().find(|(o, _)| *o == r.outcome) {
-                Some((_, n)) => *n += 1,
-                None => by_outcome.push((r.outcome, 1)),
-            }
-        }
+    /// The headline of a run of `study`'s cases, from its digest.
+    pub fn new(study: &'r Study, d: &Digest) -> Self {
         Self {
             study,
-            cases: rows.len(),
-            flagged: pipeline::flagged(rows),
-            by_outcome,
-            valid: valid_range(rows),
+            cases: d.len(),
+            flagged: d.flagged(),
+            by_outcome: d.by_outcome().to_vec(),
+            valid: d
+                .valid_range()
+                .map(|(shortest_m, longest_m, worst)| ValidRange {
+                    shortest_m,
+                    longest_m,
+                    worst,
+                }),
         }
     }
-}
-
-/// The valid rows' shortest and longest distance and the row of the longest.
-fn valid_range(rows: &[CaseRow]) -> Option<ValidRange<'_>> {
-    let distances: Vec<(f64, &CaseRow)> = rows
-        .iter()
-        .filter(|r| r.outcome == CaseOutcome::Ok)
-        .filter_map(|r| Some((r.result.as_ref()?.required_distance.clone().ok()?, r)))
-        .collect();
-    let min = distances.iter().min_by(|a, b| a.0.total_cmp(&b.0))?;
-    let max = distances.iter().max_by(|a, b| a.0.total_cmp(&b.0))?;
-    Some(ValidRange {
-        shortest_m: min.0,
-        longest_m: max.0,
-        worst: max.1,
-    })
 }
 
 impl fmt::Display for Headline<'_> {
@@ -98,7 +82,7 @@ impl fmt::Display for Headline<'_> {
             );
         };
         let study = self.study;
-        let worst = &valid.worst.case;
+        let worst = &valid.worst;
         write!(
             f,
             "{} cases, {flagged}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \

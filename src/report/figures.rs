@@ -1,4 +1,4 @@
-//! The figures of a run, from its study and rows: time histories of the cases that kept their
+//! The figures of a run, from its study and the digest of its rows ([`Digest`]): time histories of the cases that kept their
 //! series (the seed study's Figs. 6-11), required distance against speed (its main result),
 //! design maps over bump height × width with the critical-speed contour, and peak
 //! accelerations against speed. Each function returns the files it wrote, relative to `dir`.
@@ -6,12 +6,13 @@
 use std::path::{Path, PathBuf};
 
 use super::charts::{self, Axes, ChartError, HeatMap, Line, Marker, Panel};
+use crate::digest::{Brief, Digest};
 use crate::model::Signal;
 use crate::model::statics::cheating_sweep;
 use crate::road::{Contact, critical_contour, critical_contour_on_grid};
-use crate::run::{CaseOutcome, CaseRow};
+use crate::run::CaseRow;
 use crate::sim::{CaseResult, DecayCriterion, Series};
-use crate::study::{Bump, ContactKind, Study};
+use crate::study::{Bump, Case, ContactKind, Study};
 
 /// Most lines a chart draws one by one; beyond it lines are reduced to one envelope per load.
 pub const MAX_LINES: usize = 12;
@@ -24,8 +25,8 @@ pub struct Figure {
 }
 
 /// Draws every figure the run supports into `dir/plots/`.
-pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figure>, ChartError> {
-    draw_all_on(dir, study, rows, false)
+pub fn draw_all(dir: &Path, study: &Study, d: &Digest) -> Result<Vec<Figure>, ChartError> {
+    draw_all_on(dir, study, d, false)
 }
 
 /// [`draw_all`], the charts drawn on the current pool's threads if `parallel` (each chart is
@@ -33,7 +34,7 @@ pub fn draw_all(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Vec<Figur
 pub fn draw_all_on(
     dir: &Path,
     study: &Study,
-    rows: &[CaseRow],
+    d: &Digest,
     parallel: bool,
 ) -> Result<Vec<Figure>, ChartError> {
     let plots = dir.join("plots");
@@ -41,9 +42,7 @@ pub fn draw_all_on(
         file: plots.display().to_string(),
         message: e.to_string(),
     })?;
-    let drawn = crate::run::map_items(parallel, &jobs(study, rows), |job| {
-        job.draw(dir, study, rows)
-    });
+    let drawn = crate::run::map_items(parallel, &jobs(study, d), |job| job.draw(dir, study, d));
     drawn.into_iter().collect()
 }
 
@@ -60,7 +59,7 @@ enum Job<'a> {
 }
 
 /// Every chart of the study, in the order the report lists them.
-fn jobs<'a>(study: &Study, rows: &'a [CaseRow]) -> Vec<Job<'a>> {
+fn jobs<'a>(study: &Study, d: &'a Digest) -> Vec<Job<'a>> {
     let mut jobs = vec![Job::Distance];
     if study.comfort {
         jobs.push(Job::Vdv);
@@ -68,7 +67,7 @@ fn jobs<'a>(study: &Study, rows: &'a [CaseRow]) -> Vec<Job<'a>> {
     jobs.push(Job::Peaks);
     jobs.extend(design_maps(study).into_iter().map(Job::Map));
     jobs.extend(
-        rows.iter()
+        d.kept()
             .filter(|r| r.result.as_ref().is_some_and(|c| c.series.is_some()))
             .map(Job::History),
     );
@@ -79,11 +78,7 @@ fn jobs<'a>(study: &Study, rows: &'a [CaseRow]) -> Vec<Job<'a>> {
             jobs.push(Job::DClass);
         }
         jobs.push(Job::Cheating);
-        jobs.extend(
-            rows.iter()
-                .filter(|r| curves(r).is_some())
-                .map(Job::Weighing),
-        );
+        jobs.extend(d.kept().filter(|r| curves(r).is_some()).map(Job::Weighing));
     }
     jobs
 }
@@ -97,14 +92,14 @@ fn curves(r: &CaseRow) -> Option<&crate::sim::weigh::Weighing> {
 }
 
 impl Job<'_> {
-    fn draw(&self, dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+    fn draw(&self, dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
         match self {
-            Job::Distance => distance_vs_speed(dir, study, rows),
-            Job::Vdv => vdv_vs_speed(dir, study, rows),
-            Job::Peaks => peaks_vs_speed(dir, study, rows),
-            Job::Map(spec) => design_map(dir, study, rows, spec),
+            Job::Distance => distance_vs_speed(dir, study, d),
+            Job::Vdv => vdv_vs_speed(dir, study, d),
+            Job::Peaks => peaks_vs_speed(dir, study, d),
+            Job::Map(spec) => design_map(dir, study, d, spec),
             Job::History(r) => time_histories(dir, study, r),
-            Job::DClass => d_class_vs_speed(dir, study, rows),
+            Job::DClass => d_class_vs_speed(dir, study, d),
             Job::Cheating => cheating(dir, study),
             Job::Weighing(r) => {
                 let scale = study.settings.scale.as_ref().expect("a scale weighs");
@@ -115,25 +110,25 @@ impl Job<'_> {
 }
 
 /// The label of a case's line: what distinguishes it from the other lines of the study.
-fn line_label(study: &Study, r: &CaseRow) -> String {
+fn line_label(study: &Study, c: &Case) -> String {
     let mut parts = Vec::new();
     if study.vehicles.len() > 1 {
-        parts.push(study.vehicles[r.case.vehicle].name.clone());
-        for (p, v) in study.params.iter().zip(&study.param_values[r.case.vehicle]) {
+        parts.push(study.vehicles[c.vehicle].name.clone());
+        for (p, v) in study.params.iter().zip(&study.param_values[c.vehicle]) {
             parts.push(format!("{p} = {v}"));
         }
     }
     if study.loads.len() > 1 {
-        parts.push(study.loads[r.case.load].name.clone());
+        parts.push(study.loads[c.load].name.clone());
     }
     if study.compares_models() {
-        parts.push(study.models[r.case.model].name.clone());
+        parts.push(study.models[c.model].name.clone());
     }
     if study.bumps.len() > 1 {
-        parts.push(study.bumps[r.case.bump].label());
+        parts.push(study.bumps[c.bump].label());
     }
     if parts.is_empty() {
-        parts.push(study.loads[r.case.load].name.clone());
+        parts.push(study.loads[c.load].name.clone());
     }
     parts.join(", ")
 }
@@ -145,38 +140,34 @@ fn line_groups(study: &Study) -> usize {
 
 /// Lines of `value(row)` against speed, one per (vehicle, load, model, bump), or, past
 /// [`MAX_LINES`], the largest value over everything but the load and the model.
-fn speed_lines(
-    study: &Study,
-    rows: &[CaseRow],
-    value: &dyn Fn(&CaseRow) -> Option<f64>,
-) -> Vec<Line> {
+fn speed_lines(study: &Study, d: &Digest, value: &dyn Fn(&Brief) -> Option<f64>) -> Vec<Line> {
     let groups = line_groups(study);
     let (nl, nm, nb) = (study.loads.len(), study.models.len(), study.bumps.len());
     let mut lines: Vec<(usize, Line)> = Vec::new();
-    let key = |r: &CaseRow| {
-        let c = &r.case;
+    let key = |c: &Case| {
         if groups <= MAX_LINES {
             ((c.vehicle * nl + c.load) * nm + c.model) * nb + c.bump
         } else {
             c.load * nm + c.model
         }
     };
-    for r in rows {
-        let k = key(r);
+    for r in d.briefs() {
+        let c = r.case();
+        let k = key(&c);
         let at = match lines.iter().position(|(g, _)| *g == k) {
             Some(i) => i,
             None => {
                 let label = if groups <= MAX_LINES {
-                    line_label(study, r)
+                    line_label(study, &c)
                 } else {
                     let model = if study.compares_models() {
-                        format!(", {}", study.models[r.case.model].name)
+                        format!(", {}", study.models[c.model].name)
                     } else {
                         String::new()
                     };
                     format!(
                         "{}{model}: largest over {} variants",
-                        study.loads[r.case.load].name,
+                        study.loads[c.load].name,
                         groups / (nl * nm)
                     )
                 };
@@ -192,8 +183,8 @@ fn speed_lines(
         };
         let line = &mut lines[at].1;
         line.points
-            .push((r.case.speed_kmh, value(r).unwrap_or(f64::NAN)));
-        line.flagged.push(r.outcome != CaseOutcome::Ok);
+            .push((c.speed_kmh, value(&r).unwrap_or(f64::NAN)));
+        line.flagged.push(r.flagged());
     }
     // A drawn study's cases vary in more than the speed: its points are a scatter, not a curve.
     let scatter = study.drawn.is_some();
@@ -237,23 +228,24 @@ fn by_speed(mut line: Line) -> Line {
 /// Required distance against speed, a line per group by the study's decay criterion and, while
 /// the lines stay few enough to read, a dashed line of the same colour by the other criterion
 /// (docs/physics.md section 12).
-fn distance_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+fn distance_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/distance_vs_speed.png");
     let chosen = study.settings.decay;
-    let signal = study.settings.criterion;
     let by = |criterion: DecayCriterion| {
-        move |r: &CaseRow| {
-            r.result
-                .as_ref()
-                .and_then(|c| c.distance_by(criterion, signal).ok())
+        move |r: &Brief| {
+            if criterion == chosen {
+                r.distance()
+            } else {
+                r.other_distance()
+            }
         }
     };
-    let mut lines = speed_lines(study, rows, &by(chosen));
+    let mut lines = speed_lines(study, d, &by(chosen));
     // A drawn study's scatter of one criterion is already dense.
     let both = 2 * line_groups(study) <= MAX_LINES && study.drawn.is_none();
     if both {
         let other = chosen.other();
-        let dashed: Vec<Line> = speed_lines(study, rows, &by(other))
+        let dashed: Vec<Line> = speed_lines(study, d, &by(other))
             .into_iter()
             .enumerate()
             .map(|(i, l)| Line {
@@ -315,14 +307,9 @@ fn distance_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figu
 
 /// The vibration dose value at the driver's seat against speed, a line per group
 /// (docs/physics.md section 11).
-fn vdv_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+fn vdv_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/vdv_vs_speed.png");
-    let lines = speed_lines(study, rows, &|r| {
-        r.result
-            .as_ref()
-            .and_then(|c| c.comfort.as_ref())
-            .map(|c| c.vdv)
-    });
+    let lines = speed_lines(study, d, &|r| r.vdv());
     let title = format!(
         "{}: vibration dose value at the driver's seat (ISO 2631-1 Wk)",
         study.name
@@ -347,7 +334,7 @@ fn criterion_words(study: &Study) -> String {
     }
 }
 
-fn peaks_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/peak_acceleration_vs_speed.png");
     let n_axles = study.max_axles();
     let mut signals = vec![
@@ -358,9 +345,7 @@ fn peaks_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure,
     let panels: Vec<Panel> = signals
         .iter()
         .map(|(s, y)| {
-            let lines = speed_lines(study, rows, &|r| {
-                r.result.as_ref().and_then(|c| c.signal(*s)).map(|x| x.peak)
-            });
+            let lines = speed_lines(study, d, &|r| r.peak(*s));
             Panel {
                 title: format!(
                     "peak {} acceleration",
@@ -648,26 +633,20 @@ enum MapQuantity {
 }
 
 impl MapQuantity {
-    fn value(self, r: &CaseRow) -> Option<f64> {
-        let c = r.result.as_ref()?;
+    fn value(self, r: &Brief) -> Option<f64> {
         match self {
-            MapQuantity::Distance => c.required_distance.clone().ok(),
-            MapQuantity::Vdv => c.comfort.as_ref().map(|x| x.vdv),
+            MapQuantity::Distance => r.distance(),
+            MapQuantity::Vdv => r.vdv(),
         }
     }
 }
 
 /// One design map: the grid's cells coloured by their quantity, crossed where a case is
 /// flagged, under the critical-speed contour at the map's speed.
-fn design_map(
-    dir: &Path,
-    study: &Study,
-    rows: &[CaseRow],
-    g: &MapSpec,
-) -> Result<Figure, ChartError> {
+fn design_map(dir: &Path, study: &Study, d: &Digest, g: &MapSpec) -> Result<Figure, ChartError> {
     let name = g.name.as_str();
     let v = g.speed_kmh;
-    let cells = MapCells::gather(study, rows, g);
+    let cells = MapCells::gather(study, d, g);
     let bump = &study.bumps[g.idx[0]];
     let contact = study.models[g.model].contact_on(bump);
     let contour = map_contour(
@@ -712,7 +691,7 @@ struct MapCells {
 
 impl MapCells {
     /// The cells of grid `g` from the rows of its bumps, model and speed.
-    fn gather(study: &Study, rows: &[CaseRow], g: &MapSpec) -> MapCells {
+    fn gather(study: &Study, d: &Digest, g: &MapSpec) -> MapCells {
         let (hs, ws) = (&g.hs, &g.ws);
         let find = |x: f64, grid: &[f64]| {
             grid.iter()
@@ -723,25 +702,23 @@ impl MapCells {
             flagged: vec![vec![false; ws.len()]; hs.len()],
             critical: vec![vec![f64::INFINITY; ws.len()]; hs.len()],
         };
-        for r in rows.iter().filter(|r| {
-            g.idx.contains(&r.case.bump)
-                && r.case.model == g.model
-                && r.case.speed_kmh == g.speed_kmh
-        }) {
-            let p = &study.bumps[r.case.bump].profile;
+        for r in d.briefs() {
+            let c = r.case();
+            if !(g.idx.contains(&c.bump) && c.model == g.model && c.speed_kmh == g.speed_kmh) {
+                continue;
+            }
+            let p = &study.bumps[c.bump].profile;
             let (Some(iy), Some(ix)) = (find(p.height(), hs), find(p.width(), ws)) else {
                 continue;
             };
-            let d = g.quantity.value(r);
+            let d = g.quantity.value(&r);
             let cell = &mut cells.values[iy][ix];
             *cell = match (*cell, d) {
                 (Some(old), Some(d)) => Some(old.max(d)),
                 (old, d) => old.or(d),
             };
-            cells.flagged[iy][ix] |= r.outcome != CaseOutcome::Ok;
-            if let Some(c) = &r.result {
-                cells.critical[iy][ix] = cells.critical[iy][ix].min(c.critical_speed);
-            }
+            cells.flagged[iy][ix] |= r.flagged();
+            cells.critical[iy][ix] = cells.critical[iy][ix].min(r.critical_speed());
         }
         cells
     }
@@ -868,22 +845,16 @@ fn smallest_tyre_radius(study: &Study) -> f64 {
 
 /// `d_class` against speed, a line per OIML class (largest over the other parameters), beside
 /// the paper's criterion `v·t_s`.
-fn d_class_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figure, ChartError> {
+fn d_class_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/d_class_vs_speed.png");
     let mut lines = Vec::new();
     for (k, (class, _)) in crate::sim::weigh::OIML_CLASSES.iter().enumerate() {
         let mut pts: Vec<(f64, f64)> = Vec::new();
         for &v in &study.speeds_kmh {
-            let worst = rows
-                .iter()
-                .filter(|r| r.case.speed_kmh == v)
-                .map(|r| {
-                    r.result
-                        .as_ref()
-                        .and_then(|c| c.weighing.as_ref())
-                        .and_then(|w| w.d_class_all.get(k).copied().flatten())
-                        .unwrap_or(f64::NAN)
-                })
+            let worst = d
+                .briefs()
+                .filter(|r| r.case().speed_kmh == v)
+                .map(|r| r.d_class_of(k).unwrap_or(f64::NAN))
                 .fold(f64::NEG_INFINITY, |a, b| {
                     if b.is_nan() || a.is_nan() {
                         f64::NAN
@@ -903,11 +874,7 @@ fn d_class_vs_speed(dir: &Path, study: &Study, rows: &[CaseRow]) -> Result<Figur
             ..Line::default()
         });
     }
-    let decay = speed_lines(study, rows, &|r| {
-        r.result
-            .as_ref()
-            .and_then(|c| c.required_distance.clone().ok())
-    });
+    let decay = speed_lines(study, d, &|r| r.distance());
     let mut criterion = Line {
         label: "the paper's criterion v·t_s (largest)".into(),
         ..Line::default()

@@ -6,6 +6,7 @@ use std::fmt::Write;
 
 use super::figures::Figure;
 use super::modes::{AxleLoads, Damping, mode_rows, parts, tyre_groups};
+use crate::digest::{Digest, Listing};
 use crate::model::statics::cheating_sweep;
 use crate::model::{Signal, Vehicle};
 use crate::run::{CaseOutcome, CaseRow};
@@ -17,14 +18,13 @@ use crate::study::drawn::Target;
 pub const MAX_TABLE_ROWS: usize = 60;
 /// Most vehicle and load combinations described.
 pub const MAX_VEHICLE_TABLES: usize = 12;
-/// Most cases listed under each warning.
-pub const MAX_LISTED: usize = 20;
+pub use crate::digest::MAX_LISTED;
 
 /// The report's text. `command` is how the run was started; `sections` (optimisation,
 /// sensitivity) go after the charts.
 pub fn report(
     study: &Study,
-    rows: &[CaseRow],
+    d: &Digest,
     figures: &[Figure],
     command: &str,
     sections: &[String],
@@ -34,9 +34,9 @@ pub fn report(
     if !study.description.is_empty() {
         let _ = writeln!(s, "{}\n", study.description);
     }
-    what_was_run(&mut s, study, rows, command);
+    what_was_run(&mut s, study, d.len(), command);
     vehicles(&mut s, study);
-    summary_table(&mut s, study, rows);
+    summary_table(&mut s, study, d);
     let _ = writeln!(s, "## Charts\n");
     for f in figures {
         let _ = writeln!(
@@ -48,15 +48,15 @@ pub fn report(
         );
     }
     if let Some(scale) = &study.settings.scale {
-        weighing(&mut s, study, scale, rows);
+        weighing(&mut s, study, scale, d);
     }
     if study.comfort {
-        comfort(&mut s, study, rows);
+        comfort(&mut s, study, d);
     }
     for section in sections {
         s.push_str(section);
     }
-    warnings(&mut s, rows);
+    warnings(&mut s, d);
     s
 }
 
@@ -87,7 +87,7 @@ pub(crate) fn case_count(study: &Study, cases: usize) -> String {
     )
 }
 
-fn what_was_run(s: &mut String, study: &Study, rows: &[CaseRow], command: &str) {
+fn what_was_run(s: &mut String, study: &Study, n_cases: usize, command: &str) {
     let st = &study.settings;
     let _ = writeln!(s, "## What was run\n");
     let _ = writeln!(s, "- Study file: `{}`", study.file.display());
@@ -95,7 +95,7 @@ fn what_was_run(s: &mut String, study: &Study, rows: &[CaseRow], command: &str) 
     let _ = writeln!(
         s,
         "- {}; `case` numbers rows from 0",
-        case_count(study, rows.len())
+        case_count(study, n_cases)
     );
     models(s, study);
     let drawn_speed = (study.drawn.as_ref()).is_some_and(|d| d.draws(&Target::Speed));
@@ -321,9 +321,9 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "—".into(), |x| format!("{x:.digits$}"))
 }
 
-fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
+fn summary_table(s: &mut String, study: &Study, d: &Digest) {
     let _ = writeln!(s, "## Summary\n");
-    let listed = listed_rows(s, rows);
+    let listed = listed_rows(s, d);
     summary_header(s, study);
     for r in listed {
         summary_row(s, study, r);
@@ -333,28 +333,17 @@ fn summary_table(s: &mut String, study: &Study, rows: &[CaseRow]) {
 
 /// The rows the summary lists: every row, or past [`MAX_TABLE_ROWS`] the 20 valid cases that
 /// need the longest distance, with a line saying so.
-fn listed_rows<'a>(s: &mut String, rows: &'a [CaseRow]) -> Vec<&'a CaseRow> {
-    let mut listed: Vec<&CaseRow> = rows.iter().collect();
-    if rows.len() > MAX_TABLE_ROWS {
-        listed.retain(|r| r.outcome == CaseOutcome::Ok);
-        listed.sort_by(|a, b| {
-            let d = |r: &CaseRow| {
-                r.result
-                    .as_ref()
-                    .and_then(|c| c.required_distance.clone().ok())
-            };
-            d(b).unwrap_or(f64::NEG_INFINITY)
-                .total_cmp(&d(a).unwrap_or(f64::NEG_INFINITY))
-        });
-        listed.truncate(20);
-        let _ = writeln!(
-            s,
-            "{} cases; the 20 valid cases needing the longest distance are listed. Every case is \
-             in `summary.csv`.\n",
-            rows.len()
-        );
+fn listed_rows<'a>(s: &mut String, d: &'a Digest) -> Vec<&'a CaseRow> {
+    if d.len() <= MAX_TABLE_ROWS {
+        return d.first(MAX_TABLE_ROWS).iter().collect();
     }
-    listed
+    let _ = writeln!(
+        s,
+        "{} cases; the 20 valid cases needing the longest distance are listed. Every case is \
+         in `summary.csv`.\n",
+        d.len()
+    );
+    d.longest().collect()
 }
 
 /// The summary's header and alignment lines.
@@ -425,36 +414,30 @@ fn summary_row(s: &mut String, study: &Study, r: &CaseRow) {
     );
 }
 
-fn list_cases(s: &mut String, title: &str, cases: &[(usize, String)]) {
-    if cases.is_empty() {
+fn list_cases(s: &mut String, title: &str, cases: &Listing) {
+    if cases.count == 0 {
         return;
     }
-    let _ = writeln!(s, "**{title}: {} cases.**\n", cases.len());
-    for (c, why) in cases.iter().take(MAX_LISTED) {
+    let _ = writeln!(s, "**{title}: {} cases.**\n", cases.count);
+    for (c, why) in cases.first.iter().take(MAX_LISTED) {
         let _ = writeln!(s, "- case {c}: {why}");
     }
-    if cases.len() > MAX_LISTED {
+    if cases.count > MAX_LISTED {
         let _ = writeln!(
             s,
             "- … and {} more (see the `outcome` and `reason` columns)",
-            cases.len() - MAX_LISTED
+            cases.count - MAX_LISTED
         );
     }
     let _ = writeln!(s);
 }
 
-fn warnings(s: &mut String, rows: &[CaseRow]) {
+fn warnings(s: &mut String, d: &Digest) {
     let _ = writeln!(s, "## Warnings\n");
-    let by = |o: CaseOutcome| -> Vec<(usize, String)> {
-        rows.iter()
-            .filter(|r| r.outcome == o)
-            .map(|r| (r.case.index, r.reason.clone()))
-            .collect()
-    };
-    let jumps = by(CaseOutcome::Jumps);
-    let lifts = by(CaseOutcome::LiftOff);
-    let unsettled_criterion = by(CaseOutcome::NotSettled);
-    let invalid = by(CaseOutcome::Invalid);
+    let jumps = d.warned(CaseOutcome::Jumps);
+    let lifts = d.warned(CaseOutcome::LiftOff);
+    let unsettled_criterion = d.warned(CaseOutcome::NotSettled);
+    let invalid = d.warned(CaseOutcome::Invalid);
     list_cases(
         s,
         "Jumps: the speed is above the bump's critical speed, the linear model does not hold",
@@ -471,71 +454,30 @@ fn warnings(s: &mut String, rows: &[CaseRow]) {
         &unsettled_criterion,
     );
     list_cases(s, "Invalid cases: could not be simulated", &invalid);
-    airborne(s, rows);
-    let mut signals: Vec<(String, usize, String)> = Vec::new();
-    for r in rows {
-        let Some(c) = &r.result else { continue };
-        for x in &c.signals {
-            if let Err(e) = &x.decay {
-                let name = x.signal.name();
-                match signals.iter_mut().find(|(n, _, _)| *n == name) {
-                    Some(entry) => entry.1 += 1,
-                    None => signals.push((name, 1, e.reason.clone())),
-                }
-            }
-        }
-    }
+    list_cases(
+        s,
+        "Wheels that leave the road (simulated under the unilateral tyre law, not a fault)",
+        d.airborne(),
+    );
+    let signals = d.unsettled();
     if !signals.is_empty() {
         let _ = writeln!(
             s,
             "**Signals that never settle** (their decay cells are empty):\n"
         );
-        for (name, n, why) in &signals {
+        for (name, n, why) in signals {
             let _ = writeln!(s, "- `{name}` in {n} cases: {why}");
         }
         let _ = writeln!(s);
     }
-    if jumps.is_empty()
-        && lifts.is_empty()
-        && unsettled_criterion.is_empty()
-        && invalid.is_empty()
+    if jumps.count == 0
+        && lifts.count == 0
+        && unsettled_criterion.count == 0
+        && invalid.count == 0
         && signals.is_empty()
     {
         let _ = writeln!(s, "None: every case is valid and every signal settles.\n");
     }
-}
-
-/// The cases whose wheels left the road under the unilateral law: simulated events, not
-/// warnings, listed so that a reader sees where the truck hops (docs/physics.md section 10).
-fn airborne(s: &mut String, rows: &[CaseRow]) {
-    let flights: Vec<(usize, String)> = rows
-        .iter()
-        .filter_map(|r| {
-            let c = r.result.as_ref()?;
-            let (axle, t) = c
-                .airborne
-                .iter()
-                .copied()
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))?;
-            (t > 0.0).then(|| {
-                (
-                    r.case.index,
-                    format!(
-                        "{} switches; longest airborne: axle {} for {:.3} s",
-                        c.switches,
-                        axle + 1,
-                        t
-                    ),
-                )
-            })
-        })
-        .collect();
-    list_cases(
-        s,
-        "Wheels that leave the road (simulated under the unilateral tyre law, not a fault)",
-        &flights,
-    );
 }
 
 /// Most bumps the comfort ranking lists.
@@ -543,7 +485,7 @@ pub const MAX_RANKED: usize = 30;
 
 /// Ride comfort at the seat: each bump's worst distance and worst VDV over its cases, ranked by
 /// both, so that a designer sees what a shorter approach costs in comfort.
-fn comfort(s: &mut String, study: &Study, rows: &[CaseRow]) {
+fn comfort(s: &mut String, study: &Study, d: &Digest) {
     let _ = writeln!(s, "## Ride comfort at the driver's seat\n");
     let _ = writeln!(
         s,
@@ -554,23 +496,12 @@ fn comfort(s: &mut String, study: &Study, rows: &[CaseRow]) {
          load and model).\n"
     );
     // Per bump: worst distance, VDV, MTVV.
-    let mut by_bump: Vec<(usize, Option<f64>, f64, f64)> = Vec::new();
-    for (b, _) in study.bumps.iter().enumerate() {
-        let mut d = Some(f64::NEG_INFINITY);
-        let (mut vdv, mut mtvv) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for r in rows.iter().filter(|r| r.case.bump == b) {
-            let res = r.result.as_ref();
-            d = match (d, res.and_then(|c| c.required_distance.clone().ok())) {
-                (Some(a), Some(x)) => Some(a.max(x)),
-                _ => None,
-            };
-            if let Some(c) = res.and_then(|c| c.comfort.as_ref()) {
-                vdv = vdv.max(c.vdv);
-                mtvv = mtvv.max(c.mtvv);
-            }
-        }
-        by_bump.push((b, d.filter(|x| x.is_finite()), vdv, mtvv));
-    }
+    let by_bump: Vec<(usize, Option<f64>, f64, f64)> = d
+        .comfort()
+        .iter()
+        .enumerate()
+        .map(|(b, w)| (b, w.distance.filter(|x| x.is_finite()), w.vdv, w.mtvv))
+        .collect();
     let mut vdv_rank: Vec<usize> = (0..by_bump.len()).collect();
     vdv_rank.sort_by(|a, b| by_bump[*a].2.total_cmp(&by_bump[*b].2));
     let rank_of = |i: usize| vdv_rank.iter().position(|x| *x == i).unwrap_or(0) + 1;
@@ -608,7 +539,7 @@ fn comfort(s: &mut String, study: &Study, rows: &[CaseRow]) {
 /// Longitudinal accelerations of the cheating table, m/s².
 pub const CHEAT_AX: [f64; 7] = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
 
-fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, rows: &[CaseRow]) {
+fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, d: &Digest) {
     let _ = writeln!(s, "## Weighing at the scale\n");
     let _ = writeln!(
         s,
@@ -625,7 +556,7 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, row
             .map_or("each case's v·t_s".to_string(), |d| format!("{d} m"))
     );
     weighing_header(s, study);
-    for r in rows.iter().take(MAX_TABLE_ROWS) {
+    for r in d.first(MAX_TABLE_ROWS) {
         weighing_row(s, study, r);
     }
     let _ = writeln!(s);

@@ -25,13 +25,17 @@ pub mod traffic;
 pub use calibration::write_calibration;
 pub use merge::{MergeError, merge, part_path};
 pub use output::WriteError;
-pub use results::{Written, default_dir, write_results, write_results_on};
+pub use results::{Written, default_dir, run_into, write_results, write_results_on};
 
 use polars::error::PolarsError;
 
-/// Why results could not be written: never the input's fault (exit code 3).
+/// Why results could not be written: never the input's fault (exit code 3), but for a run
+/// written as it goes ([`run_into`]), whose cases or decisions may fail as the input says.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// The run itself failed ([`run_into`]).
+    #[error(transparent)]
+    Run(#[from] crate::pipeline::PipelineError),
     /// A table could not be built or encoded.
     #[error("building {what}")]
     Table {
@@ -46,10 +50,14 @@ pub enum ReportError {
 }
 
 impl ReportError {
-    /// Whether the user's input caused the error (never: a resolved study always has results
-    /// that can be written; the disk or the folder may not take them).
+    /// Whether the user's input caused the error: only where the run itself says so (a
+    /// resolved study always has results that can be written; the disk or the folder may not
+    /// take them).
     pub fn is_input(&self) -> bool {
-        false
+        match self {
+            ReportError::Run(e) => e.is_input(),
+            _ => false,
+        }
     }
 }
 
@@ -57,4 +65,10 @@ impl ReportError {
 fn table_error(what: impl Into<String>) -> impl FnOnce(PolarsError) -> ReportError {
     let what = what.into();
     move |source| ReportError::Table { what, source }
+}
+
+impl From<crate::run::RunError> for ReportError {
+    fn from(e: crate::run::RunError) -> Self {
+        ReportError::Run(e.into())
+    }
 }

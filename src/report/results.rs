@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use super::merge::{part_frame, part_path, study_record};
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, figures, markdown, optimization, summary, table_error, traffic};
-use crate::pipeline::Run;
+use crate::pipeline::{self, Run};
+use crate::run::CaseRow;
 use crate::run::{Par, Shard};
 use crate::study;
 
@@ -54,11 +55,7 @@ pub fn write_results_on(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, 
 fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, ReportError> {
     let path = part_path(dir, shard);
     let mut files = vec![path.clone()];
-    if run.study.drawn.is_some() {
-        // The study file, for the merge to analyse a drawn study's parts with.
-        let file = std::path::absolute(&run.study.file).unwrap_or_else(|_| run.study.file.clone());
-        let record = study_record(dir);
-        output::write_atomic(&record, file.to_string_lossy().as_bytes())?;
+    if let Some(record) = record_study(dir, run.study)? {
         files.push(record);
     }
     output::write_atomic_with(&path, |tmp| {
@@ -76,29 +73,13 @@ fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, Report
 
 fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
     let study = run.study;
-    let mut files = vec![(
+    let files = [(
         "study.toml".to_string(),
         study::copy::resolved_toml(study).into_bytes(),
     )];
-    if !study.series_cases.is_empty() {
-        let mut series =
-            summary::series_frame(&run.rows).map_err(table_error("the time series"))?;
-        files.push((
-            "series.parquet".to_string(),
-            summary::to_parquet(&mut series).map_err(table_error("series.parquet"))?,
-        ));
-    }
     let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
         write_summary(staging, run)?;
-        let figures = par
-            .install(|parallel| figures::draw_all_on(staging, study, &run.rows, parallel))
-            .unwrap_or_else(|_| figures::draw_all(staging, study, &run.rows))?;
-        let sections = decision_sections(staging, run)?;
-        let command = format!("cargo run --release -- study {}", study.file.display());
-        let md = markdown::report(study, &run.rows, &figures, &command, &sections);
-        std::fs::write(staging.join("report.md"), md)
-            .map_err(WriteError::at(&dir.join("report.md")))?;
-        Ok(())
+        write_rest(staging, dir, run, par)
     })?;
     Ok(Written {
         path: dir.to_owned(),
@@ -106,7 +87,106 @@ fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportEr
     })
 }
 
-/// `summary.parquet` and `summary.csv` of `run` into `staging`, a row group at a time.
+/// Runs `shard` of `study` (the whole study for `None`) and writes its results into `dir` as
+/// the cases come: the summary's rows (or a shard's part file) a block of
+/// [`crate::run::BLOCK`] cases at a time (`pipeline::run_streamed`), then from the run's digest
+/// the time series, the charts, the decisions and the report. What is written is what
+/// [`write_results_on`] writes of the same run, but the run never holds more than a block of
+/// rows. The folder (or the part file) is swapped in once everything is written: a run that
+/// fails or is stopped (`stop`, `RunError::Stopped`) leaves the previous one. Returns the run,
+/// whose `rows` are empty, and what was written.
+pub fn run_into<'s>(
+    dir: &Path,
+    study: &'s study::Study,
+    shard: Option<Shard>,
+    par: Par,
+    done: &(dyn Fn() + Sync),
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<(Run<'s>, Written), ReportError> {
+    let stream = |parquet: &Path, csv: Option<&Path>| -> Result<Run<'s>, ReportError> {
+        let frame = |rows: &[CaseRow]| match shard {
+            Some(_) => part_frame(study, rows),
+            None => summary::summary_frame(study, rows),
+        };
+        let what = if shard.is_some() {
+            "the part file"
+        } else {
+            "the summary tables"
+        };
+        let mut tables = summary::Tables::create(Some(parquet), csv).map_err(table_error(what))?;
+        let run = pipeline::run_streamed(study, shard, par, done, stop, &mut |rows| {
+            let df = frame(rows).map_err(table_error(what))?;
+            tables.write(&df).map_err(table_error(what))
+        })?;
+        if run.digest.is_empty() {
+            let df = frame(&[]).map_err(table_error(what))?;
+            tables.write(&df).map_err(table_error(what))?;
+        }
+        tables.finish().map_err(table_error(what))?;
+        Ok(run)
+    };
+    if let Some(shard) = shard {
+        let path = part_path(dir, shard);
+        let mut run = None;
+        output::write_atomic_with(&path, |tmp| -> Result<(), ReportError> {
+            run = Some(stream(tmp, None)?);
+            Ok(())
+        })?;
+        let run = run.expect("written");
+        let mut files = vec![path.clone()];
+        if let Some(record) = record_study(dir, study)? {
+            files.push(record);
+        }
+        return Ok((run, Written { files, path }));
+    }
+    let files = [(
+        "study.toml".to_string(),
+        study::copy::resolved_toml(study).into_bytes(),
+    )];
+    let mut run = None;
+    let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
+        let r = stream(
+            &staging.join("summary.parquet"),
+            Some(&staging.join("summary.csv")),
+        )?;
+        write_rest(staging, dir, &r, par)?;
+        run = Some(r);
+        Ok(())
+    })?;
+    let written = Written {
+        path: dir.to_owned(),
+        files: written.into_iter().map(|f| dir.join(f)).collect(),
+    };
+    Ok((run.expect("written"), written))
+}
+
+/// Everything of a results folder but its summary tables and study copy, from the run's
+/// digest: `series.parquet`, the charts, the decisions' files and `report.md`.
+fn write_rest(staging: &Path, dir: &Path, run: &Run<'_>, par: Par) -> Result<(), ReportError> {
+    let study = run.study;
+    if !study.series_cases.is_empty() {
+        let mut series = summary::series_frame(
+            run.digest
+                .kept()
+                .filter(|r| r.result.as_ref().is_some_and(|c| c.series.is_some())),
+        )
+        .map_err(table_error("the time series"))?;
+        let bytes = summary::to_parquet(&mut series).map_err(table_error("series.parquet"))?;
+        std::fs::write(staging.join("series.parquet"), bytes)
+            .map_err(WriteError::at(&dir.join("series.parquet")))?;
+    }
+    let figures = par
+        .install(|parallel| figures::draw_all_on(staging, study, &run.digest, parallel))
+        .unwrap_or_else(|_| figures::draw_all(staging, study, &run.digest))?;
+    let sections = decision_sections(staging, run)?;
+    let command = format!("cargo run --release -- study {}", study.file.display());
+    let md = markdown::report(study, &run.digest, &figures, &command, &sections);
+    std::fs::write(staging.join("report.md"), md)
+        .map_err(WriteError::at(&dir.join("report.md")))?;
+    Ok(())
+}
+
+/// `summary.parquet` and `summary.csv` of `run`'s rows into `staging`, a row group at a time.
 fn write_summary(staging: &Path, run: &Run<'_>) -> Result<(), ReportError> {
     summary::write_tables(
         Some(&staging.join("summary.parquet")),
@@ -116,6 +196,18 @@ fn write_summary(staging: &Path, run: &Run<'_>) -> Result<(), ReportError> {
         &mut |r| summary::summary_frame(run.study, &run.rows[r]),
     )
     .map_err(table_error("the summary tables"))
+}
+
+/// A drawn study's shard records the study file it ran, for the merge to analyse its parts
+/// with: `parts/study-file.txt`, returned; nothing for a listed study.
+fn record_study(dir: &Path, study: &study::Study) -> Result<Option<PathBuf>, ReportError> {
+    if study.drawn.is_none() {
+        return Ok(None);
+    }
+    let file = std::path::absolute(&study.file).unwrap_or_else(|_| study.file.clone());
+    let record = study_record(dir);
+    output::write_atomic(&record, file.to_string_lossy().as_bytes())?;
+    Ok(Some(record))
 }
 
 /// The optimisation's and the screening's files, written into `staging`, and their report

@@ -468,8 +468,8 @@ fn outcome_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
 /// Rows the summary tables encode at once: each Parquet row group holds this many (the last
 /// fewer), and no more are held as a table at a time, so that writing a large run's tables
 /// costs memory for one row group, not for every case. A run of fewer cases is one row group,
-/// as [`to_parquet`] writes it.
-pub const ROW_GROUP: usize = 65_536;
+/// as [`to_parquet`] writes it. It is the block a streamed run hands on ([`crate::run::BLOCK`]).
+pub const ROW_GROUP: usize = crate::run::BLOCK;
 
 /// Writes a table of `rows` rows, `frame(range)` giving the rows of each range of at most
 /// `group` rows in turn, as Parquet to `parquet` (one row group per range) and as CSV to `csv`,
@@ -483,57 +483,121 @@ pub fn write_tables<E: From<PolarsError>>(
     group: usize,
     frame: &mut dyn FnMut(std::ops::Range<usize>) -> Result<DataFrame, E>,
 ) -> Result<(), E> {
-    let create =
-        |p: Option<&Path>| -> PolarsResult<_> { Ok(p.map(std::fs::File::create).transpose()?) };
-    let (pf, cf) = (create(parquet)?, create(csv)?);
-    let mut pbuf = pf.as_ref().map(std::io::BufWriter::new);
-    let mut cbuf = cf.as_ref().map(std::io::BufWriter::new);
-    {
-        let first = frame(0..rows.min(group))?;
-        let schema = first.schema().clone();
-        let mut pw = pbuf
-            .as_mut()
-            .map(|w| ParquetWriter::new(w).batched(&schema))
-            .transpose()?;
-        let mut cw = cbuf
-            .as_mut()
-            .map(|w| CsvWriter::new(w).batched(&schema))
-            .transpose()?;
-        let mut write = |df: &DataFrame| -> Result<(), E> {
-            if df.schema() != &schema {
-                return Err(polars_err!(SchemaMismatch: "a later range of the table has other column types").into());
-            }
-            if let Some(w) = &mut pw {
-                w.write_batch(df)?;
-            }
-            if let Some(w) = &mut cw {
-                w.write_batch(df)?;
-            }
-            Ok(())
+    let mut tables = Tables::create(parquet, csv)?;
+    let mut start = 0;
+    while start < rows {
+        let end = (start + group).min(rows);
+        tables.write(&frame(start..end)?)?;
+        start = end;
+    }
+    if rows == 0 {
+        tables.write(&frame(0..0)?)?;
+    }
+    Ok(tables.finish()?)
+}
+
+/// A file being written through a buffer that the table writers and [`Tables::finish`] share,
+/// so that the end can flush it and sync it to disk, errors and all.
+#[derive(Clone)]
+struct Shared(std::sync::Arc<std::sync::Mutex<std::io::BufWriter<std::fs::File>>>);
+
+impl Shared {
+    fn create(path: &Path) -> std::io::Result<Self> {
+        let f = std::fs::File::create(path)?;
+        Ok(Self(std::sync::Arc::new(std::sync::Mutex::new(
+            std::io::BufWriter::new(f),
+        ))))
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, std::io::BufWriter<std::fs::File>> {
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    fn sync(&self) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut w = self.lock();
+        w.flush()?;
+        w.get_ref().sync_all()
+    }
+}
+
+impl std::io::Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.lock().write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.lock().flush()
+    }
+}
+
+type ParquetBatches = polars::io::parquet::write::BatchedWriter<Shared>;
+type CsvBatches = polars::io::csv::write::BatchedWriter<Shared>;
+
+/// A summary table written as its rows come: to Parquet, CSV or both, each frame
+/// [`Tables::write`] is given one Parquet row group, appended to the CSV. Every frame's columns
+/// must have the first's types. [`Tables::finish`] ends the files and syncs them to disk.
+pub struct Tables {
+    files: [Option<Shared>; 2],
+    writers: Option<(Option<ParquetBatches>, Option<CsvBatches>, Schema)>,
+}
+
+impl Tables {
+    /// Creates `parquet` and `csv`, either or both.
+    pub fn create(parquet: Option<&Path>, csv: Option<&Path>) -> PolarsResult<Self> {
+        let open = |p: Option<&Path>| -> PolarsResult<Option<Shared>> {
+            Ok(p.map(Shared::create).transpose()?)
         };
-        write(&first)?;
-        drop(first);
-        let mut start = group;
-        while start < rows {
-            let end = (start + group).min(rows);
-            write(&frame(start..end)?)?;
-            start = end;
+        Ok(Self {
+            files: [open(parquet)?, open(csv)?],
+            writers: None,
+        })
+    }
+
+    /// Appends `df`'s rows.
+    pub fn write(&mut self, df: &DataFrame) -> PolarsResult<()> {
+        if self.writers.is_none() {
+            let schema = df.schema().as_ref().clone();
+            let [p, c] = self.files.clone();
+            let pw = p
+                .map(|w| ParquetWriter::new(w).batched(&schema))
+                .transpose()?;
+            let cw = c.map(|w| CsvWriter::new(w).batched(&schema));
+            self.writers = Some((pw, cw.transpose()?, schema));
         }
-        if let Some(w) = &pw {
+        let (pw, cw, schema) = self.writers.as_mut().expect("made above");
+        if df.schema().as_ref() != schema {
+            polars_bail!(SchemaMismatch: "a later part of the table has other column types");
+        }
+        if let Some(w) = pw {
+            w.write_batch(df)?;
+        }
+        if let Some(w) = cw {
+            w.write_batch(df)?;
+        }
+        Ok(())
+    }
+
+    /// Ends the files and syncs them to disk; a table that was given no frame has nothing to
+    /// end and is an error.
+    pub fn finish(mut self) -> PolarsResult<()> {
+        let Some((pw, cw, _)) = self.writers.as_mut() else {
+            polars_bail!(NoData: "a table with no columns");
+        };
+        if let Some(w) = pw {
             w.finish()?;
         }
-        if let Some(w) = &mut cw {
+        if let Some(w) = cw {
             w.finish()?;
         }
-    }
-    for (buf, file) in [(pbuf, &pf), (cbuf, &cf)] {
-        if let (Some(mut buf), Some(file)) = (buf, file) {
-            use std::io::Write;
-            buf.flush().map_err(PolarsError::from)?;
-            file.sync_all().map_err(PolarsError::from)?;
+        self.writers = None;
+        for f in self.files.iter().flatten() {
+            f.sync()?;
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// A table as CSV bytes.
@@ -560,7 +624,7 @@ pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
 /// Signals are `road_axle{i}` (the road input, m) and every output signal of the case's plant by
 /// its name (`body`, `pitch`, `axle{i}`, `tyre_force_axle{i}`, `deflection{s}`, and on a comfort
 /// plant `seat` and `seat_weighted`), in SI units.
-pub fn series_frame(rows: &[CaseRow]) -> PolarsResult<DataFrame> {
+pub fn series_frame<'r>(rows: impl IntoIterator<Item = &'r CaseRow>) -> PolarsResult<DataFrame> {
     let mut case = Vec::new();
     let mut t = Vec::new();
     let mut signal = Vec::new();

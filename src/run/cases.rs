@@ -94,26 +94,36 @@ pub fn run_cases_until(
     done: &(dyn Fn() + Sync),
     stop: &AtomicBool,
 ) -> Result<Vec<CaseRow>, RunError> {
-    let rows: Vec<Option<CaseRow>> = par.install(|parallel| {
+    par.install(|parallel| {
         let shared = Shared::new(study, parallel);
-        let run = |ws: &mut Workspace, case: &Case| {
-            if stop.load(Ordering::Relaxed) {
-                return None;
-            }
-            let row = shared.run(study, ws, case);
-            done();
-            Some(row)
-        };
-        if parallel {
-            cases.par_iter().map_init(Workspace::default, run).collect()
-        } else {
-            let mut ws = Workspace::default();
-            cases.iter().map(|c| run(&mut ws, c)).collect()
+        shared.run_all(study, cases, parallel, done, stop)
+    })?
+}
+
+/// Cases a block of [`run_blocks`] holds at most (and a summary's Parquet row group).
+pub const BLOCK: usize = 16_384;
+
+/// Runs the blocks of cases `blocks` gives, one after another on one pool of threads and with
+/// one setup shared by them all (a plant per vehicle, load and model, a path per bump), handing
+/// each block's rows to `each` in case order before the next block starts, so that the run
+/// holds one block's rows at a time. The rows are those [`run_cases`] gives of the same cases.
+/// A case that starts after `stop` is set is skipped, and the run ends with
+/// [`RunError::Stopped`]; an error of `each` ends it at once.
+pub fn run_blocks<E: From<RunError> + Send>(
+    study: &Study,
+    blocks: &mut (dyn Iterator<Item = Vec<Case>> + Send),
+    par: Par,
+    done: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+    each: &mut (dyn FnMut(Vec<CaseRow>) -> Result<(), E> + Send),
+) -> Result<(), E> {
+    par.install(|parallel| {
+        let shared = Shared::new(study, parallel);
+        for cases in blocks {
+            each(shared.run_all(study, &cases, parallel, done, stop)?)?;
         }
-    })?;
-    rows.into_iter()
-        .collect::<Option<_>>()
-        .ok_or(RunError::Stopped)
+        Ok(())
+    })?
 }
 
 /// What the cases of a study share, built once: the plant of every (vehicle, load, model), the
@@ -182,6 +192,35 @@ impl Shared {
             paths,
             settings,
         }
+    }
+
+    /// Every case of `cases`, in their order, on the current pool if `parallel`; `Stopped`
+    /// once `stop` is set.
+    fn run_all(
+        &self,
+        study: &Study,
+        cases: &[Case],
+        parallel: bool,
+        done: &(dyn Fn() + Sync),
+        stop: &AtomicBool,
+    ) -> Result<Vec<CaseRow>, RunError> {
+        let run = |ws: &mut Workspace, case: &Case| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let row = self.run(study, ws, case);
+            done();
+            Some(row)
+        };
+        let rows: Vec<Option<CaseRow>> = if parallel {
+            cases.par_iter().map_init(Workspace::default, run).collect()
+        } else {
+            let mut ws = Workspace::default();
+            cases.iter().map(|c| run(&mut ws, c)).collect()
+        };
+        rows.into_iter()
+            .collect::<Option<_>>()
+            .ok_or(RunError::Stopped)
     }
 
     /// The plant of case `case`'s (vehicle, load, model), with its payload.

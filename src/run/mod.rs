@@ -15,7 +15,9 @@ mod rough;
 pub mod setup;
 pub mod shard;
 
-pub use cases::{CaseOutcome, CaseRow, flagged, run_cases, run_cases_until, run_study};
+pub use cases::{
+    BLOCK, CaseOutcome, CaseRow, flagged, run_blocks, run_cases, run_cases_until, run_study,
+};
 pub use setup::{CaseSetup, SetupError, VehicleSetup, case_setup};
 pub use shard::Shard;
 

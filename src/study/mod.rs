@@ -342,26 +342,27 @@ impl Study {
     /// a drawn study the design's run (fastest). A drawn vehicle or speed takes its listed
     /// dimension's place.
     pub fn cases(&self) -> Vec<Case> {
-        let mut out = Vec::with_capacity(self.n_cases());
+        (0..self.n_cases()).map(|i| self.case(i)).collect()
+    }
+
+    /// Case number `index` of [`Study::cases`] (`index < n_cases()`), without the others.
+    pub fn case(&self, index: usize) -> Case {
         let (vehicles, speeds, runs) = self.drawn_dims();
-        for vehicle in 0..vehicles {
-            for load in 0..self.loads.len() {
-                for model in 0..self.models.len() {
-                    for bump in 0..self.bumps.len() {
-                        for s in 0..speeds {
-                            for run in 0..runs {
-                                out.push(self.case_at(
-                                    out.len(),
-                                    [vehicle, load, model, bump, s],
-                                    run,
-                                ));
-                            }
-                        }
-                    }
-                }
-            }
+        let dims = [
+            vehicles,
+            self.loads.len(),
+            self.models.len(),
+            self.bumps.len(),
+            speeds,
+            runs,
+        ];
+        let mut at = [0; 6];
+        let mut rest = index;
+        for k in (0..dims.len()).rev() {
+            at[k] = rest % dims[k];
+            rest /= dims[k];
         }
-        out
+        self.case_at(index, [at[0], at[1], at[2], at[3], at[4]], at[5])
     }
 
     /// Case number `index`: listed dimensions `[vehicle, load, model, bump, speed]`, drawn run
