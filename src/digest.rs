@@ -28,16 +28,15 @@ pub const LONGEST: usize = 20;
 /// Most cases listed under each warning.
 pub const MAX_LISTED: usize = 20;
 
-/// Where a case is in its study, compactly: what [`Case`] holds, but the draw, which a
-/// drawn study's case index gives.
+/// Where a case is in its study, compactly: what [`Case`] holds but its speed (kept beside
+/// it) and its draw (which a drawn study's case index gives).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Key {
     index: u32,
     vehicle: u32,
-    load: u16,
-    model: u16,
+    load: u32,
     bump: u32,
-    speed_kmh: f64,
+    model: u16,
 }
 
 /// The cases of one kind of warning: how many, and the first [`MAX_LISTED`] with their reason.
@@ -71,6 +70,7 @@ pub struct Digest {
     /// Draws of a drawn study's design (a case's draw is its index modulo this), 0 if listed.
     runs: usize,
     keys: Vec<Key>,
+    speeds: Vec<f64>,
     outcomes: Vec<CaseOutcome>,
     /// Lowest critical speed of the case's paths, m/s; infinite without a result.
     critical: Vec<f64>,
@@ -81,6 +81,8 @@ pub struct Digest {
     /// Peak body, pitch and axle accelerations, `n_peaks` a case, NaN where none.
     peaks: Vec<f64>,
     n_peaks: usize,
+    /// Whether the study has a scale (and `d_class` is kept).
+    scale: bool,
     /// `d_class` of the study's class, then of each OIML class (studies with a scale), m, NaN
     /// where not reached.
     d_class: Vec<f64>,
@@ -116,12 +118,14 @@ impl Digest {
         Self {
             runs: study.drawn.as_ref().map_or(0, |d| d.n_runs()),
             keys: Vec::new(),
+            speeds: Vec::new(),
             outcomes: Vec::new(),
             critical: Vec::new(),
             distance: Vec::new(),
             vdv: Vec::new(),
             peaks: Vec::new(),
             n_peaks: 2 + study.max_axles(),
+            scale: study.settings.scale.is_some(),
             d_class: Vec::new(),
             first: Vec::new(),
             series: Vec::new(),
@@ -141,9 +145,30 @@ impl Digest {
         }
     }
 
+    /// Makes room for `n` more cases, so that a digest of a known number of cases holds no
+    /// more than it needs.
+    pub fn reserve(&mut self, n: usize) {
+        self.keys.reserve_exact(n);
+        self.speeds.reserve_exact(n);
+        self.outcomes.reserve_exact(n);
+        self.critical.reserve_exact(n);
+        self.distance.reserve_exact(n);
+        self.peaks.reserve_exact(n * self.n_peaks);
+        if !self.comfort.is_empty() {
+            self.vdv.reserve_exact(n);
+        }
+        if self.scale {
+            self.d_class.reserve_exact(n * (1 + OIML_CLASSES.len()));
+        }
+        if let Some(d) = &mut self.drawn {
+            d.reserve_exact(n);
+        }
+    }
+
     /// The digest of `rows`, every case of a run in case order.
     pub fn of(study: &Study, rows: &[CaseRow], drawn: bool) -> Self {
         let mut d = Self::new(study, drawn);
+        d.reserve(rows.len());
         for r in rows {
             d.add(study, r);
         }
@@ -154,14 +179,16 @@ impl Digest {
     pub fn add(&mut self, study: &Study, r: &CaseRow) {
         let c = &r.case;
         let at = self.keys.len();
+        let small = |x: usize| u32::try_from(x).expect("fewer than 2³² cases and variants");
         self.keys.push(Key {
-            index: c.index as u32,
-            vehicle: c.vehicle as u32,
-            load: c.load as u16,
-            model: c.model as u16,
-            bump: c.bump as u32,
-            speed_kmh: c.speed_kmh,
+            index: small(c.index),
+            vehicle: small(c.vehicle),
+            load: small(c.load),
+            bump: small(c.bump),
+            // The models are the study's `[[model]]` tables.
+            model: u16::try_from(c.model).expect("fewer than 65 536 models"),
         });
+        self.speeds.push(c.speed_kmh);
         self.outcomes.push(r.outcome);
         let res = r.result.as_ref();
         self.critical
@@ -399,7 +426,7 @@ impl Brief<'_> {
             load: k.load as usize,
             model: k.model as usize,
             bump: k.bump as usize,
-            speed_kmh: k.speed_kmh,
+            speed_kmh: self.d.speeds[self.i],
             draw: (self.d.runs > 0).then(|| index % self.d.runs),
         }
     }

@@ -149,6 +149,7 @@ where
         )
     });
     let mut digest = Digest::new(study, shard.is_none());
+    digest.reserve((study.n_cases() + step - 1 - first) / step);
     run_blocks::<E>(study, &mut blocks, par, done, stop, &mut |rows| {
         each(&rows)?;
         for r in &rows {

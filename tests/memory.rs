@@ -34,6 +34,9 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
+/// Held by each test, so that one test's allocations are not counted in another's.
+static ALONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// `(bytes kept, transient peak above what is kept)` for the first `n` cases.
 fn measure(n: usize) -> (usize, usize) {
     let study =
@@ -51,6 +54,9 @@ fn measure(n: usize) -> (usize, usize) {
 
 #[test]
 fn memory_beyond_the_rows_is_flat_in_the_number_of_cases() {
+    let _alone = ALONE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     // Once-only allocations (thread-local buffers, lazily built tables) out of the way first.
     measure(10);
     let (kept_small, transient_small) = measure(242);
@@ -67,5 +73,81 @@ fn memory_beyond_the_rows_is_flat_in_the_number_of_cases() {
     eprintln!(
         "kept per case: {per_case:.0} B; transient peak above the rows: {transient_small} B \
          (242 cases), {transient_large} B (2 420 cases)"
+    );
+}
+
+/// `(bytes kept, peak above them)` of a streamed run of `n` crossings (2 payloads, `n / 2`
+/// speeds, the paper's model) whose rows go to a sink that drops them, as `speedbump study`
+/// writes them to its tables.
+fn measure_streamed(n: usize) -> (i64, i64) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("streamed.toml");
+    let text = format!(
+        r#"
+name = "streamed"
+vehicles = ["{}"]
+speeds_kmh = {{ from = 1.8, to = 7.0, n = {} }}
+[[load]]
+name = "empty"
+payload = 0.0
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+contact = "point"
+[settings]
+tyre = "linear"
+"#,
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies/vehicles/sx3255dr434c.toml")
+            .display(),
+        n / 2
+    );
+    std::fs::write(&file, text).unwrap();
+    let study = load_study(&file).unwrap();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let before = LIVE.load(Relaxed);
+    PEAK.store(before, Relaxed);
+    let run =
+        speedbump::pipeline::run_streamed(&study, None, Par::Seq, &|| {}, &never, &mut |_rows| {
+            Ok::<(), speedbump::pipeline::PipelineError>(())
+        })
+        .unwrap();
+    let peak = PEAK.load(Relaxed) as i64;
+    // What the run released of what was live before it counts against what it keeps.
+    let kept = LIVE.load(Relaxed) as i64 - before as i64;
+    assert_eq!((run.rows.len(), run.digest.len()), (0, n));
+    drop(run);
+    (kept, peak - before as i64 - kept)
+}
+
+/// A run written as it goes keeps a few numbers a case (its digest) and holds one block of
+/// rows at a time: twice the cases keep at most 128 bytes more a case, and the peak above what
+/// is kept does not grow.
+#[test]
+fn a_streamed_run_keeps_a_few_numbers_a_case() {
+    use speedbump::run::BLOCK;
+    let _alone = ALONE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    measure_streamed(10);
+    let (n_small, n_large) = (2 * BLOCK, 4 * BLOCK);
+    let (kept_small, transient_small) = measure_streamed(n_small);
+    let (kept_large, transient_large) = measure_streamed(n_large);
+    let per_case = (kept_large - kept_small) as f64 / (n_large - n_small) as f64;
+    assert!(per_case <= 128.0, "{per_case} bytes kept per case");
+    assert!(kept_small > 0 && transient_small > 0);
+    assert!(
+        transient_large <= transient_small + transient_small / 10 + 64 * 1024,
+        "transient peak {transient_small} B for {n_small} cases, {transient_large} B for \
+         {n_large}"
+    );
+    eprintln!(
+        "streamed: kept per case: {per_case:.0} B; transient peak above them: \
+         {transient_small} B ({n_small} cases), {transient_large} B ({n_large} cases)"
     );
 }

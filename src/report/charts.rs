@@ -392,10 +392,37 @@ pub fn panels_chart(
     width: u32,
     panel_height: u32,
 ) -> Result<(), ChartError> {
+    let xs = panels
+        .iter()
+        .flat_map(|p| p.traces.iter().flat_map(|t| t.1.iter().map(|q| q.0)));
+    let size = (width, panel_height);
+    panels_chart_each(
+        path,
+        title,
+        x,
+        (panels.len(), xs),
+        &|i| panels[i].clone(),
+        size,
+    )
+}
+
+/// [`panels_chart`] of `n` panels made one at a time by `panel(i)`, each dropped once it is
+/// drawn, over the axis the values `xs` span (every point's abscissa, as [`panels_chart`]
+/// takes them from its panels): what a chart of many points needs, so that it holds one panel
+/// at a time. The picture is the one [`panels_chart`] draws of the same panels.
+pub fn panels_chart_each(
+    path: &Path,
+    title: &str,
+    x: &str,
+    (n, xs): (usize, impl Iterator<Item = f64>),
+    panel: &dyn Fn(usize) -> Panel,
+    (width, panel_height): (u32, u32),
+) -> Result<(), ChartError> {
     register_fonts();
-    let n = panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (width, 60 + n * panel_height)).into_drawing_area();
-    draw_panels(&root, title, x, panels).map_err(|e| err(path, e))?;
+    let rows = n.max(1) as u32;
+    let root = BitMapBackend::new(path, (width, 60 + rows * panel_height)).into_drawing_area();
+    let time = range(xs, false);
+    draw_panels(&root, title, x, n, time, panel).map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
 }
 
@@ -403,23 +430,19 @@ fn draw_panels<B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
     title: &str,
     x: &str,
-    panels: &[Panel],
+    n: usize,
+    time: (f64, f64),
+    panel: &dyn Fn(usize) -> Panel,
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 30).into_font().style(FontStyle::Bold))?;
-    if panels.is_empty() {
+    if n == 0 {
         return root.draw(&Text::new("no data", (40, 40), (FONT, 28)));
     }
-    let time = range(
-        panels
-            .iter()
-            .flat_map(|p| p.traces.iter().flat_map(|t| t.1.iter().map(|q| q.0))),
-        false,
-    );
-    let areas = root.split_evenly((panels.len(), 1));
-    for (i, (area, p)) in areas.iter().zip(panels).enumerate() {
-        let bottom = i + 1 == panels.len();
-        draw_panel(area, p, time, bottom.then_some(x))?;
+    let areas = root.split_evenly((n, 1));
+    for (i, area) in areas.iter().enumerate() {
+        let bottom = i + 1 == n;
+        draw_panel(area, &panel(i), time, bottom.then_some(x))?;
     }
     Ok(())
 }

@@ -29,8 +29,13 @@ pub fn draw_all(dir: &Path, study: &Study, d: &Digest) -> Result<Vec<Figure>, Ch
     draw_all_on(dir, study, d, false)
 }
 
-/// [`draw_all`], the charts drawn on the current pool's threads if `parallel` (each chart is
-/// drawn alone, so the files are the same either way); the figures come back in the same order.
+/// Most cases whose charts are drawn side by side: a chart of more holds a point per case
+/// while it is drawn, so those of a larger run are drawn one at a time.
+pub const MAX_SIDE_BY_SIDE: usize = 100_000;
+
+/// [`draw_all`], the charts drawn on the current pool's threads if `parallel` and the run has
+/// at most [`MAX_SIDE_BY_SIDE`] cases (each chart is drawn alone, so the files are the same
+/// either way); the figures come back in the same order.
 pub fn draw_all_on(
     dir: &Path,
     study: &Study,
@@ -42,6 +47,7 @@ pub fn draw_all_on(
         file: plots.display().to_string(),
         message: e.to_string(),
     })?;
+    let parallel = parallel && d.len() <= MAX_SIDE_BY_SIDE;
     let drawn = crate::run::map_items(parallel, &jobs(study, d), |job| job.draw(dir, study, d));
     drawn.into_iter().collect()
 }
@@ -201,27 +207,32 @@ fn speed_lines(study: &Study, d: &Digest, value: &dyn Fn(&Brief) -> Option<f64>)
 /// every value is one), with its flag. A drawn study's speeds come in any order, and a listed
 /// study's may repeat across the variants a line takes the largest over.
 fn by_speed(mut line: Line) -> Line {
-    let mut points: Vec<((f64, f64), bool)> = line
-        .points
-        .iter()
-        .copied()
-        .zip(line.flagged.iter().copied())
+    let flags = std::mem::take(&mut line.flagged);
+    let mut points: Vec<((f64, f64), bool)> = std::mem::take(&mut line.points)
+        .into_iter()
+        .zip(flags)
         .collect();
     // Stable, so that equal speeds keep their order of appearance.
     points.sort_by(|a, b| a.0.0.total_cmp(&b.0.0));
-    let mut merged: Vec<((f64, f64), bool)> = Vec::with_capacity(points.len());
-    for (p, f) in points {
-        match merged.last_mut() {
+    // Merged in place: `kept` points are done, the next one merges into the last or follows.
+    let mut kept: usize = 0;
+    for k in 0..points.len() {
+        let (p, f) = points[k];
+        match kept.checked_sub(1).map(|i| &mut points[i]) {
             Some((q, g)) if q.0 == p.0 => {
                 if p.1 > q.1 || q.1.is_nan() {
                     *q = p;
                     *g = f;
                 }
             }
-            _ => merged.push((p, f)),
+            _ => {
+                points[kept] = (p, f);
+                kept += 1;
+            }
         }
     }
-    (line.points, line.flagged) = merged.into_iter().unzip();
+    points.truncate(kept);
+    (line.points, line.flagged) = points.into_iter().unzip();
     line
 }
 
@@ -342,24 +353,32 @@ fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, Chart
         (Signal::PitchAcc, "pitch (rad/s²)".to_string()),
     ];
     signals.extend((0..n_axles).map(|i| (Signal::AxleAcc(i), format!("axle {} (m/s²)", i + 1))));
-    let panels: Vec<Panel> = signals
-        .iter()
-        .map(|(s, y)| {
-            let lines = speed_lines(study, d, &|r| r.peak(*s));
-            Panel {
-                title: format!(
-                    "peak {} acceleration",
-                    y.split(" (").next().unwrap_or_default()
-                ),
-                y: y.clone(),
-                traces: lines.into_iter().map(|l| (l.label, l.points)).collect(),
-                legend_left: true,
-                ..Panel::default()
-            }
-        })
-        .collect();
+    // A panel at a time: each holds a point per case and speed.
+    let panel = |i: usize| {
+        let (s, y) = &signals[i];
+        let lines = speed_lines(study, d, &|r| r.peak(*s));
+        Panel {
+            title: format!(
+                "peak {} acceleration",
+                y.split(" (").next().unwrap_or_default()
+            ),
+            y: y.clone(),
+            traces: lines.into_iter().map(|l| (l.label, l.points)).collect(),
+            legend_left: true,
+            ..Panel::default()
+        }
+    };
+    // Every case is a point of every panel.
+    let speeds = d.briefs().map(|b| b.case().speed_kmh);
     let title = format!("{}: peak accelerations against speed", study.name);
-    charts::panels_chart(&dir.join(&file), &title, "speed (km/h)", &panels, 1200, 340)?;
+    charts::panels_chart_each(
+        &dir.join(&file),
+        &title,
+        "speed (km/h)",
+        (signals.len(), speeds),
+        &panel,
+        (1200, 340),
+    )?;
     Ok(Figure {
         file,
         caption: "Peak absolute accelerations of every degree of freedom against speed".into(),

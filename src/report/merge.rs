@@ -206,7 +206,7 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
     let heights = parts
         .iter()
-        .map(|p| part_height(p))
+        .map(part_height)
         .collect::<Result<Vec<_>, _>>()?;
     let cases: usize = heights.iter().sum();
     let n = parts.len();

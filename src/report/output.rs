@@ -54,6 +54,7 @@ pub fn write_atomic_with<E: From<WriteError>>(
 ) -> Result<(), E> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let tmp = hidden_sibling(path, "tmp");
+    let made = missing_ancestor(dir);
     std::fs::create_dir_all(dir).map_err(WriteError::at(path))?;
     let result = write(&tmp).and_then(|()| {
         std::fs::rename(&tmp, path)
@@ -62,6 +63,7 @@ pub fn write_atomic_with<E: From<WriteError>>(
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
+        unmake(dir, made.as_deref());
     }
     result
 }
@@ -91,6 +93,7 @@ pub fn write_folder<E: From<WriteError>>(
     let old = hidden_sibling(dir, "old");
     let _ = std::fs::remove_dir_all(&staging);
     let _ = std::fs::remove_dir_all(&old);
+    let made = missing_ancestor(parent);
     let result = (|| {
         std::fs::create_dir_all(parent).map_err(WriteError::at(dir))?;
         std::fs::create_dir_all(&staging).map_err(WriteError::at(dir))?;
@@ -104,8 +107,33 @@ pub fn write_folder<E: From<WriteError>>(
     })();
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&staging);
+        unmake(parent, made.as_deref());
     }
     result
+}
+
+/// The outermost folder of `dir` and its ancestors that does not exist yet, if any: what
+/// `create_dir_all(dir)` would make.
+fn missing_ancestor(dir: &Path) -> Option<PathBuf> {
+    let mut missing = None;
+    for a in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
+        if a.exists() {
+            break;
+        }
+        missing = Some(a.to_path_buf());
+    }
+    missing
+}
+
+/// Removes the empty folders from `dir` up to `made` (what a failed write made), so that
+/// nothing of it is left.
+fn unmake(dir: &Path, made: Option<&Path>) {
+    let Some(made) = made else { return };
+    for a in dir.ancestors() {
+        if std::fs::remove_dir(a).is_err() || a == made {
+            break;
+        }
+    }
 }
 
 /// `bytes` into a new file at `path` (its folder made first), synced to disk.

@@ -113,7 +113,8 @@ pub fn run_into<'s>(
         } else {
             "the summary tables"
         };
-        let mut tables = summary::Tables::create(Some(parquet), csv).map_err(table_error(what))?;
+        let mut tables = summary::Tables::create(Some(parquet), csv, summary::ROW_GROUP)
+            .map_err(table_error(what))?;
         let run = pipeline::run_streamed(study, shard, par, done, stop, &mut |rows| {
             let df = frame(rows).map_err(table_error(what))?;
             tables.write(&df).map_err(table_error(what))

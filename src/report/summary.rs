@@ -465,11 +465,10 @@ fn outcome_columns(cols: &mut Vec<Column>, rows: &[CaseRow], n_axles: usize) {
     }
 }
 
-/// Rows the summary tables encode at once: each Parquet row group holds this many (the last
-/// fewer), and no more are held as a table at a time, so that writing a large run's tables
-/// costs memory for one row group, not for every case. A run of fewer cases is one row group,
-/// as [`to_parquet`] writes it. It is the block a streamed run hands on ([`crate::run::BLOCK`]).
-pub const ROW_GROUP: usize = crate::run::BLOCK;
+/// Rows of a summary's Parquet row group (the last fewer): no more are held as a table at a
+/// time, so that writing a large run's tables costs memory for one row group, not for every
+/// case. A run of fewer cases is one row group, as [`to_parquet`] writes it.
+pub const ROW_GROUP: usize = 16_384;
 
 /// Writes a table of `rows` rows, `frame(range)` giving the rows of each range of at most
 /// `group` rows in turn, as Parquet to `parquet` (one row group per range) and as CSV to `csv`,
@@ -483,7 +482,7 @@ pub fn write_tables<E: From<PolarsError>>(
     group: usize,
     frame: &mut dyn FnMut(std::ops::Range<usize>) -> Result<DataFrame, E>,
 ) -> Result<(), E> {
-    let mut tables = Tables::create(parquet, csv)?;
+    let mut tables = Tables::create(parquet, csv, group)?;
     let mut start = 0;
     while start < rows {
         let end = (start + group).min(rows);
@@ -536,23 +535,29 @@ impl std::io::Write for Shared {
 type ParquetBatches = polars::io::parquet::write::BatchedWriter<Shared>;
 type CsvBatches = polars::io::csv::write::BatchedWriter<Shared>;
 
-/// A summary table written as its rows come: to Parquet, CSV or both, each frame
-/// [`Tables::write`] is given one Parquet row group, appended to the CSV. Every frame's columns
-/// must have the first's types. [`Tables::finish`] ends the files and syncs them to disk.
+/// A summary table written as its rows come: to Parquet, CSV or both. Each frame
+/// [`Tables::write`] is given is appended to the CSV at once, and to the Parquet file a row
+/// group at a time: frames are held until they make `group` rows. Every frame's columns must
+/// have the first's types. [`Tables::finish`] ends the files and syncs them to disk.
 pub struct Tables {
     files: [Option<Shared>; 2],
     writers: Option<(Option<ParquetBatches>, Option<CsvBatches>, Schema)>,
+    group: usize,
+    pending: Option<DataFrame>,
 }
 
 impl Tables {
-    /// Creates `parquet` and `csv`, either or both.
-    pub fn create(parquet: Option<&Path>, csv: Option<&Path>) -> PolarsResult<Self> {
+    /// Creates `parquet` and `csv`, either or both; the Parquet file's row groups hold `group`
+    /// rows (the last fewer) when the frames written come in sizes that add up to it.
+    pub fn create(parquet: Option<&Path>, csv: Option<&Path>, group: usize) -> PolarsResult<Self> {
         let open = |p: Option<&Path>| -> PolarsResult<Option<Shared>> {
             Ok(p.map(Shared::create).transpose()?)
         };
         Ok(Self {
             files: [open(parquet)?, open(csv)?],
             writers: None,
+            group,
+            pending: None,
         })
     }
 
@@ -571,21 +576,45 @@ impl Tables {
         if df.schema().as_ref() != schema {
             polars_bail!(SchemaMismatch: "a later part of the table has other column types");
         }
-        if let Some(w) = pw {
-            w.write_batch(df)?;
-        }
         if let Some(w) = cw {
             w.write_batch(df)?;
         }
+        if pw.is_some() {
+            match &mut self.pending {
+                None => self.pending = Some(df.clone()),
+                Some(p) => {
+                    p.vstack_mut(df)?;
+                }
+            }
+            if self
+                .pending
+                .as_ref()
+                .is_some_and(|p| p.height() >= self.group)
+            {
+                self.write_group()?;
+            }
+        }
         Ok(())
+    }
+
+    /// The held frames as one Parquet row group.
+    fn write_group(&mut self) -> PolarsResult<()> {
+        let (Some(mut df), Some((Some(w), _, _))) = (self.pending.take(), self.writers.as_mut())
+        else {
+            return Ok(());
+        };
+        df.rechunk_mut();
+        w.write_batch(&df)
     }
 
     /// Ends the files and syncs them to disk; a table that was given no frame has nothing to
     /// end and is an error.
     pub fn finish(mut self) -> PolarsResult<()> {
-        let Some((pw, cw, _)) = self.writers.as_mut() else {
+        if self.writers.is_none() {
             polars_bail!(NoData: "a table with no columns");
-        };
+        }
+        self.write_group()?;
+        let (pw, cw, _) = self.writers.as_mut().expect("checked above");
         if let Some(w) = pw {
             w.finish()?;
         }

@@ -100,8 +100,8 @@ pub fn run_cases_until(
     })?
 }
 
-/// Cases a block of [`run_blocks`] holds at most (and a summary's Parquet row group).
-pub const BLOCK: usize = 16_384;
+/// Cases a block of [`run_blocks`] holds at most.
+pub const BLOCK: usize = 4_096;
 
 /// Runs the blocks of cases `blocks` gives, one after another on one pool of threads and with
 /// one setup shared by them all (a plant per vehicle, load and model, a path per bump), handing
