@@ -2,6 +2,8 @@
 //! cases, and each case keeps only its summary row (no time series), measured with a counting
 //! allocator.
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
@@ -76,38 +78,12 @@ fn memory_beyond_the_rows_is_flat_in_the_number_of_cases() {
     );
 }
 
-/// `(bytes kept, peak above them)` of a streamed run of `n` crossings (2 payloads, `n / 2`
-/// speeds, the paper's model) whose rows go to a sink that drops them, as `speedbump study`
+/// `(bytes kept, peak above them)` of a streamed run of `n` crossings
+/// (`common::crossings_file`) whose rows go to a sink that drops them, as `speedbump study`
 /// writes them to its tables.
 fn measure_streamed(n: usize) -> (i64, i64) {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("streamed.toml");
-    let text = format!(
-        r#"
-name = "streamed"
-vehicles = ["{}"]
-speeds_kmh = {{ from = 1.8, to = 7.0, n = {} }}
-[[load]]
-name = "empty"
-payload = 0.0
-[[load]]
-name = "laden"
-payload_fraction = 1.0
-[[bump]]
-name = "b"
-kind = "arc"
-height = 0.05
-width = 0.38
-contact = "point"
-[settings]
-tyre = "linear"
-"#,
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("studies/vehicles/sx3255dr434c.toml")
-            .display(),
-        n / 2
-    );
-    std::fs::write(&file, text).unwrap();
+    let file = common::crossings_file(dir.path(), "streamed", n / 2, "");
     let study = load_study(&file).unwrap();
     let never = std::sync::atomic::AtomicBool::new(false);
     let before = LIVE.load(Relaxed);

@@ -309,32 +309,8 @@ fn a_run_written_as_it_goes_is_the_run_written_at_its_end() {
     use speedbump::run::{BLOCK, Par};
     use speedbump::{pipeline, report};
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("blocks.toml");
-    let text = format!(
-        r#"
-name = "blocks"
-vehicles = ["{}"]
-speeds_kmh = {{ from = 1.8, to = 7.0, n = 8200 }}
-[[load]]
-name = "unladen"
-payload = 0.0
-[[load]]
-name = "laden"
-payload_fraction = 1.0
-[[bump]]
-name = "b"
-kind = "arc"
-height = 0.05
-width = 0.38
-contact = "point"
-[settings]
-tyre = "linear"
-[output]
-series_cases = [5, 16390]
-"#,
-        common::preset_file().display()
-    );
-    std::fs::write(&file, text).unwrap();
+    let series = "[output]\nseries_cases = [5, 16390]\n";
+    let file = common::crossings_file(dir.path(), "blocks", 8200, series);
     let study = speedbump::study::load_study(&file).unwrap();
     assert!(study.n_cases() > BLOCK);
     let streamed = dir.path().join("streamed");

@@ -272,8 +272,9 @@ fn parquet_summary_reads_back_equal_to_the_csv() {
     }
 }
 
-#[test]
-fn merged_shards_equal_a_single_run() {
+/// A scratch folder where the small study has run whole (`whole/`) and as three shards
+/// (`sharded/parts/`).
+fn whole_and_shards() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let study = write_study(dir.path(), "small", SMALL);
     let s = study.to_str().unwrap();
@@ -285,6 +286,12 @@ fn merged_shards_equal_a_single_run() {
             &["study", s, "-q", "--out", "sharded", "--shard", &shard],
         );
     }
+    dir
+}
+
+#[test]
+fn merged_shards_equal_a_single_run() {
+    let dir = whole_and_shards();
     let out = run_in(dir.path(), ["merge", "sharded"]);
     assert_eq!(
         out.status.code(),
@@ -363,17 +370,7 @@ fn tables_written_in_row_groups_are_the_whole_tables() {
 /// shards, gives the same summary as one that reads them at once, and as a single run.
 #[test]
 fn a_merge_in_ranges_is_the_whole_merge() {
-    let dir = tempfile::tempdir().unwrap();
-    let study = write_study(dir.path(), "small", SMALL);
-    let s = study.to_str().unwrap();
-    run_ok(dir.path(), &["study", s, "-q", "--out", "whole"]);
-    for k in 0..3 {
-        let shard = format!("{k}/3");
-        run_ok(
-            dir.path(),
-            &["study", s, "-q", "--out", "sharded", "--shard", &shard],
-        );
-    }
+    let dir = whole_and_shards();
     let merged = speedbump::report::merge::merge_by(&dir.path().join("sharded"), None, 4).unwrap();
     assert_eq!(merged.cases, 16);
     let csv = |p: &str| std::fs::read(dir.path().join(p)).unwrap();

@@ -70,6 +70,37 @@ height = 0.05
 width = 0.38
 "#;
 
+/// A study file of crossings of the shipped preset, empty and laden, at `speeds` speeds from
+/// 1.8 to 7.0 km/h over type B under the paper's model (point contact, linear tyres), with
+/// `extra` appended: `2 · speeds` cases that run fast.
+pub fn crossings_file(dir: &Path, name: &str, speeds: usize, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"
+name = "{name}"
+vehicles = ["{}"]
+speeds_kmh = {{ from = 1.8, to = 7.0, n = {speeds} }}
+[[load]]
+name = "empty"
+payload = 0.0
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "b"
+kind = "arc"
+height = 0.05
+width = 0.38
+contact = "point"
+[settings]
+tyre = "linear"
+{extra}"#,
+        preset_file().display()
+    );
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
 /// A temporary copy of `studies/`, so that results land in the temporary folder.
 pub fn workdir() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
