@@ -14,7 +14,7 @@
 //! References: docs/physics.md section 8 (the summary's columns, of which this keeps a few).
 
 use crate::model::Signal;
-use crate::optimize::drawn::DrawnCase;
+use crate::optimize::drawn::{DrawnCase, DrawnCases};
 use crate::run::{CaseOutcome, CaseRow};
 use crate::sim::weigh::OIML_CLASSES;
 use crate::study::{Case, Study};
@@ -96,7 +96,7 @@ pub struct Digest {
     airborne: Listing,
     unsettled: Vec<(String, usize, String)>,
     comfort: Vec<BumpWorst>,
-    drawn: Option<Vec<DrawnCase>>,
+    drawn: Option<DrawnCases>,
 }
 
 /// The outcomes the report warns of, in its order.
@@ -141,7 +141,7 @@ impl Digest {
             } else {
                 Vec::new()
             },
-            drawn: (drawn && study.drawn.is_some()).then(Vec::new),
+            drawn: (drawn && study.drawn.is_some()).then(|| DrawnCases::new(study)),
         }
     }
 
@@ -161,7 +161,7 @@ impl Digest {
             self.d_class.reserve_exact(n * (1 + OIML_CLASSES.len()));
         }
         if let Some(d) = &mut self.drawn {
-            d.reserve_exact(n);
+            d.reserve(n);
         }
     }
 
@@ -320,7 +320,13 @@ impl Digest {
 
     /// Every case, in the order added.
     pub fn briefs(&self) -> impl Iterator<Item = Brief<'_>> {
-        (0..self.len()).map(move |i| Brief { d: self, i })
+        (0..self.len()).map(move |i| self.brief(i))
+    }
+
+    /// The `i`-th case added (`i < len()`).
+    pub fn brief(&self, i: usize) -> Brief<'_> {
+        assert!(i < self.len(), "case {i} of {}", self.len());
+        Brief { d: self, i }
     }
 
     /// The first `n` rows, whole (at most [`KEPT_FIRST`]).
@@ -382,8 +388,8 @@ impl Digest {
     }
 
     /// What a drawn study's analysis reads of each case, when the digest keeps it.
-    pub fn drawn(&self) -> Option<&[DrawnCase]> {
-        self.drawn.as_deref()
+    pub fn drawn(&self) -> Option<&DrawnCases> {
+        self.drawn.as_ref()
     }
 }
 

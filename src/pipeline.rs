@@ -229,8 +229,8 @@ pub fn decide(
         traffic_needs(study, &crossings)
     });
     let drawn = digest.drawn().and_then(|drawn| {
-        let cases: Vec<_> = digest.briefs().map(|b| b.case()).collect();
-        analyse_cases(study, &cases, drawn)
+        let case = |i: usize| digest.brief(i).case();
+        analyse_cases(study, &case, drawn)
     });
     (traffic, drawn)
 }

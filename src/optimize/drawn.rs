@@ -97,27 +97,131 @@ impl DrawnCase {
                 .map(|w| w.within.clone()),
         }
     }
+}
 
-    /// Whether every error is within built-in class `class` at grid point `k`.
-    fn is_within(&self, class: usize, k: usize) -> bool {
-        self.within.as_ref().is_some_and(|w| within_at(w, class, k))
+/// What the analysis reads of every case of a drawn study, in case order, kept column by
+/// column: a flag and each figure a case, and the class verdicts of a study with a scale,
+/// with nothing allocated a case but the verdicts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DrawnCases {
+    flagged: Vec<bool>,
+    /// `figures[i][case]`, in the order of [`figure_columns`].
+    figures: Vec<Vec<Option<f64>>>,
+    /// Each case's verdicts ([`DrawnCase::within`]); empty for a study without a scale.
+    within: Vec<Option<Vec<Vec<u64>>>>,
+}
+
+impl DrawnCases {
+    /// None yet, of a study with `study`'s figures.
+    pub fn new(study: &Study) -> Self {
+        Self {
+            figures: vec![Vec::new(); figures(study).len()],
+            ..Self::default()
+        }
+    }
+
+    /// Room for `n` cases more.
+    pub fn reserve(&mut self, n: usize) {
+        self.flagged.reserve_exact(n);
+        for f in &mut self.figures {
+            f.reserve_exact(n);
+        }
+    }
+
+    /// Adds the next case.
+    pub fn push(&mut self, c: DrawnCase) {
+        self.flagged.push(c.flagged);
+        if self.figures.len() < c.figures.len() {
+            self.figures
+                .resize(c.figures.len(), vec![None; self.flagged.len() - 1]);
+        }
+        for (column, x) in self.figures.iter_mut().zip(c.figures) {
+            column.push(x);
+        }
+        if c.within.is_some() || !self.within.is_empty() {
+            self.within.resize(self.flagged.len() - 1, None);
+            self.within.push(c.within);
+        }
+    }
+
+    /// How many cases there are.
+    pub fn len(&self) -> usize {
+        self.flagged.len()
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.flagged.is_empty()
+    }
+
+    /// Cases `range`, one group of the design's runs.
+    fn group(&self, range: std::ops::Range<usize>) -> Group<'_> {
+        Group { all: self, range }
     }
 }
 
-/// The analysis of a drawn study's cases (`cases[i]` is the case `drawn[i]` reads), `None` for
-/// a listed study.
+impl FromIterator<DrawnCase> for DrawnCases {
+    fn from_iter<I: IntoIterator<Item = DrawnCase>>(iter: I) -> Self {
+        let mut out = DrawnCases::default();
+        for c in iter {
+            out.push(c);
+        }
+        out
+    }
+}
+
+/// The cases of one group of a drawn study (one listed combination's runs).
+struct Group<'a> {
+    all: &'a DrawnCases,
+    range: std::ops::Range<usize>,
+}
+
+impl Group<'_> {
+    fn len(&self) -> usize {
+        self.range.len()
+    }
+
+    /// Figure `i` of each case.
+    fn figure(&self, i: usize) -> &[Option<f64>] {
+        &self.all.figures[i][self.range.clone()]
+    }
+
+    fn flagged(&self) -> usize {
+        self.all.flagged[self.range.clone()]
+            .iter()
+            .filter(|f| **f)
+            .count()
+    }
+
+    /// How many cases have every error within built-in class `class` at grid point `k`.
+    fn within(&self, class: usize, k: usize) -> usize {
+        self.range
+            .clone()
+            .filter(|&c| {
+                let w = self.all.within.get(c).and_then(Option::as_ref);
+                w.is_some_and(|w| within_at(w, class, k))
+            })
+            .count()
+    }
+}
+
+/// The analysis of a drawn study's cases, in case order, `None` for a listed study. Its
+/// groups are the design's runs of each listed combination, `n_runs` consecutive cases each;
+/// `case(i)` is case `i` (only each group's first is asked for).
 pub fn analyse_cases(
     study: &Study,
-    cases: &[Case],
-    drawn: &[DrawnCase],
+    case: &dyn Fn(usize) -> Case,
+    drawn: &DrawnCases,
 ) -> Option<Vec<GroupResult>> {
     let d = study.drawn.as_ref()?;
     let n_runs = d.n_runs();
     Some(
-        cases
-            .chunks(n_runs)
-            .zip(drawn.chunks(n_runs))
-            .map(|(cases, group)| analyse_group(study, &cases[0], group))
+        (0..drawn.len())
+            .step_by(n_runs.max(1))
+            .map(|start| {
+                let group = drawn.group(start..(start + n_runs).min(drawn.len()));
+                analyse_group(study, &case(start), &group)
+            })
             .collect(),
     )
 }
@@ -185,7 +289,7 @@ fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
-fn analyse_group(study: &Study, c: &Case, group: &[DrawnCase]) -> GroupResult {
+fn analyse_group(study: &Study, c: &Case, group: &Group<'_>) -> GroupResult {
     let d = study.drawn.as_ref().expect("a drawn study");
     let mut label = format!("bump {}", study.bumps[c.bump].name);
     if study.compares_models() {
@@ -201,8 +305,9 @@ fn analyse_group(study: &Study, c: &Case, group: &[DrawnCase]) -> GroupResult {
         .enumerate()
         .map(|(i, f)| {
             let values: Vec<f64> = group
+                .figure(i)
                 .iter()
-                .map(|r| r.figures[i].unwrap_or(f64::INFINITY))
+                .map(|x| x.unwrap_or(f64::INFINITY))
                 .collect();
             output(f.name, &values, &probabilities)
         })
@@ -210,7 +315,7 @@ fn analyse_group(study: &Study, c: &Case, group: &[DrawnCase]) -> GroupResult {
     let mut result = GroupResult {
         label,
         n: group.len(),
-        flagged: group.iter().filter(|r| r.flagged).count(),
+        flagged: group.flagged(),
         outputs,
         design: Vec::new(),
         distances: Vec::new(),
@@ -268,13 +373,13 @@ fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
 
 /// `d_p` and the pointwise exceedance curve of every class: at each distance of the search
 /// grid, the fraction of the crossings with some error beyond the class's limit there.
-fn weighing(result: &mut GroupResult, group: &[DrawnCase], p: f64, scale: &Scale) {
+fn weighing(result: &mut GroupResult, group: &Group<'_>, p: f64, scale: &Scale) {
     // The grid every case's verdicts are on.
     result.distances = scale.grid();
     let n = group.len();
     for (k, (class, _)) in OIML_CLASSES.iter().enumerate() {
         let within: Vec<usize> = (0..result.distances.len())
-            .map(|j| group.iter().filter(|c| c.is_within(k, j)).count())
+            .map(|j| group.within(k, j))
             .collect();
         let quantile = design_distance(&result.distances, &within, n, p);
         result.design.push(DesignDistance { class, quantile });
@@ -325,12 +430,12 @@ fn wilson(f: f64, n: usize, z: f64) -> (f64, f64) {
 }
 
 /// Sobol indices of the distance and of `d_class` for every drawn input.
-fn sobol(study: &Study, result: &mut GroupResult, group: &[DrawnCase]) {
+fn sobol(study: &Study, result: &mut GroupResult, group: &Group<'_>) {
     let d = study.drawn.as_ref().expect("a drawn study");
     let dims = d.inputs.len();
     for (i, f) in figures(study).iter().enumerate().take(2) {
         let name = f.name;
-        let y: Option<Vec<f64>> = group.iter().map(|r| r.figures[i]).collect();
+        let y: Option<Vec<f64>> = group.figure(i).iter().copied().collect();
         let Some(y) = y else {
             result.sobol_missing.push(format!(
                 "{name}: some cases have none (not settled, or the class not reached within the \

@@ -33,6 +33,10 @@ pub fn draw_all(dir: &Path, study: &Study, d: &Digest) -> Result<Vec<Figure>, Ch
 /// while it is drawn, so those of a larger run are drawn one at a time.
 pub const MAX_SIDE_BY_SIDE: usize = 100_000;
 
+/// Most points the distance chart draws that it also writes as SVG
+/// (`plots/distance_vs_speed.svg`, beside the PNG).
+pub const MAX_SVG_POINTS: usize = 20_000;
+
 /// [`draw_all`], the charts drawn on the current pool's threads if `parallel` and the run has
 /// at most [`MAX_SIDE_BY_SIDE`] cases (each chart is drawn alone, so the files are the same
 /// either way); the figures come back in the same order.
@@ -299,7 +303,11 @@ fn distance_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, Ch
         x: "speed (km/h)",
         y: "required distance d = v·t_s (m)",
     };
-    charts::line_chart(&dir.join(&file), &axes, &lines, &markers, true)?;
+    // Every point is an element of the SVG: past MAX_SVG_POINTS the file would be tens of
+    // megabytes (and as many again in memory while it is written), so the PNG stands alone.
+    let points: usize = lines.iter().map(|l| l.points.len()).sum();
+    let svg = points <= MAX_SVG_POINTS;
+    charts::line_chart(&dir.join(&file), &axes, &lines, &markers, svg)?;
     let caption = if both {
         format!(
             "Required bump-to-scale distance against crossing speed: by the {} criterion \

@@ -24,7 +24,7 @@ use polars::prelude::{Column, DataFrame, IdxCa, IdxSize, ParquetReader, SerReade
 
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, summary, table_error};
-use crate::optimize::drawn::{DrawnCase, GroupResult, analyse_cases, figure_columns};
+use crate::optimize::drawn::{DrawnCase, DrawnCases, GroupResult, analyse_cases, figure_columns};
 use crate::run::{CaseRow, Shard};
 use crate::sim::weigh::OIML_CLASSES;
 use crate::study::{Case, Study};
@@ -236,23 +236,25 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
         study: study.file.clone(),
         why,
     };
-    let study_cases = match drawn_study {
+    let mut drawn = match drawn_study {
         Some(study) if study.n_cases() != cases => {
             return Err(other(
                 study,
                 format!("it has {} cases, the parts {cases}", study.n_cases()),
             ));
         }
-        Some(study) => study.cases(),
-        None => Vec::new(),
+        Some(study) => DrawnCases::new(study),
+        None => DrawnCases::default(),
     };
+    drawn.reserve(if drawn_study.is_some() { cases } else { 0 });
     let verdicts = within_names();
-    let mut drawn: Vec<DrawnCase> = Vec::new();
     let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
         let df = read_range(&parts, r.clone())?;
         check_case_numbers(&df, r.start, &parts_dir)?;
         if let Some(study) = drawn_study {
-            drawn.extend(drawn_cases(study, &study_cases[r], &df).map_err(|w| other(study, w))?);
+            let study_cases: Vec<Case> = r.map(|i| study.case(i)).collect();
+            let read = drawn_cases(study, &study_cases, &df).map_err(|w| other(study, w))?;
+            read.into_iter().for_each(|c| drawn.push(c));
         }
         Ok(df.drop_many(verdicts.iter().filter(|n| df.column(n).is_ok()).cloned()))
     };
@@ -263,7 +265,7 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
             summary::write_tables(Some(tp), Some(tc), cases, group, &mut range)
         })
     })?;
-    let drawn = drawn_study.and_then(|study| analyse_cases(study, &study_cases, &drawn));
+    let drawn = drawn_study.and_then(|study| analyse_cases(study, &|i| study.case(i), &drawn));
     if let Some(groups) = &drawn {
         for (name, mut t) in drawn::drawn_tables(groups)? {
             let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
