@@ -209,7 +209,7 @@ impl Digest {
             self.peaks
                 .push(nan(res.and_then(|c| c.signal(s)).map(|x| x.peak)));
         }
-        if study.settings.scale.is_some() {
+        if self.scale {
             let w = res.and_then(|c| c.weighing.as_ref());
             self.d_class.push(nan(w.and_then(|w| w.d_class)));
             for k in 0..OIML_CLASSES.len() {
@@ -363,13 +363,11 @@ impl Digest {
         &self.flagged
     }
 
-    /// The cases of `outcome` (one of jumps, lift-off, not settled and invalid).
-    pub fn warned(&self, outcome: CaseOutcome) -> Listing {
-        WARNED
-            .iter()
-            .position(|o| *o == outcome)
-            .map(|k| self.warnings[k].clone())
-            .unwrap_or_default()
+    /// The cases of `outcome`: one of jumps, lift-off, not settled and invalid, the outcomes
+    /// the report warns of.
+    pub fn warned(&self, outcome: CaseOutcome) -> &Listing {
+        let k = WARNED.iter().position(|o| *o == outcome);
+        &self.warnings[k.expect("an outcome the report warns of")]
     }
 
     /// The cases whose wheels left the road, each with its switches and longest flight.

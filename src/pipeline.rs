@@ -28,7 +28,7 @@ use crate::optimize::design::{DesignResult, optimize};
 use crate::optimize::drawn::{GroupResult, analyse_cases};
 use crate::optimize::sensitivity::{Sensitivity, screen};
 use crate::optimize::traffic::{Crossing, TrafficNeed, traffic_needs};
-use crate::run::{BLOCK, CaseRow, Par, RunError, Shard, run_blocks, run_cases_until};
+use crate::run::{BLOCK, CaseRow, Par, RunError, Shard, run_blocks};
 use crate::study::Study;
 
 /// What a study gave.
@@ -111,27 +111,26 @@ pub fn run_until<'s>(
     done: &(dyn Fn() + Sync),
     stop: &AtomicBool,
 ) -> Result<Run<'s>, PipelineError> {
-    let cases = match shard {
-        Some(s) => s.cases(study),
-        None => study.cases(),
-    };
-    let rows = run_cases_until(study, &cases, par, done, stop)?;
-    let whole = shard.is_none();
-    let digest = Digest::of(study, &rows, whole);
-    finish(study, shard, rows, digest, par, stop)
+    let mut rows = Vec::new();
+    let mut run = run_streamed(study, shard, par, done, stop, &mut |block| {
+        rows.extend(block);
+        Ok::<(), PipelineError>(())
+    })?;
+    run.rows = rows;
+    Ok(run)
 }
 
 /// As [`run_until`], but the rows are handed to `each` a block of [`BLOCK`] cases at a time, in
-/// case order, and not kept: the run holds one block's rows at a time, and its [`Run::rows`]
-/// is empty. Its digest, decisions and everything else are those of [`run_until`]. An error of
-/// `each` ends the run at once.
+/// case order, and not kept: `each` owns them, the run keeps their digest, and its
+/// [`Run::rows`] is empty. Its digest, decisions and everything else are those of
+/// [`run_until`], which collects the blocks. An error of `each` ends the run at once.
 pub fn run_streamed<'s, E>(
     study: &'s Study,
     shard: Option<Shard>,
     par: Par,
     done: &(dyn Fn() + Sync),
     stop: &AtomicBool,
-    each: &mut (dyn FnMut(&[CaseRow]) -> Result<(), E> + Send),
+    each: &mut (dyn FnMut(Vec<CaseRow>) -> Result<(), E> + Send),
 ) -> Result<Run<'s>, E>
 where
     E: From<PipelineError> + From<RunError> + Send,
@@ -151,20 +150,18 @@ where
     let mut digest = Digest::new(study, shard.is_none());
     digest.reserve((study.n_cases() + step - 1 - first) / step);
     run_blocks::<E>(study, &mut blocks, par, done, stop, &mut |rows| {
-        each(&rows)?;
         for r in &rows {
             digest.add(study, r);
         }
-        Ok(())
+        each(rows)
     })?;
-    Ok(finish(study, shard, Vec::new(), digest, par, stop)?)
+    Ok(finish(study, shard, digest, par, stop)?)
 }
 
-/// The run of `rows` (and `digest`) with the decisions of a whole run.
+/// The run of `digest`, without its rows, with the decisions of a whole run.
 fn finish<'s>(
     study: &'s Study,
     shard: Option<Shard>,
-    rows: Vec<CaseRow>,
     digest: Digest,
     par: Par,
     stop: &AtomicBool,
@@ -199,7 +196,7 @@ fn finish<'s>(
     Ok(Run {
         study,
         shard,
-        rows,
+        rows: Vec::new(),
         digest,
         design,
         sensitivity,
@@ -217,12 +214,12 @@ pub fn decide(
         let crossings: Vec<Crossing> = digest
             .briefs()
             .map(|b| {
-                let valid = !b.flagged();
+                let flagged = b.flagged();
                 Crossing {
                     case: b.case(),
-                    flagged: !valid,
-                    distance: b.distance().filter(|_| valid),
-                    d_class: b.d_class().filter(|_| valid),
+                    flagged,
+                    distance: b.distance().filter(|_| !flagged),
+                    d_class: b.d_class().filter(|_| !flagged),
                 }
             })
             .collect();

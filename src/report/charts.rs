@@ -5,6 +5,7 @@
 //! chart looks the same on every machine whatever fonts it has. Empty or one-point series draw
 //! an empty or degenerate frame, never panic.
 
+use std::borrow::Cow;
 use std::path::Path;
 use std::sync::Once;
 
@@ -401,7 +402,7 @@ pub fn panels_chart(
         title,
         x,
         (panels.len(), xs),
-        &|i| panels[i].clone(),
+        &|i| Cow::Borrowed(&panels[i]),
         size,
     )
 }
@@ -410,12 +411,12 @@ pub fn panels_chart(
 /// drawn, over the axis the values `xs` span (every point's abscissa, as [`panels_chart`]
 /// takes them from its panels): what a chart of many points needs, so that it holds one panel
 /// at a time. The picture is the one [`panels_chart`] draws of the same panels.
-pub fn panels_chart_each(
+pub fn panels_chart_each<'p>(
     path: &Path,
     title: &str,
     x: &str,
     (n, xs): (usize, impl Iterator<Item = f64>),
-    panel: &dyn Fn(usize) -> Panel,
+    panel: &dyn Fn(usize) -> Cow<'p, Panel>,
     (width, panel_height): (u32, u32),
 ) -> Result<(), ChartError> {
     register_fonts();
@@ -426,13 +427,13 @@ pub fn panels_chart_each(
     root.present().map_err(|e| err(path, e))
 }
 
-fn draw_panels<B: DrawingBackend>(
+fn draw_panels<'p, B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
     title: &str,
     x: &str,
     n: usize,
     time: (f64, f64),
-    panel: &dyn Fn(usize) -> Panel,
+    panel: &dyn Fn(usize) -> Cow<'p, Panel>,
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 30).into_font().style(FontStyle::Bold))?;

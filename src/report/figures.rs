@@ -365,7 +365,7 @@ fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, Chart
     let panel = |i: usize| {
         let (s, y) = &signals[i];
         let lines = speed_lines(study, d, &|r| r.peak(*s));
-        Panel {
+        std::borrow::Cow::Owned(Panel {
             title: format!(
                 "peak {} acceleration",
                 y.split(" (").next().unwrap_or_default()
@@ -374,7 +374,7 @@ fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, Chart
             traces: lines.into_iter().map(|l| (l.label, l.points)).collect(),
             legend_left: true,
             ..Panel::default()
-        }
+        })
     };
     // Every case is a point of every panel.
     let speeds = d.briefs().map(|b| b.case().speed_kmh);

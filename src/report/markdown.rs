@@ -441,19 +441,19 @@ fn warnings(s: &mut String, d: &Digest) {
     list_cases(
         s,
         "Jumps: the speed is above the bump's critical speed, the linear model does not hold",
-        &jumps,
+        jumps,
     );
     list_cases(
         s,
         "Lift-off: a tyre's total force went below zero, the linear model does not hold",
-        &lifts,
+        lifts,
     );
     list_cases(
         s,
         "Criterion signal never settles: no distance",
-        &unsettled_criterion,
+        unsettled_criterion,
     );
-    list_cases(s, "Invalid cases: could not be simulated", &invalid);
+    list_cases(s, "Invalid cases: could not be simulated", invalid);
     list_cases(
         s,
         "Wheels that leave the road (simulated under the unilateral tyre law, not a fault)",

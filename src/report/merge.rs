@@ -243,10 +243,13 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
                 format!("it has {} cases, the parts {cases}", study.n_cases()),
             ));
         }
-        Some(study) => DrawnCases::new(study),
+        Some(study) => {
+            let mut drawn = DrawnCases::new(study);
+            drawn.reserve(cases);
+            drawn
+        }
         None => DrawnCases::default(),
     };
-    drawn.reserve(if drawn_study.is_some() { cases } else { 0 });
     let verdicts = within_names();
     let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
         let df = read_range(&parts, r.clone())?;
@@ -280,25 +283,28 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
     })
 }
 
+/// `read` of the part file `path`, its errors named by the part.
+fn with_part<T>(
+    path: &PathBuf,
+    read: impl FnOnce(ParquetReader<std::fs::File>) -> Result<T, PolarsError>,
+) -> Result<T, MergeError> {
+    std::fs::File::open(path)
+        .map_err(PolarsError::from)
+        .and_then(|f| read(ParquetReader::new(f)))
+        .map_err(|source| MergeError::Read {
+            path: path.clone(),
+            source,
+        })
+}
+
 /// The number of rows of a part file.
 fn part_height(path: &PathBuf) -> Result<usize, MergeError> {
-    let read = |source| MergeError::Read {
-        path: path.clone(),
-        source,
-    };
-    let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
-    ParquetReader::new(f).num_rows().map_err(read)
+    with_part(path, |mut r| r.num_rows())
 }
 
 /// Whether a part file is of a drawn study (it has a `draw` column).
 fn is_drawn(path: &PathBuf) -> Result<bool, MergeError> {
-    let read = |source| MergeError::Read {
-        path: path.clone(),
-        source,
-    };
-    let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
-    let schema = ParquetReader::new(f).schema().map_err(read)?;
-    Ok(schema.contains("draw"))
+    with_part(path, |mut r| Ok(r.schema()?.contains("draw")))
 }
 
 /// Cases `range` of the parts (shards `0..N` in order), in case order: each part's rows of
@@ -310,15 +316,7 @@ fn read_range(parts: &[PathBuf], range: std::ops::Range<usize>) -> Result<DataFr
     let mut offsets = Vec::with_capacity(n);
     for (k, path) in parts.iter().enumerate() {
         let (first, end) = (below(k, range.start), below(k, range.end));
-        let read = |source| MergeError::Read {
-            path: path.clone(),
-            source,
-        };
-        let f = std::fs::File::open(path).map_err(|e| read(e.into()))?;
-        let df = ParquetReader::new(f)
-            .with_slice(Some((first, end - first)))
-            .finish()
-            .map_err(read)?;
+        let df = with_part(path, |r| r.with_slice(Some((first, end - first))).finish())?;
         offsets.push((first, stacked.as_ref().map_or(0, DataFrame::height)));
         match &mut stacked {
             None => stacked = Some(df),

@@ -53,12 +53,7 @@ pub fn write_results_on(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, 
 }
 
 fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, ReportError> {
-    let path = part_path(dir, shard);
-    let mut files = vec![path.clone()];
-    if let Some(record) = record_study(dir, run.study)? {
-        files.push(record);
-    }
-    output::write_atomic_with(&path, |tmp| {
+    part_file(dir, run.study, shard, |tmp| {
         summary::write_tables(
             Some(tmp),
             None,
@@ -67,20 +62,45 @@ fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, Report
             &mut |r| part_frame(run.study, &run.rows[r]),
         )
         .map_err(table_error("the part file"))
-    })?;
-    Ok(Written { files, path })
+    })
 }
 
 fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
-    let study = run.study;
+    results_folder(dir, run.study, |staging| {
+        write_summary(staging, run)?;
+        write_rest(staging, dir, run, par)
+    })
+}
+
+/// Shard `shard`'s part file of `study` in `dir`, which `fill` writes at the temporary path it
+/// is given (moved into place once written), and the record of a drawn study's file.
+fn part_file(
+    dir: &Path,
+    study: &study::Study,
+    shard: Shard,
+    fill: impl FnOnce(&Path) -> Result<(), ReportError>,
+) -> Result<Written, ReportError> {
+    let path = part_path(dir, shard);
+    output::write_atomic_with(&path, fill)?;
+    let mut files = vec![path.clone()];
+    if let Some(record) = record_study(dir, study)? {
+        files.push(record);
+    }
+    Ok(Written { files, path })
+}
+
+/// The results folder `dir` of `study`, replaced as one: its `study.toml` and what `fill`
+/// writes into the staging folder it is given.
+fn results_folder(
+    dir: &Path,
+    study: &study::Study,
+    fill: impl FnOnce(&Path) -> Result<(), ReportError>,
+) -> Result<Written, ReportError> {
     let files = [(
         "study.toml".to_string(),
         study::copy::resolved_toml(study).into_bytes(),
     )];
-    let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
-        write_summary(staging, run)?;
-        write_rest(staging, dir, run, par)
-    })?;
+    let written = output::write_folder(dir, &files, fill)?;
     Ok(Written {
         path: dir.to_owned(),
         files: written.into_iter().map(|f| dir.join(f)).collect(),
@@ -116,7 +136,7 @@ pub fn run_into<'s>(
         let mut tables = summary::Tables::create(Some(parquet), csv, summary::ROW_GROUP)
             .map_err(table_error(what))?;
         let run = pipeline::run_streamed(study, shard, par, done, stop, &mut |rows| {
-            let df = frame(rows).map_err(table_error(what))?;
+            let df = frame(&rows).map_err(table_error(what))?;
             tables.write(&df).map_err(table_error(what))
         })?;
         if run.digest.is_empty() {
@@ -126,37 +146,21 @@ pub fn run_into<'s>(
         tables.finish().map_err(table_error(what))?;
         Ok(run)
     };
-    if let Some(shard) = shard {
-        let path = part_path(dir, shard);
-        let mut run = None;
-        output::write_atomic_with(&path, |tmp| -> Result<(), ReportError> {
+    let mut run = None;
+    let written = match shard {
+        Some(shard) => part_file(dir, study, shard, |tmp| {
             run = Some(stream(tmp, None)?);
             Ok(())
-        })?;
-        let run = run.expect("written");
-        let mut files = vec![path.clone()];
-        if let Some(record) = record_study(dir, study)? {
-            files.push(record);
-        }
-        return Ok((run, Written { files, path }));
-    }
-    let files = [(
-        "study.toml".to_string(),
-        study::copy::resolved_toml(study).into_bytes(),
-    )];
-    let mut run = None;
-    let written = output::write_folder(dir, &files, |staging| -> Result<(), ReportError> {
-        let r = stream(
-            &staging.join("summary.parquet"),
-            Some(&staging.join("summary.csv")),
-        )?;
-        write_rest(staging, dir, &r, par)?;
-        run = Some(r);
-        Ok(())
-    })?;
-    let written = Written {
-        path: dir.to_owned(),
-        files: written.into_iter().map(|f| dir.join(f)).collect(),
+        })?,
+        None => results_folder(dir, study, |staging| {
+            let r = stream(
+                &staging.join("summary.parquet"),
+                Some(&staging.join("summary.csv")),
+            )?;
+            write_rest(staging, dir, &r, par)?;
+            run = Some(r);
+            Ok(())
+        })?,
     };
     Ok((run.expect("written"), written))
 }

@@ -94,10 +94,13 @@ pub fn run_cases_until(
     done: &(dyn Fn() + Sync),
     stop: &AtomicBool,
 ) -> Result<Vec<CaseRow>, RunError> {
-    par.install(|parallel| {
-        let shared = Shared::new(study, parallel);
-        shared.run_all(study, cases, parallel, done, stop)
-    })?
+    let mut rows = Vec::new();
+    let mut one = std::iter::once(cases.to_vec());
+    run_blocks::<RunError>(study, &mut one, par, done, stop, &mut |block| {
+        rows = block;
+        Ok(())
+    })?;
+    Ok(rows)
 }
 
 /// Cases a block of [`run_blocks`] holds at most.
