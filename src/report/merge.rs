@@ -204,24 +204,7 @@ pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
 pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merged, MergeError> {
     let parts_dir = parts_dir(dir);
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
-    let heights = parts
-        .iter()
-        .map(part_height)
-        .collect::<Result<Vec<_>, _>>()?;
-    let cases: usize = heights.iter().sum();
-    let n = parts.len();
-    // Shard K holds the cases c < cases with c % N == K.
-    let in_shard = |k: usize, below: usize| (below + n - 1 - k) / n;
-    if heights
-        .iter()
-        .enumerate()
-        .any(|(k, h)| *h != in_shard(k, cases))
-    {
-        return Err(MergeError::CaseNumbers {
-            dir: parts_dir,
-            cases,
-        });
-    }
+    let cases = count_cases(&parts, &parts_dir)?;
     let drawn_study = match (is_drawn(&parts[0])?, study) {
         (false, _) => None,
         (true, None) => {
@@ -281,6 +264,25 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
         path,
         drawn,
     })
+}
+
+/// How many cases the parts (shards `0..N` in order) hold, once each holds its own: shard K
+/// the cases `c` with `c % N == K`.
+fn count_cases(parts: &[PathBuf], parts_dir: &Path) -> Result<usize, MergeError> {
+    let heights = parts
+        .iter()
+        .map(part_height)
+        .collect::<Result<Vec<_>, _>>()?;
+    let cases: usize = heights.iter().sum();
+    let n = parts.len();
+    let in_shard = |k: usize| (cases + n - 1 - k) / n;
+    if heights.iter().enumerate().any(|(k, h)| *h != in_shard(k)) {
+        return Err(MergeError::CaseNumbers {
+            dir: parts_dir.to_owned(),
+            cases,
+        });
+    }
+    Ok(cases)
 }
 
 /// `read` of the part file `path`, its errors named by the part.
