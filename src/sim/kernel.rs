@@ -14,6 +14,48 @@ pub(crate) fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
 /// Four consecutive rows of one column.
 pub(crate) type Lane = [f64; 4];
 
+/// Runs `$fixed` with the lane count `$nb` as the constant `$NB` (1 to 8 lanes, matrices of up
+/// to 32 rows), `$other` for more.
+macro_rules! by_lanes {
+    ($nb:expr, $NB:ident => $fixed:expr, $other:expr) => {
+        match $nb {
+            1 => {
+                const $NB: usize = 1;
+                $fixed
+            }
+            2 => {
+                const $NB: usize = 2;
+                $fixed
+            }
+            3 => {
+                const $NB: usize = 3;
+                $fixed
+            }
+            4 => {
+                const $NB: usize = 4;
+                $fixed
+            }
+            5 => {
+                const $NB: usize = 5;
+                $fixed
+            }
+            6 => {
+                const $NB: usize = 6;
+                $fixed
+            }
+            7 => {
+                const $NB: usize = 7;
+                $fixed
+            }
+            8 => {
+                const $NB: usize = 8;
+                $fixed
+            }
+            _ => $other,
+        }
+    };
+}
+
 /// A `rows × cols` matrix, column-major, each column padded with zeros to whole lanes.
 #[derive(Debug, Clone)]
 pub(crate) struct Cols {
@@ -50,21 +92,83 @@ impl Cols {
     /// `out = M·x`, `x` of length `cols`, `out` of `nb` lanes.
     #[inline(always)]
     pub fn mul(&self, x: &[f64], out: &mut [Lane]) {
-        match self.nb {
-            1 => mul_fixed::<1>(self, x, out),
-            2 => mul_fixed::<2>(self, x, out),
-            3 => mul_fixed::<3>(self, x, out),
-            4 => mul_fixed::<4>(self, x, out),
-            5 => mul_fixed::<5>(self, x, out),
-            6 => mul_fixed::<6>(self, x, out),
-            7 => mul_fixed::<7>(self, x, out),
-            8 => mul_fixed::<8>(self, x, out),
-            _ => {
-                out.fill([0.0; 4]);
-                for (c, &s) in x[..self.cols].iter().enumerate() {
-                    axpy(out, self.col(c), s);
-                }
+        by_lanes!(self.nb, NB => mul_fixed::<NB>(self, x, out), {
+            out.fill([0.0; 4]);
+            for (c, &s) in x[..self.cols].iter().enumerate() {
+                axpy(out, self.col(c), s);
             }
+        })
+    }
+
+    /// `out = M·x + Σ_c D[:, c]·w[c]`, skipping the zero entries of `w`: [`Self::mul`] and then
+    /// [`axpy`] of each column of `D` in turn, the same sums in the same order (so the same
+    /// bits), with `out` kept in registers throughout.
+    #[inline(always)]
+    pub fn mul_add(&self, x: &[f64], d: &Cols, w: &[f64], out: &mut [Lane]) {
+        debug_assert_eq!(self.nb, d.nb);
+        by_lanes!(self.nb, NB => {
+            mul_fixed::<NB>(self, x, out);
+            add_fixed::<NB>(d, w, None, out);
+        }, {
+            self.mul(x, out);
+            add_columns(d, w, None, out);
+        })
+    }
+
+    /// `out += Σ_c (M[:, c]·a[c] + B[:, c]·b[c])`, term by term in that order, skipping zero
+    /// entries of `a` and `b`: [`axpy`] of each column in turn, the same sums in the same order
+    /// (so the same bits), with `out` kept in registers throughout.
+    #[inline(always)]
+    pub fn add_pairs(&self, a: &[f64], other: &Cols, b: &[f64], out: &mut [Lane]) {
+        debug_assert_eq!(self.nb, other.nb);
+        by_lanes!(self.nb, NB => add_fixed::<NB>(self, a, Some((other, b)), out), {
+            add_columns(self, a, Some((other, b)), out)
+        })
+    }
+}
+
+/// `out += Σ_c (m[:, c]·a[c] + o[:, c]·b[c])` column by column with [`axpy`], zero entries
+/// skipped; without `o`, `out += m·a`.
+#[inline(always)]
+fn add_columns(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, out: &mut [Lane]) {
+    for (c, &s) in a[..m.cols].iter().enumerate() {
+        if s != 0.0 {
+            axpy(out, m.col(c), s);
+        }
+        if let Some((o, b)) = o {
+            if b[c] != 0.0 {
+                axpy(out, o.col(c), b[c]);
+            }
+        }
+    }
+}
+
+/// [`add_columns`] with the lane count known at compile time, so that `out` stays in
+/// registers.
+#[inline(always)]
+fn add_fixed<const NB: usize>(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, out: &mut [Lane]) {
+    let out: &mut [Lane; NB] = (&mut out[..NB]).try_into().expect("NB lanes");
+    let mut acc = *out;
+    let cols: &[[Lane; NB]] = as_columns(&m.data);
+    let other = o.map(|(o, b)| (as_columns::<NB>(&o.data), b));
+    for (c, (col, &s)) in cols.iter().zip(&a[..m.cols]).enumerate() {
+        if s != 0.0 {
+            lanes_axpy(&mut acc, col, s);
+        }
+        if let Some((ocols, b)) = other {
+            if b[c] != 0.0 {
+                lanes_axpy(&mut acc, &ocols[c], b[c]);
+            }
+        }
+    }
+    *out = acc;
+}
+
+#[inline(always)]
+fn lanes_axpy<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
+    for (a, c) in acc.iter_mut().zip(col) {
+        for l in 0..4 {
+            a[l] += c[l] * s;
         }
     }
 }
@@ -104,6 +208,54 @@ pub(crate) fn axpy(out: &mut [Lane], col: &[Lane], s: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fused sums against `axpy` of one column after another, the loop they replace: the
+    /// same bits for every lane count (the fixed ones and the general one beyond 32 rows),
+    /// with zero inputs skipped in both.
+    #[test]
+    fn fused_sums_are_the_column_by_column_sums_bit_for_bit() {
+        for rows in [1, 3, 4, 5, 8, 10, 13, 19, 32, 33, 40] {
+            let cols = 6;
+            let f = |k: usize| {
+                move |r: usize, c: usize| ((r * 37 + c * 11 + k) % 17) as f64 / 7.0 - 1.1
+            };
+            let (m, o, g) = (
+                Cols::from_fn(rows, cols, f(0)),
+                Cols::from_fn(rows, cols, f(3)),
+                Cols::from_fn(rows, 9, f(5)),
+            );
+            let a = [0.3, 0.0, -1.7, 2.5e-3, 0.0, 9.0];
+            let b = [0.0, 1.25, -0.5, 0.0, 4.0, -2.0e-4];
+            let x: Vec<f64> = (0..9).map(|c| (c as f64 - 4.2) / 3.0).collect();
+            let start: Vec<Lane> = (0..m.nb)
+                .map(|i| [i as f64 + 0.5, -1.0, 2.0, 1e-3])
+                .collect();
+
+            let mut want = start.clone();
+            for c in 0..cols {
+                if a[c] != 0.0 {
+                    axpy(&mut want, m.col(c), a[c]);
+                }
+                if b[c] != 0.0 {
+                    axpy(&mut want, o.col(c), b[c]);
+                }
+            }
+            let mut got = start.clone();
+            m.add_pairs(&a, &o, &b, &mut got);
+            assert_eq!(got, want, "add_pairs, {rows} rows");
+
+            let mut want = vec![[0.0; 4]; m.nb];
+            g.mul(&x, &mut want);
+            for c in 0..cols {
+                if a[c] != 0.0 {
+                    axpy(&mut want, m.col(c), a[c]);
+                }
+            }
+            let mut got = start;
+            g.mul_add(&x, &m, &a, &mut got);
+            assert_eq!(got, want, "mul_add, {rows} rows");
+        }
+    }
 
     #[test]
     fn product_matches_the_definition_for_every_lane_count() {

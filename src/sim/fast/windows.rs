@@ -11,7 +11,7 @@
 
 use super::FastWorkspace;
 use super::Job;
-use crate::sim::kernel::{Lane, axpy};
+use crate::sim::kernel::Lane;
 use crate::sim::modal::ModalForm;
 use crate::sim::record::{Free, Segment, Stored};
 use crate::sim::traversal::{Timing, on_path};
@@ -195,15 +195,7 @@ fn step_once(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize) {
         ws.w1[na + i] = c.speed * dp;
     }
     form.step(ws.zeta.as_flattened_mut());
-    for i in 0..ws.w0.len() {
-        let (a, b) = (ws.w0[i], ws.w1[i]);
-        if a != 0.0 {
-            axpy(&mut ws.zeta, form.sg0.col(i), a);
-        }
-        if b != 0.0 {
-            axpy(&mut ws.zeta, form.sg1.col(i), b);
-        }
-    }
+    form.sg0.add_pairs(&ws.w0, &form.sg1, &ws.w1, &mut ws.zeta);
     outputs(form, ws.zeta.as_flattened(), &ws.w1, &mut ws.y);
     ws.record
         .ys
@@ -214,10 +206,5 @@ fn step_once(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize) {
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
 #[inline(always)]
 fn outputs(form: &ModalForm, zeta: &[f64], w: &[f64], y: &mut [Lane]) {
-    form.g_cols.mul(zeta, y);
-    for (i, &v) in w.iter().enumerate() {
-        if v != 0.0 {
-            axpy(y, form.d_cols.col(i), v);
-        }
-    }
+    form.g_cols.mul_add(zeta, &form.d_cols, w, y);
 }
