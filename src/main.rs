@@ -15,6 +15,7 @@ use speedbump::cli::{Cli, Outcome, is_input_error, run};
 
 fn main() -> ExitCode {
     restore_sigpipe();
+    no_huge_pages();
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
@@ -37,5 +38,19 @@ fn restore_sigpipe() {
     // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid handler.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Transparent huge pages off for this process. mimalloc asks the kernel for them on its
+/// arenas, and the first touch of each 2 MiB page then zeroes all of it: the engine's buffers
+/// are small, so that cost about 35 MB of resident memory on a 2 420-case grid (88 against
+/// 52 MB) and, on some runs, a tenth of a second of the kernel's time zeroing and compacting.
+/// Set before the cases allocate, it holds for every later page fault of the process.
+fn no_huge_pages() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: PR_SET_THP_DISABLE takes plain integers and changes only how the kernel backs
+    // this process's memory; a kernel without it returns an error, which changes nothing.
+    unsafe {
+        libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
     }
 }
