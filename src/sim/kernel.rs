@@ -18,39 +18,14 @@ pub(crate) type Lane = [f64; 4];
 /// to 32 rows), `$other` for more.
 macro_rules! by_lanes {
     ($nb:expr, $NB:ident => $fixed:expr, $other:expr) => {
+        by_lanes!(@arms $nb, $NB, $fixed, $other; 1 2 3 4 5 6 7 8)
+    };
+    (@arms $nb:expr, $NB:ident, $fixed:expr, $other:expr; $($n:literal)*) => {
         match $nb {
-            1 => {
-                const $NB: usize = 1;
+            $($n => {
+                const $NB: usize = $n;
                 $fixed
-            }
-            2 => {
-                const $NB: usize = 2;
-                $fixed
-            }
-            3 => {
-                const $NB: usize = 3;
-                $fixed
-            }
-            4 => {
-                const $NB: usize = 4;
-                $fixed
-            }
-            5 => {
-                const $NB: usize = 5;
-                $fixed
-            }
-            6 => {
-                const $NB: usize = 6;
-                $fixed
-            }
-            7 => {
-                const $NB: usize = 7;
-                $fixed
-            }
-            8 => {
-                const $NB: usize = 8;
-                $fixed
-            }
+            })*
             _ => $other,
         }
     };
@@ -135,10 +110,10 @@ fn add_columns(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, out: &mut [Lane]
         if s != 0.0 {
             axpy(out, m.col(c), s);
         }
-        if let Some((o, b)) = o {
-            if b[c] != 0.0 {
-                axpy(out, o.col(c), b[c]);
-            }
+        if let Some((o, b)) = o
+            && b[c] != 0.0
+        {
+            axpy(out, o.col(c), b[c]);
         }
     }
 }
@@ -155,10 +130,10 @@ fn add_fixed<const NB: usize>(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, o
         if s != 0.0 {
             lanes_axpy(&mut acc, col, s);
         }
-        if let Some((ocols, b)) = other {
-            if b[c] != 0.0 {
-                lanes_axpy(&mut acc, &ocols[c], b[c]);
-            }
+        if let Some((ocols, b)) = other
+            && b[c] != 0.0
+        {
+            lanes_axpy(&mut acc, &ocols[c], b[c]);
         }
     }
     *out = acc;
@@ -232,12 +207,12 @@ mod tests {
                 .collect();
 
             let mut want = start.clone();
-            for c in 0..cols {
-                if a[c] != 0.0 {
-                    axpy(&mut want, m.col(c), a[c]);
+            for (c, (&ac, &bc)) in a.iter().zip(&b).enumerate() {
+                if ac != 0.0 {
+                    axpy(&mut want, m.col(c), ac);
                 }
-                if b[c] != 0.0 {
-                    axpy(&mut want, o.col(c), b[c]);
+                if bc != 0.0 {
+                    axpy(&mut want, o.col(c), bc);
                 }
             }
             let mut got = start.clone();
@@ -246,9 +221,9 @@ mod tests {
 
             let mut want = vec![[0.0; 4]; m.nb];
             g.mul(&x, &mut want);
-            for c in 0..cols {
-                if a[c] != 0.0 {
-                    axpy(&mut want, m.col(c), a[c]);
+            for (c, &ac) in a.iter().enumerate() {
+                if ac != 0.0 {
+                    axpy(&mut want, m.col(c), ac);
                 }
             }
             let mut got = start;
