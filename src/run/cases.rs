@@ -106,6 +106,12 @@ pub fn run_cases_until(
 /// Cases a block of [`run_blocks`] holds at most.
 pub const BLOCK: usize = 4_096;
 
+/// Most cases a thread runs as one piece of a block. A case at a walking pace under the
+/// defaults costs some ten times one at 7 km/h, and a piece, once begun, is not shared: with
+/// rayon's own pieces (a few hundred cases each on two threads) one thread could be left with
+/// a slow piece while the other waited; pieces this small leave it at most a few cases' wait.
+const CHUNK: usize = 8;
+
 /// Runs the blocks of cases `blocks` gives, one after another on one pool of threads and with
 /// one setup shared by them all (a plant per vehicle, load and model, a path per bump), handing
 /// each block's rows to `each` in case order before the next block starts, so that the run
@@ -216,7 +222,11 @@ impl Shared {
             Some(row)
         };
         let rows: Vec<Option<CaseRow>> = if parallel {
-            cases.par_iter().map_init(Workspace::default, run).collect()
+            cases
+                .par_iter()
+                .with_max_len(CHUNK)
+                .map_init(Workspace::default, run)
+                .collect()
         } else {
             let mut ws = Workspace::default();
             cases.iter().map(|c| run(&mut ws, c)).collect()
