@@ -67,8 +67,7 @@ fn write_part(dir: &Path, run: &Run<'_>, shard: Shard) -> Result<Written, Report
 
 fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportError> {
     results_folder(dir, run.study, |staging| {
-        write_summary(staging, run)?;
-        write_rest(staging, dir, run, par)
+        write_rest(staging, dir, run, par, || write_summary(staging, run))
     })
 }
 
@@ -123,41 +122,54 @@ pub fn run_into<'s>(
     done: &(dyn Fn() + Sync),
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<(Run<'s>, Written), ReportError> {
-    let stream = |parquet: &Path, csv: Option<&Path>| -> Result<Run<'s>, ReportError> {
-        let frame = |rows: &[CaseRow]| match shard {
+    let what = if shard.is_some() {
+        "the part file"
+    } else {
+        "the summary tables"
+    };
+    let append = |tables: &mut summary::Tables, rows: &[CaseRow]| -> Result<(), ReportError> {
+        let df = match shard {
             Some(_) => part_frame(study, rows),
             None => summary::summary_frame(study, rows),
-        };
-        let what = if shard.is_some() {
-            "the part file"
-        } else {
-            "the summary tables"
-        };
+        }
+        .map_err(table_error(what))?;
+        tables.write(&df).map_err(table_error(what))
+    };
+    // The tables end with the last block's rows (an empty frame for a run of no cases).
+    let end = |mut tables: summary::Tables, last: Vec<CaseRow>| -> Result<(), ReportError> {
+        append(&mut tables, &last)?;
+        tables.finish().map_err(table_error(what))
+    };
+    // Each block's rows are written when the next block is done, so that the last block's are
+    // written by `end` beside the charts, on the pool's other thread, rather than before them.
+    let stream = |parquet: &Path, csv: Option<&Path>| {
         let mut tables = summary::Tables::create(Some(parquet), csv, summary::ROW_GROUP)
             .map_err(table_error(what))?;
+        let mut last = Vec::new();
         let run = pipeline::run_streamed(study, shard, par, done, stop, &mut |rows| {
-            let df = frame(&rows).map_err(table_error(what))?;
-            tables.write(&df).map_err(table_error(what))
+            let before = std::mem::replace(&mut last, rows);
+            if before.is_empty() {
+                Ok(())
+            } else {
+                append(&mut tables, &before)
+            }
         })?;
-        if run.digest.is_empty() {
-            let df = frame(&[]).map_err(table_error(what))?;
-            tables.write(&df).map_err(table_error(what))?;
-        }
-        tables.finish().map_err(table_error(what))?;
-        Ok(run)
+        Ok::<_, ReportError>((run, tables, last))
     };
     let mut run = None;
     let written = match shard {
         Some(shard) => part_file(dir, study, shard, |tmp| {
-            run = Some(stream(tmp, None)?);
+            let (r, tables, last) = stream(tmp, None)?;
+            end(tables, last)?;
+            run = Some(r);
             Ok(())
         })?,
         None => results_folder(dir, study, |staging| {
-            let r = stream(
+            let (r, tables, last) = stream(
                 &staging.join("summary.parquet"),
                 Some(&staging.join("summary.csv")),
             )?;
-            write_rest(staging, dir, &r, par)?;
+            write_rest(staging, dir, &r, par, || end(tables, last))?;
             run = Some(r);
             Ok(())
         })?,
@@ -167,7 +179,16 @@ pub fn run_into<'s>(
 
 /// Everything of a results folder but its summary tables and study copy, from the run's
 /// digest: `series.parquet`, the charts, the decisions' files and `report.md`.
-fn write_rest(staging: &Path, dir: &Path, run: &Run<'_>, par: Par) -> Result<(), ReportError> {
+///
+/// `tables` (the summary's writing, or what is left of it) runs beside the charts, on the
+/// pool's threads when there are several.
+fn write_rest(
+    staging: &Path,
+    dir: &Path,
+    run: &Run<'_>,
+    par: Par,
+    tables: impl FnOnce() -> Result<(), ReportError> + Send,
+) -> Result<(), ReportError> {
     let study = run.study;
     if !study.series_cases.is_empty() {
         let mut series = summary::series_frame(
@@ -180,9 +201,23 @@ fn write_rest(staging: &Path, dir: &Path, run: &Run<'_>, par: Par) -> Result<(),
         std::fs::write(staging.join("series.parquet"), bytes)
             .map_err(WriteError::at(&dir.join("series.parquet")))?;
     }
-    let figures = par
-        .install(|parallel| figures::draw_all_on(staging, study, &run.digest, parallel))
-        .unwrap_or_else(|_| figures::draw_all(staging, study, &run.digest))?;
+    let draw = |parallel| figures::draw_all_on(staging, study, &run.digest, parallel);
+    let mut tables = Some(tables);
+    let (written, figures) = par
+        .install(|parallel| {
+            let tables = tables.take().expect("not yet run");
+            if parallel {
+                rayon::join(tables, || draw(true))
+            } else {
+                (tables(), draw(false))
+            }
+        })
+        .unwrap_or_else(|_| {
+            let tables = tables.take().expect("not run: the pool was not built");
+            (tables(), draw(false))
+        });
+    written?;
+    let figures = figures?;
     let sections = decision_sections(staging, run)?;
     let command = format!("cargo run --release -- study {}", study.file.display());
     let md = markdown::report(study, &run.digest, &figures, &command, &sections);
