@@ -135,41 +135,49 @@ pub fn run_into<'s>(
         .map_err(table_error(what))?;
         tables.write(&df).map_err(table_error(what))
     };
-    // The tables end with the last block's rows (an empty frame for a run of no cases).
-    let end = |mut tables: summary::Tables, last: Vec<CaseRow>| -> Result<(), ReportError> {
-        append(&mut tables, &last)?;
+    // The tables end with the rows held back, if any.
+    let end = |mut tables: summary::Tables, held: Option<Vec<CaseRow>>| {
+        if let Some(rows) = held {
+            append(&mut tables, &rows)?;
+        }
         tables.finish().map_err(table_error(what))
     };
-    // Each block's rows are written when the next block is done, so that the last block's are
-    // written by `end` beside the charts, on the pool's other thread, rather than before them.
+    // A run of one block holds its rows back, so that `end` writes them beside the charts, on
+    // the pool's other thread, rather than before them; a longer run writes each block as it
+    // comes, holding no more than one. A run of no cases ends its tables with an empty frame,
+    // which gives them their columns.
+    let hold = study.n_cases() <= crate::run::BLOCK;
     let stream = |parquet: &Path, csv: Option<&Path>| {
         let mut tables = summary::Tables::create(Some(parquet), csv, summary::ROW_GROUP)
             .map_err(table_error(what))?;
-        let mut last = Vec::new();
+        let mut held = None;
         let run = pipeline::run_streamed(study, shard, par, done, stop, &mut |rows| {
-            let before = std::mem::replace(&mut last, rows);
-            if before.is_empty() {
+            if hold && held.is_none() {
+                held = Some(rows);
                 Ok(())
             } else {
-                append(&mut tables, &before)
+                append(&mut tables, &rows)
             }
         })?;
-        Ok::<_, ReportError>((run, tables, last))
+        if run.digest.is_empty() && held.is_none() {
+            held = Some(Vec::new());
+        }
+        Ok::<_, ReportError>((run, tables, held))
     };
     let mut run = None;
     let written = match shard {
         Some(shard) => part_file(dir, study, shard, |tmp| {
-            let (r, tables, last) = stream(tmp, None)?;
-            end(tables, last)?;
+            let (r, tables, held) = stream(tmp, None)?;
+            end(tables, held)?;
             run = Some(r);
             Ok(())
         })?,
         None => results_folder(dir, study, |staging| {
-            let (r, tables, last) = stream(
+            let (r, tables, held) = stream(
                 &staging.join("summary.parquet"),
                 Some(&staging.join("summary.csv")),
             )?;
-            write_rest(staging, dir, &r, par, || end(tables, last))?;
+            write_rest(staging, dir, &r, par, || end(tables, held))?;
             run = Some(r);
             Ok(())
         })?,
