@@ -9,6 +9,7 @@
 //! are collected in case order. A run can be stopped between cases ([`run_cases_until`]), for
 //! callers that must answer an interrupt without waiting for the whole study.
 
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
@@ -110,6 +111,8 @@ pub const BLOCK: usize = 4_096;
 /// defaults costs some ten times one at 7 km/h, and a piece, once begun, is not shared: with
 /// rayon's own pieces (a few hundred cases each on two threads) one thread could be left with
 /// a slow piece while the other waited; pieces this small leave it at most a few cases' wait.
+/// Each piece takes a workspace a finished one gave back (`Shared::spare`), so the buffers are
+/// grown once per thread, not once per piece.
 const CHUNK: usize = 8;
 
 /// Runs the blocks of cases `blocks` gives, one after another on one pool of threads and with
@@ -150,6 +153,33 @@ struct Shared {
     paths: Vec<Result<Vec<RoadPath>, ProfileError>>,
     /// The settings of each model, and the same with the time series kept (for `series_cases`).
     settings: Vec<(Settings, Settings)>,
+    /// Workspaces of finished pieces of a block, lent to the next (their buffers already grown
+    /// to the cases' sizes).
+    spare: Mutex<Vec<Workspace>>,
+}
+
+/// A workspace lent to one piece of a block, given back when the piece ends.
+struct Lent<'a> {
+    ws: Workspace,
+    home: &'a Mutex<Vec<Workspace>>,
+}
+
+impl<'a> Lent<'a> {
+    fn from(home: &'a Mutex<Vec<Workspace>>) -> Self {
+        let ws = home.lock().map(|mut s| s.pop()).ok().flatten();
+        Self {
+            ws: ws.unwrap_or_default(),
+            home,
+        }
+    }
+}
+
+impl Drop for Lent<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut spare) = self.home.lock() {
+            spare.push(std::mem::take(&mut self.ws));
+        }
+    }
 }
 
 impl Shared {
@@ -200,6 +230,7 @@ impl Shared {
             built,
             paths,
             settings,
+            spare: Mutex::new(Vec::new()),
         }
     }
 
@@ -225,7 +256,10 @@ impl Shared {
             cases
                 .par_iter()
                 .with_max_len(CHUNK)
-                .map_init(Workspace::default, run)
+                .map_init(
+                    || Lent::from(&self.spare),
+                    |lent, case| run(&mut lent.ws, case),
+                )
                 .collect()
         } else {
             let mut ws = Workspace::default();
