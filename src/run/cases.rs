@@ -165,7 +165,8 @@ struct Lent<'a> {
 }
 
 impl<'a> Lent<'a> {
-    fn from(home: &'a Mutex<Vec<Workspace>>) -> Self {
+    /// A spare workspace of `home`, or a new one when none is spare.
+    fn take_from(home: &'a Mutex<Vec<Workspace>>) -> Self {
         let ws = home.lock().map(|mut s| s.pop()).ok().flatten();
         Self {
             ws: ws.unwrap_or_default(),
@@ -257,7 +258,7 @@ impl Shared {
                 .par_iter()
                 .with_max_len(CHUNK)
                 .map_init(
-                    || Lent::from(&self.spare),
+                    || Lent::take_from(&self.spare),
                     |lent, case| run(&mut lent.ws, case),
                 )
                 .collect()

@@ -139,6 +139,7 @@ fn add_fixed<const NB: usize>(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, o
     *out = acc;
 }
 
+/// [`axpy`] with the lane count known at compile time, into a register accumulator.
 #[inline(always)]
 fn lanes_axpy<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
     for (a, c) in acc.iter_mut().zip(col) {
@@ -155,11 +156,7 @@ fn mul_fixed<const NB: usize>(m: &Cols, x: &[f64], out: &mut [Lane]) {
     let mut acc = [[0.0f64; 4]; NB];
     let cols: &[[Lane; NB]] = as_columns(&m.data);
     for (col, &s) in cols.iter().zip(&x[..m.cols]) {
-        for (a, c) in acc.iter_mut().zip(col) {
-            for l in 0..4 {
-                a[l] += c[l] * s;
-            }
-        }
+        lanes_axpy(&mut acc, col, s);
     }
     out[..NB].copy_from_slice(&acc);
 }

@@ -82,15 +82,7 @@ speeds_kmh = {{ from = 1.8, to = 7.0, n = {speeds} }}
 [[load]]
 name = "empty"
 payload = 0.0
-[[load]]
-name = "laden"
-payload_fraction = 1.0
-[[bump]]
-name = "b"
-kind = "arc"
-height = 0.05
-width = 0.38
-contact = "point"
+{LADEN_TYPE_B}contact = "point"
 [settings]
 tyre = "linear"
 {extra}"#,
