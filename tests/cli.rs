@@ -665,3 +665,48 @@ fn results_that_cannot_be_written_exit_3() {
     assert_eq!(out.status.code(), Some(3), "{err}");
     assert!(err.contains("error: writing taken/paper"), "{err}");
 }
+
+/// Every console table keeps its columns under their titles: on the title line, the column
+/// names and each speed's line, the block separators `│` stand at the same character, for a
+/// two-axle truck (whose four columns are narrower than a block's title) as for a five-axle
+/// tractor-semitrailer.
+#[test]
+fn console_tables_keep_their_columns_under_their_titles() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicles = studies_dir().join("vehicles");
+    let text = format!(
+        "name = \"columns\"\nvehicles = ['{}', '{}']\nspeeds_kmh = [3.0, 7.0]\n{LADEN_TYPE_B}\
+         contact = \"point\"\n[settings]\ntyre = \"linear\"\n",
+        vehicles.join("truck_4x2.toml").display(),
+        vehicles.join("tractor_semitrailer.toml").display()
+    );
+    std::fs::write(dir.path().join("columns.toml"), text).unwrap();
+    let out = run_in(dir.path(), ["study", "columns.toml", "--out", "out"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let bars = |line: &str| -> Vec<usize> {
+        line.chars()
+            .enumerate()
+            .filter_map(|(i, c)| (c == '│').then_some(i))
+            .collect()
+    };
+    let tables: Vec<Vec<&str>> = text
+        .split("\n\n")
+        .map(|t| t.lines().filter(|l| l.contains('│')).collect::<Vec<_>>())
+        .filter(|t| !t.is_empty())
+        .collect();
+    assert_eq!(tables.len(), 2, "{text}");
+    for table in tables {
+        assert_eq!(table.len(), 4, "titles, names and two speeds: {table:#?}");
+        let first = bars(table[0]);
+        assert_eq!(first.len(), 2, "{}", table[0]);
+        for line in &table[1..] {
+            assert_eq!(bars(line), first, "\n{}\n{line}", table[0]);
+        }
+    }
+}

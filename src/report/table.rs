@@ -29,8 +29,30 @@ pub fn render(study: &Study, rows: &[CaseRow]) -> String {
     out
 }
 
-/// Width of a signal's column, characters.
+/// Narrowest width of a signal's column, characters.
 const COLUMN: usize = 8;
+
+/// Title of the block of peaks.
+const PEAK_TITLE: &str = "peak acceleration (m/s², pitch rad/s²)";
+
+/// Title of the block of decay times.
+fn decay_title(study: &Study) -> String {
+    let eps = study.settings.epsilon * 100.0;
+    format!(
+        "decay to {eps:.0} % of peak, {} (s)",
+        study.settings.decay.name()
+    )
+}
+
+/// Width of each signal's column for `n` signals: [`COLUMN`], or wider where a block's title
+/// would not otherwise fit over its columns with a space to spare (a two-axle truck).
+fn column_width(study: &Study, n: usize) -> usize {
+    let title = PEAK_TITLE
+        .chars()
+        .count()
+        .max(decay_title(study).chars().count());
+    COLUMN.max((title + 1).div_ceil(n.max(1)))
+}
 
 /// One (vehicle, load, model, bump) group: its heading, the column headers, a line per speed,
 /// and a note on the signals that never settle.
@@ -41,10 +63,11 @@ fn render_group(study: &Study, rows: &[CaseRow], out: &mut String) {
     let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
     signals.extend((1..v.bodies.len()).flat_map(|k| [Signal::BodyAccOf(k), Signal::PitchAccOf(k)]));
     signals.extend((0..v.n_axles()).map(Signal::AxleAcc));
-    column_headers(study, &signals, out);
+    let w = column_width(study, signals.len());
+    column_headers(study, &signals, w, out);
     let mut unsettled = Vec::new();
     for r in rows {
-        let line = speed_line(study, r, &signals, &mut unsettled);
+        let line = speed_line(study, r, &signals, w, &mut unsettled);
         let _ = writeln!(out, "{line}");
     }
     if let Some(first) = unsettled.first() {
@@ -98,12 +121,10 @@ fn heading(study: &Study, rows: &[CaseRow], out: &mut String) {
 }
 
 /// The two header lines: the blocks (peaks, decay times, distances) and each column's name or
-/// unit.
-fn column_headers(study: &Study, signals: &[Signal], out: &mut String) {
+/// unit, the signals' columns `w` characters wide.
+fn column_headers(study: &Study, signals: &[Signal], w: usize, out: &mut String) {
     let names: Vec<String> = signals.iter().map(Signal::name).collect();
-    let w = COLUMN;
     let block = names.len() * w;
-    let eps = study.settings.epsilon * 100.0;
     let chosen = study.settings.decay;
     let comfort = if study.comfort {
         format!(" {:>9} {:>9}", "VDV seat", "MTVV")
@@ -114,8 +135,8 @@ fn column_headers(study: &Study, signals: &[Signal], out: &mut String) {
         out,
         "{:>7} {:^block$} │{:^block$} │ {:>9} {:>9}{comfort}  outcome",
         "",
-        "peak acceleration (m/s², pitch rad/s²)",
-        format!("decay to {eps:.0} % of peak, {} (s)", chosen.name()),
+        PEAK_TITLE,
+        decay_title(study),
         "distance",
         chosen.other().name(),
     );
@@ -134,15 +155,16 @@ fn column_headers(study: &Study, signals: &[Signal], out: &mut String) {
     let _ = writeln!(out, "{header} {:>9} {:>9}{units}", "m", "m");
 }
 
-/// One speed's line: peaks, decay times, the distance by both criteria, comfort, outcome. A
-/// signal that never settles is written `never` and its reason pushed onto `unsettled`.
+/// One speed's line: peaks, decay times, the distance by both criteria, comfort, outcome, the
+/// signals' columns `w` characters wide. A signal that never settles is written `never` and its
+/// reason pushed onto `unsettled`.
 fn speed_line(
     study: &Study,
     r: &CaseRow,
     signals: &[Signal],
+    w: usize,
     unsettled: &mut Vec<String>,
 ) -> String {
-    let w = COLUMN;
     let mut line = format!("{:>7.2} ", r.case.speed_kmh);
     match &r.result {
         Some(res) => {
