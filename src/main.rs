@@ -41,11 +41,14 @@ fn restore_sigpipe() {
     }
 }
 
-/// Transparent huge pages off for this process. mimalloc asks the kernel for them on its
-/// arenas, and the first touch of each 2 MiB page then zeroes all of it: the engine's buffers
-/// are small, so that cost about 35 MB of resident memory on a 2 420-case grid (88 against
-/// 52 MB) and, on some runs, a tenth of a second of the kernel's time zeroing and compacting.
-/// Set before the cases allocate, it holds for every later page fault of the process.
+/// Transparent huge pages off for this process. The first touch of a 2 MiB page zeroes all of
+/// it, and the engine's buffers are small: backed so, a 2 420-case grid held about 35 MB more
+/// (88 against 52 MB) and, on some runs, the kernel spent a tenth of a second zeroing and
+/// compacting. mimalloc is built not to ask for them (its `no_thp` feature, in `Cargo.toml`:
+/// it would otherwise advise them on its first arena before `main` runs, where this call is too
+/// late, and a run could start with tens of milliseconds of zeroing); this call covers a kernel
+/// that gives them to every mapping unasked. Set before the cases allocate, it holds for every
+/// later page fault of the process.
 fn no_huge_pages() {
     #[cfg(target_os = "linux")]
     // SAFETY: PR_SET_THP_DISABLE takes plain integers and changes only how the kernel backs
