@@ -656,7 +656,10 @@ pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
 pub fn series_frame<'r>(rows: impl IntoIterator<Item = &'r CaseRow>) -> PolarsResult<DataFrame> {
     let mut case = Vec::new();
     let mut t = Vec::new();
-    let mut signal = Vec::new();
+    // Each row's signal as an index into `names`, so that a million rows are not a million
+    // strings.
+    let mut names: Vec<String> = Vec::new();
+    let mut signal: Vec<usize> = Vec::new();
     let mut value = Vec::new();
     for r in rows {
         let Some((c, series)) = r
@@ -677,14 +680,19 @@ pub fn series_frame<'r>(rows: impl IntoIterator<Item = &'r CaseRow>) -> PolarsRe
             .map(|s| s.signal.name())
             .zip(series.outputs.iter());
         for (name, y) in road.chain(outputs) {
+            let i = names.iter().position(|n| *n == name).unwrap_or_else(|| {
+                names.push(name);
+                names.len() - 1
+            });
             for (k, v) in y.iter().enumerate() {
                 case.push(r.case.index as u64);
                 t.push(series.time[k]);
-                signal.push(name.clone());
+                signal.push(i);
                 value.push(*v);
             }
         }
     }
+    let signal: Vec<&str> = signal.iter().map(|&i| names[i].as_str()).collect();
     DataFrame::new_infer_height(vec![
         Column::new("case".into(), case),
         Column::new("t_s".into(), t),
