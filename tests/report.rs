@@ -130,6 +130,54 @@ fn report_names_only_files_that_exist() {
     }
 }
 
+/// A title longer than the chart is wide is set smaller rather than cut off: the image's first
+/// and last columns stay background in the title's band. Beyond the palette's eight colours a
+/// line repeats a colour but not its points: colour index 8 draws in index 0's colour, with
+/// triangles for circles, so the same line covers other pixels of that colour.
+#[test]
+fn long_titles_fit_and_repeated_colours_change_their_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let axes = Axes {
+        title: "a study with a long name: required bump-to-scale distance (decay of body \
+                acceleration to 5 %, envelope criterion)",
+        x: "speed (km/h)",
+        y: "d (m)",
+    };
+    let chart = |name: &str, color: usize| {
+        let line = Line {
+            label: "the line".into(),
+            points: vec![(2.0, 8.0), (5.0, 10.0), (7.0, 11.3)],
+            color: Some(color),
+            ..Line::default()
+        };
+        let path = dir.path().join(name);
+        charts::line_chart(&path, &axes, &[line], &[], false).unwrap();
+        image::open(&path).unwrap().to_rgb8()
+    };
+    let (first, ninth) = (chart("first.png", 0), chart("ninth.png", 8));
+    let w = first.width();
+    for img in [&first, &ninth] {
+        for y in 0..60 {
+            for x in [0, 1, w - 2, w - 1] {
+                assert_eq!(
+                    img.get_pixel(x, y).0,
+                    [255, 255, 255],
+                    "title at ({x}, {y})"
+                );
+            }
+        }
+    }
+    let c = charts::palette(0);
+    let count = |img: &image::RgbImage| img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
+    assert_eq!(charts::palette(8), c);
+    assert!(count(&first) > 0);
+    assert_ne!(
+        count(&first),
+        count(&ninth),
+        "index 8 drew index 0's circles"
+    );
+}
+
 /// Empty and one-point series draw a frame and never panic.
 #[test]
 fn empty_and_one_point_series_do_not_panic() {

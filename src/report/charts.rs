@@ -35,7 +35,33 @@ fn register_fonts() {
     });
 }
 
-/// Distinct, colour-blind-friendly line colours (Okabe & Ito, 2008), then repeats.
+/// The bold title font of a chart at `size` points, or smaller (down to 16) where the title
+/// would be wider than `area` less its margins, so that a long study name never runs off the
+/// picture.
+fn title_font<B: DrawingBackend>(
+    area: &DrawingArea<B, Shift>,
+    title: &str,
+    size: u32,
+) -> TextStyle<'static> {
+    let room = area.dim_in_pixel().0.saturating_sub(60);
+    let mut size = size;
+    loop {
+        let font = (FONT, size).into_font().style(FontStyle::Bold);
+        let fits = area
+            .estimate_text_size(title, &font.clone().into())
+            .is_ok_and(|(w, _)| w <= room);
+        if fits || size <= 16 {
+            return font.into();
+        }
+        size -= 1;
+    }
+}
+
+/// How many lines [`palette`] tells apart by colour alone.
+const COLOURS: usize = 8;
+
+/// Distinct, colour-blind-friendly line colours (Okabe & Ito, 2008), then repeats; a line that
+/// repeats a colour is told apart by its points (see [`point_shape`]).
 pub fn palette(i: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
         RGBColor(0, 114, 178),
@@ -47,7 +73,23 @@ pub fn palette(i: usize) -> RGBColor {
         RGBColor(0, 0, 0),
         RGBColor(240, 228, 66),
     ];
-    C[i % C.len()]
+    C[i % COLOURS]
+}
+
+/// The shape of a line's points, by its colour index: circles for the first [`COLOURS`] lines,
+/// triangles for the next, so that two lines of one colour stay apart, in the legend too.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointShape {
+    Circle,
+    Triangle,
+}
+
+fn point_shape(i: usize) -> PointShape {
+    if (i / COLOURS).is_multiple_of(2) {
+        PointShape::Circle
+    } else {
+        PointShape::Triangle
+    }
 }
 
 fn err(file: &Path, e: impl std::fmt::Display) -> ChartError {
@@ -188,7 +230,7 @@ fn draw_lines<B: DrawingBackend>(
     root.fill(&WHITE)?;
     let (x, y) = lines_extent(lines, markers);
     let mut chart = ChartBuilder::on(root)
-        .caption(axes.title, (FONT, 30).into_font().style(FontStyle::Bold))
+        .caption(axes.title, title_font(root, axes.title, 30))
         .margin(24)
         .x_label_area_size(70)
         .y_label_area_size(90)
@@ -203,9 +245,10 @@ fn draw_lines<B: DrawingBackend>(
         .draw()?;
     let mut any_flagged = false;
     for (i, line) in lines.iter().enumerate() {
-        let color = palette(line.color.unwrap_or(i));
-        draw_trace(&mut chart, line, color)?;
-        any_flagged |= draw_points(&mut chart, line, color)?;
+        let index = line.color.unwrap_or(i);
+        let (color, shape) = (palette(index), point_shape(index));
+        draw_trace(&mut chart, line, color, shape)?;
+        any_flagged |= draw_points(&mut chart, line, color, shape)?;
     }
     draw_markers(&mut chart, markers)?;
     if any_flagged {
@@ -242,11 +285,13 @@ fn lines_extent(lines: &[Line], markers: &[Marker]) -> ((f64, f64), (f64, f64)) 
     (range(xs, false), range(ys, true))
 }
 
-/// The line through a line's finite points, solid or dashed, with its legend entry.
-fn draw_trace<B: DrawingBackend>(
-    chart: &mut Plot<'_, B>,
+/// The line through a line's finite points, solid or dashed, with its legend entry (a triangle
+/// on it for a line whose points are triangles).
+fn draw_trace<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
     line: &Line,
     color: RGBColor,
+    shape: PointShape,
 ) -> DrawResult<B> {
     let pts: Vec<(f64, f64)> = line
         .points
@@ -256,24 +301,47 @@ fn draw_trace<B: DrawingBackend>(
         .collect();
     let label = line.label.clone();
     if line.scatter {
-        chart
+        let series = chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(label)
-            .legend(move |(x, y)| Circle::new((x + 12, y), 4, color.filled()));
+            .label(label);
+        match shape {
+            PointShape::Circle => {
+                series.legend(move |(x, y)| Circle::new((x + 12, y), 4, color.filled()))
+            }
+            PointShape::Triangle => {
+                series.legend(move |(x, y)| TriangleMarker::new((x + 12, y), 6, color.filled()))
+            }
+        };
     } else if line.dashed {
-        chart
+        let series = chart
             .draw_series(DashedLineSeries::new(pts, 12, 8, color.stroke_width(3)))?
-            .label(label)
-            .legend(move |(x, y)| {
-                DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, color.stroke_width(3))
-            });
+            .label(label);
+        let dash = move |(x, y): (i32, i32)| {
+            DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, color.stroke_width(3))
+        };
+        match shape {
+            PointShape::Circle => series.legend(dash),
+            PointShape::Triangle => series.legend(move |(x, y)| {
+                EmptyElement::at((0, 0))
+                    + dash((x, y))
+                    + TriangleMarker::new((x + 12, y), 7, color.stroke_width(2))
+            }),
+        };
     } else {
-        chart
+        let series = chart
             .draw_series(LineSeries::new(pts, color.stroke_width(3)))?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-            });
+            .label(label);
+        let solid = move |(x, y): (i32, i32)| {
+            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+        };
+        match shape {
+            PointShape::Circle => series.legend(solid),
+            PointShape::Triangle => series.legend(move |(x, y)| {
+                EmptyElement::at((0, 0))
+                    + solid((x, y))
+                    + TriangleMarker::new((x + 12, y), 7, color.filled())
+            }),
+        };
     }
     Ok(())
 }
@@ -284,6 +352,7 @@ fn draw_points<B: DrawingBackend>(
     chart: &mut Plot<'_, B>,
     line: &Line,
     color: RGBColor,
+    shape: PointShape,
 ) -> Result<bool, DrawError<B>> {
     let flagged = |k: usize| line.flagged.get(k).copied().unwrap_or(false);
     let point_style = if line.dashed {
@@ -295,13 +364,20 @@ fn draw_points<B: DrawingBackend>(
     // its points, small.
     let dense = line.points.len() > DENSE_LINE && !line.scatter;
     let radius = if line.scatter { 3 } else { 5 };
-    chart.draw_series(
-        line.points
-            .iter()
-            .enumerate()
-            .filter(|(k, p)| !dense && !flagged(*k) && p.1.is_finite())
-            .map(|(_, p)| Circle::new(*p, radius, point_style)),
-    )?;
+    let shown = line
+        .points
+        .iter()
+        .enumerate()
+        .filter(|(k, p)| !dense && !flagged(*k) && p.1.is_finite())
+        .map(|(_, p)| *p);
+    match shape {
+        PointShape::Circle => {
+            chart.draw_series(shown.map(|p| Circle::new(p, radius, point_style)))?;
+        }
+        PointShape::Triangle => {
+            chart.draw_series(shown.map(|p| TriangleMarker::new(p, radius + 2, point_style)))?;
+        }
+    }
     chart.draw_series(
         line.points
             .iter()
@@ -619,7 +695,7 @@ fn draw_heatmap<B: DrawingBackend>(
     let (y0, y1) = (ye[0], ye[ye.len() - 1]);
     let zs = range(map.values.iter().flatten().flatten().copied(), false);
     let mut chart = ChartBuilder::on(&main)
-        .caption(axes.title, (FONT, 28).into_font().style(FontStyle::Bold))
+        .caption(axes.title, title_font(&main, axes.title, 28))
         .margin(24)
         .x_label_area_size(70)
         .y_label_area_size(100)
@@ -795,7 +871,7 @@ fn draw_tornado<B: DrawingBackend>(
     // About 9 px a character of the 18 px labels.
     let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32;
     let mut chart = ChartBuilder::on(root)
-        .caption(axes.title, (FONT, 28).into_font().style(FontStyle::Bold))
+        .caption(axes.title, title_font(root, axes.title, 28))
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size((9 * longest + 20).clamp(300, 560))
