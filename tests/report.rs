@@ -178,6 +178,37 @@ fn long_titles_fit_and_repeated_colours_change_their_points() {
     );
 }
 
+/// A panel leaves out a trace with no finite point (the fourth axle of a two-axle truck in a
+/// fleet's chart of peaks): it draws nothing of it, in the legend neither, and the other traces
+/// keep their colours. Before, such a trace was drawn as a line along the panel's foot.
+#[test]
+fn a_panel_leaves_out_a_trace_with_no_finite_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let nan = vec![(3.0, f64::NAN), (5.0, f64::NAN), (7.0, f64::NAN)];
+    let panel = Panel {
+        title: "peak axle 4 acceleration".into(),
+        y: "axle 4 (m/s²)".into(),
+        traces: vec![
+            ("truck_4x2".into(), nan),
+            (
+                "truck_8x4".into(),
+                vec![(3.0, 9.0), (5.0, 11.0), (7.0, 18.0)],
+            ),
+        ],
+        legend_left: true,
+        ..Panel::default()
+    };
+    let path = dir.path().join("peaks.png");
+    charts::panels_chart(&path, "t", "speed (km/h)", &[panel], 1200, 340).unwrap();
+    let img = image::open(&path).unwrap().to_rgb8();
+    let colour = |i: usize| {
+        let c = charts::palette(i);
+        img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count()
+    };
+    assert_eq!(colour(0), 0, "the trace with no finite point was drawn");
+    assert!(colour(1) > 0, "the other trace keeps its colour");
+}
+
 /// Empty and one-point series draw a frame and never panic.
 #[test]
 fn empty_and_one_point_series_do_not_panic() {

@@ -560,15 +560,7 @@ fn draw_panel<B: DrawingBackend>(
     if p.band.is_some() {
         draw_band(&mut chart, p, band, (t0, t1))?;
     }
-    for (k, (label, pts)) in p.traces.iter().enumerate() {
-        let color = palette(k);
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
-            .label(label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-            });
-    }
+    draw_panel_traces(&mut chart, p)?;
     draw_decay(&mut chart, p, (y0, y1))?;
     chart
         .configure_series_labels()
@@ -577,6 +569,38 @@ fn draw_panel<B: DrawingBackend>(
         .border_style(RGBColor(170, 170, 170))
         .label_font((FONT, 17))
         .draw()
+}
+
+/// A panel's traces, each in the colour of its place among them, so that a trace keeps its
+/// colour from panel to panel; one that repeats a colour (past the palette's [`COLOURS`]) is
+/// dashed. A trace with no finite point (a signal its vehicle does not have, such as a fourth
+/// axle of a two-axle truck) is neither drawn nor listed, and a non-finite point is left out.
+fn draw_panel_traces<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    p: &Panel,
+) -> DrawResult<B> {
+    for (k, (label, pts)) in p.traces.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|q| q.1.is_finite()).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let color = palette(k);
+        let style = color.stroke_width(2);
+        if point_shape(k) == PointShape::Circle {
+            chart
+                .draw_series(LineSeries::new(pts, style))?
+                .label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, style))?
+                .label(label.clone())
+                .legend(move |(x, y)| {
+                    DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, style)
+                });
+        }
+    }
+    Ok(())
 }
 
 /// The settling band `±band`, shaded across the time axis `(t0, t1)`.
