@@ -61,7 +61,7 @@ fn title_font<B: DrawingBackend>(
 const COLOURS: usize = 8;
 
 /// Distinct, colour-blind-friendly line colours (Okabe & Ito, 2008), then repeats; a line that
-/// repeats a colour is told apart by its points (see [`point_shape`]).
+/// repeats a colour is told apart by the shape of its points.
 pub fn palette(i: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
         RGBColor(0, 114, 178),
