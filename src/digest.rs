@@ -78,9 +78,10 @@ pub struct Digest {
     distance: Vec<[f64; 2]>,
     /// VDV at the seat (comfort studies), NaN where none.
     vdv: Vec<f64>,
-    /// Peak body, pitch and axle accelerations, `n_peaks` a case, NaN where none.
+    /// Peak accelerations, `n_peaks` a case in the order of [`PeakSlots`], NaN where none.
     peaks: Vec<f64>,
     n_peaks: usize,
+    slots: PeakSlots,
     /// Whether the study has a scale (and `d_class` is kept).
     scale: bool,
     /// `d_class` of the study's class, then of each OIML class (studies with a scale), m, NaN
@@ -124,7 +125,8 @@ impl Digest {
             distance: Vec::new(),
             vdv: Vec::new(),
             peaks: Vec::new(),
-            n_peaks: 2 + study.max_axles(),
+            n_peaks: PeakSlots::of(study).len(),
+            slots: PeakSlots::of(study),
             scale: study.settings.scale.is_some(),
             d_class: Vec::new(),
             first: Vec::new(),
@@ -205,7 +207,7 @@ impl Digest {
                 .push(nan(res.and_then(|c| c.comfort.as_ref()).map(|x| x.vdv)));
         }
         for k in 0..self.n_peaks {
-            let s = peak_signal(k);
+            let s = self.slots.signal(k);
             self.peaks
                 .push(nan(res.and_then(|c| c.signal(s)).map(|x| x.peak)));
         }
@@ -392,11 +394,55 @@ impl Digest {
 }
 
 /// The signal of peak column `k`: body, pitch, then each axle.
-fn peak_signal(k: usize) -> Signal {
-    match k {
-        0 => Signal::BodyAcc,
-        1 => Signal::PitchAcc,
-        i => Signal::AxleAcc(i - 2),
+/// Where a case's peaks stand among its `n_peaks`: the root body's bounce and pitch, each axle
+/// (as many as the study's vehicle with most), then each further body's bounce and pitch.
+#[derive(Debug, Clone, Copy)]
+struct PeakSlots {
+    axles: usize,
+    bodies: usize,
+}
+
+impl PeakSlots {
+    fn of(study: &Study) -> Self {
+        Self {
+            axles: study.max_axles(),
+            bodies: study.max_bodies().max(1),
+        }
+    }
+
+    fn len(self) -> usize {
+        2 + self.axles + 2 * (self.bodies - 1)
+    }
+
+    fn signal(self, k: usize) -> Signal {
+        match k {
+            0 => Signal::BodyAcc,
+            1 => Signal::PitchAcc,
+            i if i < 2 + self.axles => Signal::AxleAcc(i - 2),
+            i => {
+                let j = i - 2 - self.axles;
+                let body = 1 + j / 2;
+                if j.is_multiple_of(2) {
+                    Signal::BodyAccOf(body)
+                } else {
+                    Signal::PitchAccOf(body)
+                }
+            }
+        }
+    }
+
+    fn slot(self, s: Signal) -> Option<usize> {
+        let further = |k: usize, pitch: usize| {
+            (k >= 1 && k < self.bodies).then(|| 2 + self.axles + 2 * (k - 1) + pitch)
+        };
+        match s {
+            Signal::BodyAcc => Some(0),
+            Signal::PitchAcc => Some(1),
+            Signal::AxleAcc(i) => (i < self.axles).then_some(2 + i),
+            Signal::BodyAccOf(k) => further(k, 0),
+            Signal::PitchAccOf(k) => further(k, 1),
+            _ => None,
+        }
     }
 }
 
@@ -464,17 +510,9 @@ impl Brief<'_> {
         self.d.vdv.get(self.i).copied().and_then(some)
     }
 
-    /// The peak of `s`, for the body, the pitch and the axles.
+    /// The peak of `s`: any body's bounce or pitch, or an axle's; `None` for other signals.
     pub fn peak(&self, s: Signal) -> Option<f64> {
-        let k = match s {
-            Signal::BodyAcc => 0,
-            Signal::PitchAcc => 1,
-            Signal::AxleAcc(i) => 2 + i,
-            _ => return None,
-        };
-        if k >= self.d.n_peaks {
-            return None;
-        }
+        let k = self.d.slots.slot(s)?;
         some(self.d.peaks[self.i * self.d.n_peaks + k])
     }
 

@@ -43,10 +43,11 @@ fn paper_charts_decode_with_expected_sizes() {
     let plots = out.join("plots");
     assert_eq!(png_size(&plots.join("distance_vs_speed.png")), (1200, 800));
     assert!(plots.join("distance_vs_speed.svg").is_file());
-    // Five panels (body, pitch, three axles) of 340 px under a 60 px title.
+    // Five panels (body, pitch, three axles) of 340 px under a 60 px title and a legend of one
+    // row (26 px and 12 px of space) for the four lines.
     assert_eq!(
         png_size(&plots.join("peak_acceleration_vs_speed.png")),
-        (1200, 60 + 5 * 340)
+        (1200, 60 + 5 * 340 + 26 + 12)
     );
     // The paper's Figs. 6-11 are at 5.4 km/h: cases 2 (unladen) and 6 (laden); road input,
     // three axles, body and pitch: six panels of 300 px.
@@ -195,7 +196,6 @@ fn a_panel_leaves_out_a_trace_with_no_finite_point() {
                 vec![(3.0, 9.0), (5.0, 11.0), (7.0, 18.0)],
             ),
         ],
-        legend_left: true,
         ..Panel::default()
     };
     let path = dir.path().join("peaks.png");
@@ -207,6 +207,152 @@ fn a_panel_leaves_out_a_trace_with_no_finite_point() {
     };
     assert_eq!(colour(0), 0, "the trace with no finite point was drawn");
     assert!(colour(1) > 0, "the other trace keeps its colour");
+}
+
+/// A stack of panels with one shared legend sets it in a band under the title, taller by its
+/// rows, and no panel draws a legend box of its own over its traces; without one, each panel
+/// draws its own (the box's grey border) and nothing is drawn in colour above the panels.
+#[test]
+fn a_shared_legend_stands_above_the_panels_and_none_inside_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let labels: Vec<String> = ["4x2", "6x4", "8x4"].map(String::from).to_vec();
+    let panel = |k: usize| Panel {
+        title: format!("peak axle {k} acceleration"),
+        y: "m/s²".into(),
+        traces: (0..3)
+            .map(|i| {
+                let y = (k + i) as f64;
+                (labels[i].clone(), vec![(3.0, y), (5.0, y + 1.0), (7.0, y)])
+            })
+            .collect(),
+        ..Panel::default()
+    };
+    let panels = [panel(1), panel(2)];
+    let draw = |name: &str, legend: &[String]| {
+        let path = dir.path().join(name);
+        let stack = charts::Stack {
+            title: "t",
+            x: "speed (km/h)",
+            legend,
+        };
+        let xs = [3.0, 7.0].into_iter();
+        let each = |i: usize| std::borrow::Cow::Borrowed(&panels[i]);
+        charts::panels_chart_each(&path, &stack, (2, xs), &each, (1200, 340)).unwrap();
+        image::open(&path).unwrap().to_rgb8()
+    };
+    let shared = draw("shared.png", &labels);
+    let own = draw("own.png", &[]);
+    assert_eq!(own.height(), 60 + 2 * 340);
+    assert_eq!(
+        shared.height(),
+        60 + 2 * 340 + 26 + 12,
+        "one row of three entries"
+    );
+    let count = |img: &image::RgbImage, rgb: [u8; 3], rows: std::ops::Range<u32>| {
+        rows.flat_map(|y| (0..img.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0 == rgb)
+            .count()
+    };
+    // A legend box's top and bottom edges: long runs of its grey border along a row.
+    let longest_border = |img: &image::RgbImage| {
+        let mut longest = 0;
+        for y in 0..img.height() {
+            let mut run = 0;
+            for x in 0..img.width() {
+                run = if img.get_pixel(x, y).0 == [170, 170, 170] {
+                    run + 1
+                } else {
+                    0
+                };
+                longest = longest.max(run);
+            }
+        }
+        longest
+    };
+    assert!(longest_border(&shared) < 40, "a panel drew its legend");
+    assert!(longest_border(&own) >= 60, "each panel draws its own");
+    for i in 0..3 {
+        let c = charts::palette(i);
+        let rgb = [c.0, c.1, c.2];
+        assert!(
+            count(&shared, rgb, 0..80) > 0,
+            "entry {i} missing from the band"
+        );
+        assert_eq!(count(&own, rgb, 0..60), 0, "colour {i} above the panels");
+    }
+}
+
+/// A line chart's legend covers no data: with a free corner it stands there in a picture of
+/// 1200 × 800; when lines fill every corner and edge, it stands right of the plot (the picture
+/// wider, the entries' colours there); when its labels are too long for that, under the plot
+/// (the picture taller), whole within the picture's width.
+#[test]
+fn a_line_charts_legend_stands_where_it_covers_no_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let axes = Axes {
+        title: "legend",
+        x: "speed (km/h)",
+        y: "d (m)",
+    };
+    // Eight lines zigzagging across the whole plot, or two lines low on the right.
+    let filling = |label: &dyn Fn(usize) -> String| -> Vec<Line> {
+        (0..8)
+            .map(|i| Line {
+                label: label(i),
+                points: (0..=20)
+                    .map(|k| {
+                        (
+                            k as f64,
+                            (i as f64 + if k % 2 == 0 { 0.0 } else { 3.0 }) % 9.0,
+                        )
+                    })
+                    .collect(),
+                ..Line::default()
+            })
+            .collect()
+    };
+    let quiet: Vec<Line> = (0..2)
+        .map(|i| Line {
+            label: format!("line {i}"),
+            points: vec![(0.0, 0.0), (10.0, 1.0 + i as f64), (20.0, 10.0)],
+            ..Line::default()
+        })
+        .collect();
+    let draw = |name: &str, lines: &[Line]| {
+        let path = dir.path().join(name);
+        charts::line_chart(&path, &axes, lines, &[], false).unwrap();
+        image::open(&path).unwrap().to_rgb8()
+    };
+    let inside = draw("inside.png", &quiet);
+    assert_eq!(inside.dimensions(), (1200, 800));
+    let right = draw("right.png", &filling(&|i| format!("line {i}")));
+    assert!(
+        right.width() > 1200 && right.height() == 800,
+        "{:?}",
+        right.dimensions()
+    );
+    for i in 0..8 {
+        let c = charts::palette(i);
+        let beside = (1200..right.width())
+            .flat_map(|x| (0..800).map(move |y| (x, y)))
+            .any(|(x, y)| right.get_pixel(x, y).0 == [c.0, c.1, c.2]);
+        assert!(beside, "entry {i} is not right of the plot");
+    }
+    let long = |i: usize| format!("line {i}: {}", "a long description of a variant ".repeat(4));
+    let below = draw("below.png", &filling(&long));
+    assert_eq!(below.width(), 1200);
+    assert!(below.height() > 800 + 8 * 12, "{:?}", below.dimensions());
+    // The legend's box, grey, closes on both sides within the picture.
+    let grey_at = |x: u32| (800..below.height()).any(|y| below.get_pixel(x, y).0 == [160; 3]);
+    let edges: Vec<u32> = (0..1200).filter(|x| grey_at(*x)).collect();
+    assert!(
+        edges.first().is_some_and(|x| *x > 0),
+        "the legend is cut on the left"
+    );
+    assert!(
+        edges.last().is_some_and(|x| *x < 1199),
+        "the legend is cut on the right"
+    );
 }
 
 /// Empty and one-point series draw a frame and never panic.

@@ -13,7 +13,9 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::FontResult;
 use plotters::style::colors::colormaps::ViridisRGB;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// The font family every chart uses (DejaVu Sans, registered on first use).
 const FONT: &str = "sans-serif";
@@ -192,7 +194,10 @@ pub struct Axes<'a> {
     pub y: &'a str,
 }
 
-/// A line chart (PNG, and SVG beside it when `svg`), 1200 × 800 px.
+/// A line chart (PNG, and SVG beside it when `svg`), 1200 × 800 px. Its legend stands in a
+/// corner of the plot, or the middle of an edge, where it covers no line or point; when every
+/// such place would cover some, right of the plot, which widens the picture by the legend's
+/// width.
 pub fn line_chart(
     path: &Path,
     axes: &Axes<'_>,
@@ -201,36 +206,187 @@ pub fn line_chart(
     svg: bool,
 ) -> Result<(), ChartError> {
     register_fonts();
-    let size = (1200, 800);
+    let place = legend_place(lines, markers).map_err(|e| err(path, e))?;
+    let size = place.size();
     {
         let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw_lines(&root, axes, lines, markers).map_err(|e| err(path, e))?;
+        draw_lines(&root, axes, (lines, markers), &place).map_err(|e| err(path, e))?;
         root.present().map_err(|e| err(path, e))?;
     }
     if svg {
         let svg_path = path.with_extension("svg");
         let root = SVGBackend::new(&svg_path, size).into_drawing_area();
-        draw_lines(&root, axes, lines, markers).map_err(|e| err(&svg_path, e))?;
+        draw_lines(&root, axes, (lines, markers), &place).map_err(|e| err(&svg_path, e))?;
         root.present().map_err(|e| err(&svg_path, e))?;
     }
     Ok(())
 }
+
+/// Where a line chart's legend stands.
+enum LegendPlace {
+    /// At this place in the plot.
+    Inside(SeriesLabelPosition),
+    /// Right of the plot, in a strip this many px wide.
+    Right(u32),
+    /// Under the plot (a legend too wide to stand beside it), in a strip this many px high,
+    /// its text this size (smaller than [`LINE_LEGEND_FONT`] where the picture's width needs).
+    Below(u32, f64),
+}
+
+impl LegendPlace {
+    /// The picture's size, px: 1200 × 800 and the legend's strip.
+    fn size(&self) -> (u32, u32) {
+        match self {
+            LegendPlace::Inside(_) => (1200, 800),
+            LegendPlace::Right(w) => (1200 + w, 800),
+            LegendPlace::Below(h, _) => (1200, 800 + h),
+        }
+    }
+}
+
+/// The widest legend that stands right of a plot rather than under it, px.
+const RIGHT_LEGEND: f64 = 480.0;
+
+/// The plot of a 1200 × 800 line chart, px: the picture less its margins, axis labels and
+/// title.
+const PLOT: (f64, f64) = (1062.0, 645.0);
+/// The legend's text size, and the height of one of its entries, px.
+const LINE_LEGEND_FONT: f64 = 20.0;
+const LINE_LEGEND_ROW: f64 = 24.0;
+
+/// The corner [`emptiest_corner`] picks if the legend's box there covers no line and no point,
+/// else the first corner where it covers none, else the first middle of an edge, else right of
+/// the plot, or under it when wider than [`RIGHT_LEGEND`].
+fn legend_place(lines: &[Line], markers: &[Marker]) -> FontResult<LegendPlace> {
+    let flagged = lines
+        .iter()
+        .any(|l| l.flagged.iter().take(l.points.len()).any(|f| *f));
+    let font = FontDesc::new(FontFamily::Name(FONT), LINE_LEGEND_FONT, FontStyle::Normal);
+    let mut widest = 0;
+    let mut entries = usize::from(flagged);
+    let labels = lines
+        .iter()
+        .map(|l| &l.label)
+        .chain(markers.iter().map(|m| &m.label));
+    for label in labels
+        .map(String::as_str)
+        .chain(flagged.then_some(FLAGGED_LABEL))
+    {
+        widest = widest.max(font.box_size(label)?.0);
+        entries += usize::from(!std::ptr::eq(label, FLAGGED_LABEL));
+    }
+    // plotters' legend box: a 30 px sample and 10 px margins around its text.
+    let (w, h) = (
+        f64::from(widest) + 50.0,
+        LINE_LEGEND_ROW * entries as f64 + 20.0,
+    );
+    let (x, y) = lines_extent(lines, markers);
+    let pixel = |p: (f64, f64)| {
+        (
+            (p.0 - x.0) / (x.1 - x.0) * PLOT.0,
+            (1.0 - (p.1 - y.0) / (y.1 - y.0)) * PLOT.1,
+        )
+    };
+    let ink = ink_points(lines, markers, &pixel);
+    let covers = |corner: &SeriesLabelPosition| {
+        use SeriesLabelPosition as P;
+        let (left, right, middle) = (5.0, PLOT.0 - w - 5.0, (PLOT.0 - w) / 2.0);
+        let (top, bottom, centre) = (5.0, PLOT.1 - h - 5.0, (PLOT.1 - h) / 2.0);
+        let (left, top) = match corner {
+            P::UpperLeft => (left, top),
+            P::UpperRight => (right, top),
+            P::LowerLeft => (left, bottom),
+            P::LowerRight => (right, bottom),
+            P::MiddleLeft => (left, centre),
+            P::MiddleRight => (right, centre),
+            P::UpperMiddle => (middle, top),
+            _ => (middle, bottom),
+        };
+        // A point's circle or a line's width reaches 6 px from its centre.
+        let inside = |q: &(f64, f64)| {
+            q.0 > left - 6.0 && q.0 < left + w + 6.0 && q.1 > top - 6.0 && q.1 < top + h + 6.0
+        };
+        ink.iter().any(inside)
+    };
+    let first = emptiest_corner(lines.iter().flat_map(|l| l.points.iter().copied()), x, y);
+    let corners = [
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::MiddleLeft,
+        SeriesLabelPosition::MiddleRight,
+        SeriesLabelPosition::UpperMiddle,
+        SeriesLabelPosition::LowerMiddle,
+    ];
+    let free = std::iter::once(first).chain(corners).find(|c| !covers(c));
+    Ok(match free {
+        Some(corner) => LegendPlace::Inside(corner),
+        // The box, and a gap from the plot's edge.
+        None if w <= RIGHT_LEGEND => LegendPlace::Right(w as u32 + 30),
+        None => {
+            // Text of 12 points at least, within the picture's width.
+            let font = (LINE_LEGEND_FONT * 1150.0 / w).clamp(12.0, LINE_LEGEND_FONT);
+            let rows = LINE_LEGEND_ROW / LINE_LEGEND_FONT * font * entries as f64;
+            LegendPlace::Below(rows as u32 + 40, font)
+        }
+    })
+}
+
+/// Every place a line chart inks, in the plot's pixels by `pixel`: its points and markers, and
+/// each drawn line's course between its points every 4 px or less.
+fn ink_points(
+    lines: &[Line],
+    markers: &[Marker],
+    pixel: &dyn Fn((f64, f64)) -> (f64, f64),
+) -> Vec<(f64, f64)> {
+    let mut ink: Vec<(f64, f64)> = markers.iter().map(|m| pixel((m.x, m.y))).collect();
+    for line in lines {
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(|p| pixel(*p))
+            .collect();
+        ink.extend(&pts);
+        if line.scatter {
+            continue;
+        }
+        for pair in pts.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 4.0).ceil().max(1.0);
+            for k in 1..steps as usize {
+                let t = k as f64 / steps;
+                ink.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+            }
+        }
+    }
+    ink
+}
+
+/// The legend entry of a line's flagged points.
+const FLAGGED_LABEL: &str = "flagged case (lift-off, jump or not settled)";
 
 type DrawError<B> = DrawingAreaErrorKind<<B as DrawingBackend>::ErrorType>;
 type DrawResult<B> = Result<(), DrawError<B>>;
 /// A chart with `f64` axes on a drawing area of backend `B`.
 type Plot<'a, B> = ChartContext<'a, B, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// The chart of [`line_chart`], its legend at `place`.
 fn draw_lines<B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
     axes: &Axes<'_>,
-    lines: &[Line],
-    markers: &[Marker],
+    (lines, markers): (&[Line], &[Marker]),
+    place: &LegendPlace,
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
+    let (plot_area, legend_area) = match place {
+        LegendPlace::Below(..) => root.split_vertically(800),
+        _ => root.split_horizontally(1200),
+    };
     let (x, y) = lines_extent(lines, markers);
-    let mut chart = ChartBuilder::on(root)
-        .caption(axes.title, title_font(root, axes.title, 30))
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(axes.title, title_font(&plot_area, axes.title, 30))
         .margin(24)
         .x_label_area_size(70)
         .y_label_area_size(90)
@@ -250,26 +406,66 @@ fn draw_lines<B: DrawingBackend>(
         draw_trace(&mut chart, line, color, shape)?;
         any_flagged |= draw_points(&mut chart, line, color, shape)?;
     }
-    draw_markers(&mut chart, markers)?;
+    draw_markers(&mut chart, markers, true)?;
     if any_flagged {
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("flagged case (lift-off, jump or not settled)")
-            .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
+        flagged_entry(&mut chart)?;
     }
-    if !lines.is_empty() || !markers.is_empty() {
-        let pts = lines.iter().flat_map(|l| l.points.iter().copied());
-        chart
-            .configure_series_labels()
-            .position(emptiest_corner(pts, x, y))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .draw()?;
-    } else {
-        root.draw(&Text::new("no data", (560, 400), (FONT, 28)))?;
+    if lines.is_empty() && markers.is_empty() {
+        return root.draw(&Text::new("no data", (560, 400), (FONT, 28)));
     }
+    let (top, corner, font) = match place {
+        LegendPlace::Inside(corner) => {
+            return draw_line_legend(&mut chart, corner.clone(), LINE_LEGEND_FONT);
+        }
+        // Level with the plot's top.
+        LegendPlace::Right(_) => (
+            chart.plotting_area().get_base_pixel().1 - 5,
+            SeriesLabelPosition::UpperLeft,
+            LINE_LEGEND_FONT,
+        ),
+        LegendPlace::Below(_, font) => (0, SeriesLabelPosition::UpperMiddle, *font),
+    };
+    // The same entries, listed on a chart of their own beside or under the plot.
+    let mut side = ChartBuilder::on(&legend_area)
+        .margin_top(top.max(0) as u32)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+    for (i, line) in lines.iter().enumerate() {
+        let index = line.color.unwrap_or(i);
+        let entry = Line {
+            points: Vec::new(),
+            ..line.clone()
+        };
+        draw_trace(&mut side, &entry, palette(index), point_shape(index))?;
+    }
+    draw_markers(&mut side, markers, false)?;
+    if any_flagged {
+        flagged_entry(&mut side)?;
+    }
+    draw_line_legend(&mut side, corner, font)
+}
+
+/// The legend entry of flagged points.
+fn flagged_entry<'a, B: DrawingBackend + 'a>(chart: &mut Plot<'a, B>) -> DrawResult<B> {
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+        .label(FLAGGED_LABEL)
+        .legend(|(x, y)| Cross::new((x + 12, y), 8, BLACK.stroke_width(2)));
     Ok(())
+}
+
+/// A line chart's legend, at `corner` of `chart`'s plot, its text `font` points.
+fn draw_line_legend<'a, B: DrawingBackend + 'a>(
+    chart: &mut Plot<'a, B>,
+    corner: SeriesLabelPosition,
+    font: f64,
+) -> DrawResult<B> {
+    chart
+        .configure_series_labels()
+        .position(corner)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, font))
+        .draw()
 }
 
 /// The `x` and `y` ranges of a line chart: every point and marker, `y` from zero.
@@ -389,19 +585,19 @@ fn draw_points<B: DrawingBackend>(
 }
 
 /// Reference points, alternately filled triangles and hollow squares, so that two references at
-/// one speed stay apart.
+/// one speed stay apart, with their legend entries; without `drawn`, the entries alone.
 fn draw_markers<'a, B: DrawingBackend + 'a>(
     chart: &mut Plot<'a, B>,
     markers: &[Marker],
+    drawn: bool,
 ) -> DrawResult<B> {
+    let n = usize::from(drawn);
     for (k, m) in markers.iter().enumerate() {
         if k % 2 == 0 {
             chart
-                .draw_series(std::iter::once(TriangleMarker::new(
-                    (m.x, m.y),
-                    10,
-                    BLACK.filled(),
-                )))?
+                .draw_series(
+                    std::iter::once(TriangleMarker::new((m.x, m.y), 10, BLACK.filled())).take(n),
+                )?
                 .label(m.label.clone())
                 .legend(|(x, y)| TriangleMarker::new((x + 12, y), 8, BLACK.filled()));
         } else {
@@ -409,7 +605,7 @@ fn draw_markers<'a, B: DrawingBackend + 'a>(
                 EmptyElement::at(at) + Rectangle::new([(-r, -r), (r, r)], BLACK.stroke_width(3))
             };
             chart
-                .draw_series(std::iter::once(square((m.x, m.y), 8)))?
+                .draw_series(std::iter::once(square((m.x, m.y), 8)).take(n))?
                 .label(m.label.clone())
                 .legend(|(x, y)| {
                     EmptyElement::at((x + 12, y))
@@ -433,8 +629,6 @@ pub struct Panel {
     pub band_label: Option<String>,
     /// Decay time, drawn as a vertical line, or the reason it has none.
     pub decay: Option<Result<f64, String>>,
-    /// Put the legend top left rather than where the traces are quieter.
-    pub legend_left: bool,
     /// Legend text of the vertical marker (default: "decay time {t} s").
     pub marker_label: Option<String>,
 }
@@ -442,9 +636,6 @@ pub struct Panel {
 /// Top left when the traces are quieter in the first third of the time axis than in the last,
 /// else top right.
 fn quiet_corner(p: &Panel, t0: f64, t1: f64) -> SeriesLabelPosition {
-    if p.legend_left {
-        return SeriesLabelPosition::UpperLeft;
-    }
     let third = (t1 - t0) / 3.0;
     let loudest = |from: f64, to: f64| {
         p.traces
@@ -472,65 +663,158 @@ pub fn panels_chart(
     let xs = panels
         .iter()
         .flat_map(|p| p.traces.iter().flat_map(|t| t.1.iter().map(|q| q.0)));
-    let size = (width, panel_height);
-    panels_chart_each(
-        path,
+    let stack = Stack {
         title,
         x,
+        legend: &[],
+    };
+    panels_chart_each(
+        path,
+        &stack,
         (panels.len(), xs),
         &|i| Cow::Borrowed(&panels[i]),
-        size,
+        (width, panel_height),
     )
+}
+
+/// What a stack of panels shares: its title, the shared axis's title and, for panels that show
+/// the same traces, one legend for them all, set in columns under the title (each panel then
+/// draws none, and a trace's entry takes its colour and dashes from its place in the list).
+#[derive(Debug, Clone, Copy)]
+pub struct Stack<'a> {
+    pub title: &'a str,
+    pub x: &'a str,
+    pub legend: &'a [String],
 }
 
 /// [`panels_chart`] of `n` panels made one at a time by `panel(i)`, each dropped once it is
 /// drawn, over the axis the values `xs` span (every point's abscissa, as [`panels_chart`]
 /// takes them from its panels): what a chart of many points needs, so that it holds one panel
-/// at a time. The picture is the one [`panels_chart`] draws of the same panels.
+/// at a time. Without a shared legend the picture is the one [`panels_chart`] draws of the same
+/// panels; with one, the picture is taller by the legend's rows.
 pub fn panels_chart_each<'p>(
     path: &Path,
-    title: &str,
-    x: &str,
+    stack: &Stack<'_>,
     (n, xs): (usize, impl Iterator<Item = f64>),
     panel: &dyn Fn(usize) -> Cow<'p, Panel>,
     (width, panel_height): (u32, u32),
 ) -> Result<(), ChartError> {
     register_fonts();
     let rows = n.max(1) as u32;
-    let root = BitMapBackend::new(path, (width, 60 + rows * panel_height)).into_drawing_area();
+    let legend = SharedLegend::new(stack.legend, width).map_err(|e| err(path, e))?;
+    let height = 60 + rows * panel_height + legend.height();
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     let time = range(xs, false);
-    draw_panels(&root, title, x, n, time, panel).map_err(|e| err(path, e))?;
+    draw_panels(&root, stack, &legend, (n, time), panel).map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
+}
+
+/// The size of a legend's text.
+const LEGEND_FONT: f64 = 17.0;
+/// The height of one row of a shared legend, px.
+const LEGEND_ROW: u32 = 26;
+
+/// A legend shared by a stack's panels, laid out in as many columns as the width holds.
+struct SharedLegend<'a> {
+    labels: &'a [String],
+    columns: usize,
+    column_width: u32,
+}
+
+impl<'a> SharedLegend<'a> {
+    fn new(labels: &'a [String], width: u32) -> FontResult<Self> {
+        let font = FontDesc::new(FontFamily::Name(FONT), LEGEND_FONT, FontStyle::Normal);
+        let mut widest = 0;
+        for label in labels {
+            widest = widest.max(font.box_size(label)?.0);
+        }
+        // A sample line of 24 px, 8 px to the text, 28 px to the next column.
+        let column_width = widest + 60;
+        let room = width.saturating_sub(2 * 40).max(column_width);
+        let columns = ((room / column_width) as usize).clamp(1, labels.len().max(1));
+        Ok(Self {
+            labels,
+            columns,
+            column_width,
+        })
+    }
+
+    fn rows(&self) -> u32 {
+        self.labels.len().div_ceil(self.columns) as u32
+    }
+
+    /// The band's height, px: nothing without labels.
+    fn height(&self) -> u32 {
+        if self.labels.is_empty() {
+            0
+        } else {
+            self.rows() * LEGEND_ROW + 12
+        }
+    }
+
+    /// The entries, by rows, centred across `area`, with the lines' colours and dashes of
+    /// [`draw_panel_traces`].
+    fn draw<B: DrawingBackend>(&self, area: &DrawingArea<B, Shift>) -> DrawResult<B> {
+        let width = area.dim_in_pixel().0;
+        let used = self.columns as u32 * self.column_width - 28;
+        let left = (width.saturating_sub(used) / 2) as i32;
+        let style = TextStyle::from((FONT, LEGEND_FONT)).pos(Pos::new(HPos::Left, VPos::Center));
+        for (k, label) in self.labels.iter().enumerate() {
+            let (row, column) = ((k / self.columns) as i32, (k % self.columns) as i32);
+            let x = left + column * self.column_width as i32;
+            let y = 6 + row * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2;
+            let line = palette(k).stroke_width(2);
+            if point_shape(k) == PointShape::Circle {
+                area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], line))?;
+            } else {
+                area.draw(&DashedPathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    7,
+                    4,
+                    line,
+                ))?;
+            }
+            area.draw(&Text::new(label.as_str(), (x + 32, y), style.clone()))?;
+        }
+        Ok(())
+    }
 }
 
 fn draw_panels<'p, B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
-    title: &str,
-    x: &str,
-    n: usize,
-    time: (f64, f64),
+    stack: &Stack<'_>,
+    legend: &SharedLegend<'_>,
+    (n, time): (usize, (f64, f64)),
     panel: &dyn Fn(usize) -> Cow<'p, Panel>,
 ) -> DrawResult<B> {
     root.fill(&WHITE)?;
-    let root = root.titled(title, (FONT, 30).into_font().style(FontStyle::Bold))?;
+    let root = root.titled(stack.title, (FONT, 30).into_font().style(FontStyle::Bold))?;
     if n == 0 {
         return root.draw(&Text::new("no data", (40, 40), (FONT, 28)));
     }
+    let (band, root) = root.split_vertically(legend.height());
+    legend.draw(&band)?;
+    let own_legends = legend.labels.is_empty();
     let areas = root.split_evenly((n, 1));
     for (i, area) in areas.iter().enumerate() {
         let bottom = i + 1 == n;
-        draw_panel(area, &panel(i), time, bottom.then_some(x))?;
+        draw_panel(
+            area,
+            &panel(i),
+            time,
+            (bottom.then_some(stack.x), own_legends),
+        )?;
     }
     Ok(())
 }
 
 /// One panel over the shared time axis `(t0, t1)`; the bottom panel, given `x`, carries the
-/// axis title and the tick labels' room.
+/// axis title and the tick labels' room; `legend`: whether it draws its own legend.
 fn draw_panel<B: DrawingBackend>(
     area: &DrawingArea<B, Shift>,
     p: &Panel,
     (t0, t1): (f64, f64),
-    x: Option<&str>,
+    (x, legend): (Option<&str>, bool),
 ) -> DrawResult<B> {
     let band = p.band.unwrap_or(0.0);
     let (y0, y1) = range(
@@ -562,6 +846,9 @@ fn draw_panel<B: DrawingBackend>(
     }
     draw_panel_traces(&mut chart, p)?;
     draw_decay(&mut chart, p, (y0, y1))?;
+    if !legend {
+        return Ok(());
+    }
     chart
         .configure_series_labels()
         .position(quiet_corner(p, t0, t1))

@@ -119,11 +119,15 @@ impl Job<'_> {
     }
 }
 
-/// The label of a case's line: what distinguishes it from the other lines of the study.
+/// The label of a case's line: what distinguishes it from the other lines of the study (a
+/// vehicle's name only where the vehicles' names differ, not for variants of one vehicle).
 fn line_label(study: &Study, c: &Case) -> String {
     let mut parts = Vec::new();
     if study.vehicles.len() > 1 {
-        parts.push(study.vehicles[c.vehicle].name.clone());
+        let name = &study.vehicles[c.vehicle].name;
+        if study.vehicles.iter().any(|v| v.name != *name) {
+            parts.push(name.clone());
+        }
         for (p, v) in study.params.iter().zip(&study.param_values[c.vehicle]) {
             parts.push(format!("{p} = {v}"));
         }
@@ -355,34 +359,34 @@ fn criterion_words(study: &Study) -> String {
 
 fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, ChartError> {
     let file = PathBuf::from("plots/peak_acceleration_vs_speed.png");
-    let n_axles = study.max_axles();
-    let mut signals = vec![
-        (Signal::BodyAcc, "body (m/s²)".to_string()),
-        (Signal::PitchAcc, "pitch (rad/s²)".to_string()),
-    ];
-    signals.extend((0..n_axles).map(|i| (Signal::AxleAcc(i), format!("axle {} (m/s²)", i + 1))));
+    let signals = peak_panels(study);
     // A panel at a time: each holds a point per case and speed.
     let panel = |i: usize| {
-        let (s, y) = &signals[i];
+        let (s, title, y) = &signals[i];
         let lines = speed_lines(study, d, &|r| r.peak(*s));
         std::borrow::Cow::Owned(Panel {
-            title: format!(
-                "peak {} acceleration",
-                y.split(" (").next().unwrap_or_default()
-            ),
+            title: title.clone(),
             y: y.clone(),
             traces: lines.into_iter().map(|l| (l.label, l.points)).collect(),
-            legend_left: true,
             ..Panel::default()
         })
     };
+    // Every panel holds the same lines, so one legend serves them all.
+    let labels: Vec<String> = speed_lines(study, d, &|_| None)
+        .into_iter()
+        .map(|l| l.label)
+        .collect();
     // Every case is a point of every panel.
     let speeds = d.briefs().map(|b| b.case().speed_kmh);
     let title = format!("{}: peak accelerations against speed", study.name);
+    let stack = charts::Stack {
+        title: &title,
+        x: "speed (km/h)",
+        legend: &labels,
+    };
     charts::panels_chart_each(
         &dir.join(&file),
-        &title,
-        "speed (km/h)",
+        &stack,
         (signals.len(), speeds),
         &panel,
         (1200, 340),
@@ -391,6 +395,70 @@ fn peaks_vs_speed(dir: &Path, study: &Study, d: &Digest) -> Result<Figure, Chart
         file,
         caption: "Peak absolute accelerations of every degree of freedom against speed".into(),
     })
+}
+
+/// The peaks chart's panels, `(signal, title, y axis)`: each body's bounce and pitch, then each
+/// axle. With several bodies in the study, a body is numbered in file order and named by what
+/// its vehicles call it ("tractor", "semitrailer").
+fn peak_panels(study: &Study) -> Vec<(Signal, String, String)> {
+    let bodies = study.max_bodies().max(1);
+    let mut panels = Vec::new();
+    for k in 0..bodies {
+        let (bounce, pitch) = match k {
+            0 => (Signal::BodyAcc, Signal::PitchAcc),
+            k => (Signal::BodyAccOf(k), Signal::PitchAccOf(k)),
+        };
+        if bodies == 1 {
+            panels.push((
+                bounce,
+                "peak body acceleration".into(),
+                "body (m/s²)".into(),
+            ));
+            panels.push((
+                pitch,
+                "peak pitch acceleration".into(),
+                "pitch (rad/s²)".into(),
+            ));
+            continue;
+        }
+        let names = body_names(study, k);
+        let n = k + 1;
+        panels.push((
+            bounce,
+            format!("peak body {n} acceleration ({names})"),
+            format!("body {n} (m/s²)"),
+        ));
+        panels.push((
+            pitch,
+            format!("peak body {n} pitch acceleration ({names})"),
+            format!("pitch {n} (rad/s²)"),
+        ));
+    }
+    panels.extend((0..study.max_axles()).map(|i| {
+        (
+            Signal::AxleAcc(i),
+            format!("peak axle {} acceleration", i + 1),
+            format!("axle {} (m/s²)", i + 1),
+        )
+    }));
+    panels
+}
+
+/// What the study's vehicles call their body `k`, each name once, in the vehicles' order; a
+/// vehicle of one body is a "rigid body".
+fn body_names(study: &Study, k: usize) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for v in &study.vehicles {
+        let name = match v.bodies.get(k) {
+            Some(_) if v.bodies.len() == 1 => "rigid body",
+            Some(b) => b.name.as_str(),
+            None => continue,
+        };
+        if !names.contains(&name) {
+            names.push(name);
+        }
+    }
+    names.join(", ")
 }
 
 /// The time histories of one case that kept its series: the road input under each axle, then
@@ -957,7 +1025,6 @@ fn weighing_errors(
         band_label: Some(format!("class {} MPE ±{mpe} %", scale.class)),
         decay: Some(marker(d_class)),
         marker_label: d_class.map(|d| format!("d_class = {d:.2} m")),
-        ..Panel::default()
     };
     let axles = Panel {
         title: "each axle".into(),
