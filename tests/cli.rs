@@ -485,6 +485,14 @@ fn bad_sweeps_are_rejected_with_file_line_and_key() {
         Broken {
             file: "studies/paper.toml",
             from: "[[load]]",
+            to: "[overrides]\n\"tandem.damping\" = [1.0, 2.0]\ntandem.damping = 3.0\n\n[[load]]",
+            key: "overrides",
+            line: line_of(&study, "[[load]]") + 1,
+            hint: "`tandem.damping` is given twice",
+        },
+        Broken {
+            file: "studies/paper.toml",
+            from: "[[load]]",
             to: "[overrides]\ntandme.damping = [1.0, 2.0]\n\n[[load]]",
             key: "overrides.tandme.damping",
             line: line_of(&study, "[[load]]") + 1,

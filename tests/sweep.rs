@@ -107,6 +107,33 @@ body.mass = [9000.0, 10000.0]
     }
 }
 
+/// An override path quoted as one key (as `zip` writes it) means what the dotted keys mean, mixed
+/// with them in one table.
+#[test]
+fn quoted_override_paths_mean_the_dotted_ones() {
+    let text = |overrides: &str| {
+        format!(
+            r#"{HEAD}
+speeds_kmh = 5.4
+zip = [["front_suspension.damping", "tandem.damping"]]
+[overrides]
+{overrides}
+{LADEN_TYPE_B}"#
+        )
+    };
+    let dotted = study(&text(
+        "tandem.damping = [20e3, 30e3]\nfront_suspension.damping = [16e3, 24e3]\nbody.mass = 9e3",
+    ));
+    let quoted = study(&text(
+        "\"tandem.damping\" = [20e3, 30e3]\n\"front_suspension.damping\" = [16e3, 24e3]\n\
+         body.mass = 9e3",
+    ));
+    assert_eq!(quoted.params, dotted.params);
+    assert_eq!(quoted.param_values, dotted.param_values);
+    assert_eq!(quoted.params.len(), 3);
+    assert_eq!(quoted.param_values.len(), 2);
+}
+
 /// An override reaches the model: more tandem damping, a shorter body decay.
 #[test]
 fn override_changes_the_decay_time() {

@@ -149,6 +149,47 @@ pub struct RawPayload {
     pub cog_height: f64,
 }
 
+/// `[overrides]`, read as element, field and values, whether a path is written as dotted keys
+/// (`tandem.damping = [...]`, a table per element) or quoted as one key (`"tandem.damping" =
+/// [...]`, split at its first dot); a path given twice is an error.
+fn override_paths<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<BTreeMap<String, BTreeMap<String, RawValues>>, D::Error> {
+    type Paths = BTreeMap<String, BTreeMap<String, RawValues>>;
+    struct Form;
+    impl<'de> serde::de::Visitor<'de> for Form {
+        type Value = Paths;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a table of override paths (`tandem.damping = [20e3, 30e3]`)")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Paths, A::Error> {
+            let mut paths = Paths::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let fields: Vec<(String, String, RawValues)> = match key.split_once('.') {
+                    Some((element, field)) => {
+                        vec![(element.into(), field.into(), map.next_value()?)]
+                    }
+                    None => map
+                        .next_value::<BTreeMap<String, RawValues>>()?
+                        .into_iter()
+                        .map(|(field, values)| (key.clone(), field, values))
+                        .collect(),
+                };
+                for (element, field, values) in fields {
+                    let entry = paths.entry(element.clone()).or_default();
+                    if entry.insert(field.clone(), values).is_some() {
+                        return Err(serde::de::Error::custom(format!(
+                            "the override `{element}.{field}` is given twice"
+                        )));
+                    }
+                }
+            }
+            Ok(paths)
+        }
+    }
+    d.deserialize_map(Form)
+}
+
 /// A study file (`studies/*.toml`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -162,8 +203,9 @@ pub struct RawStudy {
     /// scale: they are normalised).
     pub traffic_shares: Option<Vec<f64>>,
     /// Vehicle parameters replaced or swept: element name, then field, then values
-    /// (`tandem.damping = [20e3, 30e3]`).
-    #[serde(default)]
+    /// (`tandem.damping = [20e3, 30e3]`, or the path quoted as one key, as `zip` writes it:
+    /// `"tandem.damping" = [20e3, 30e3]`).
+    #[serde(default, deserialize_with = "override_paths")]
     pub overrides: BTreeMap<String, BTreeMap<String, RawValues>>,
     /// Groups of override paths that vary together instead of as a grid.
     #[serde(default)]
