@@ -355,6 +355,33 @@ fn a_line_charts_legend_stands_where_it_covers_no_data() {
     );
 }
 
+/// The weighing chart's panel of groups is named by what the groups are: the 6x4's walking
+/// beam, the five-axle combination's two vehicle units (it has no beam), the six-axle one's beam
+/// and units. Before, every such panel read "walking beams".
+#[test]
+fn the_weighing_groups_panel_says_what_its_groups_are() {
+    use speedbump::report::figures::groups_title;
+    let vehicle = |f: &str| speedbump::study::load_vehicle(&studies_dir().join(f)).unwrap();
+    let cases = [
+        (
+            "vehicles/sx3255dr434c.toml",
+            "axle groups (walking beams)",
+            1,
+        ),
+        ("vehicles/tractor_semitrailer.toml", "vehicle units", 2),
+        (
+            "vehicles/tractor_semitrailer_6x4_49t.toml",
+            "axle groups (walking beams) and vehicle units",
+            3,
+        ),
+    ];
+    for (file, title, groups) in cases {
+        let v = vehicle(file);
+        assert_eq!(groups_title(&v), title, "{file}");
+        assert_eq!(speedbump::sim::axle_groups(&v).len(), groups, "{file}");
+    }
+}
+
 /// Empty and one-point series draw a frame and never panic.
 #[test]
 fn empty_and_one_point_series_do_not_panic() {

@@ -641,6 +641,20 @@ fn signal_words(sig: Signal, c: &CaseResult, v: &crate::model::Vehicle) -> Strin
     }
 }
 
+/// What a vehicle's weighing groups are (`sim::axle_groups`): its walking beams, then for
+/// several bodies each vehicle unit (a tractor's axles, a semitrailer's).
+pub fn groups_title(v: &crate::model::Vehicle) -> &'static str {
+    let beams = v
+        .suspensions
+        .iter()
+        .any(|s| matches!(s.mount, crate::model::Mount::WalkingBeam(..)));
+    match (beams, v.is_articulated()) {
+        (true, true) => "axle groups (walking beams) and vehicle units",
+        (false, true) => "vehicle units",
+        _ => "axle groups (walking beams)",
+    }
+}
+
 /// A not-settled reason short enough for a legend: the undamped mode, or the horizon.
 fn short_reason(reason: &str) -> String {
     if let Some(at) = reason.find("undamped mode at ")
@@ -1040,7 +1054,7 @@ fn weighing_errors(
     let mut panels = vec![vehicle, axles];
     if !w.groups.is_empty() {
         panels.push(Panel {
-            title: "axle groups (walking beams)".into(),
+            title: groups_title(&study.vehicles[r.case.vehicle]).into(),
             y: "error (%)".into(),
             traces: w
                 .groups
