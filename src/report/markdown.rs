@@ -64,19 +64,23 @@ pub fn report(
 /// drawn study its runs, a drawn vehicle or speed taking its listed dimension's place.
 pub(crate) fn case_count(study: &Study, cases: usize) -> String {
     let mut dims = Vec::new();
+    let count = |n: usize, one: &str| match n {
+        1 => format!("1 {one}"),
+        n => format!("{n} {one}s"),
+    };
     let draws = |t: &Target| study.drawn.as_ref().is_some_and(|d| d.draws(t));
     if !draws(&Target::Vehicle) {
-        dims.push(format!("{} vehicle variants", study.vehicles.len()));
+        dims.push(count(study.vehicles.len(), "vehicle variant"));
     }
-    dims.push(format!("{} load states", study.loads.len()));
-    dims.push(format!("{} models", study.models.len()));
-    dims.push(format!("{} bumps", study.bumps.len()));
+    dims.push(count(study.loads.len(), "load state"));
+    dims.push(count(study.models.len(), "model"));
+    dims.push(count(study.bumps.len(), "bump"));
     if !draws(&Target::Speed) {
-        dims.push(format!("{} speeds", study.speeds_kmh.len()));
+        dims.push(count(study.speeds_kmh.len(), "speed"));
     }
     let fastest = match &study.drawn {
         Some(d) => {
-            dims.push(format!("{} drawn runs", d.n_runs()));
+            dims.push(count(d.n_runs(), "drawn run"));
             "the drawn run fastest"
         }
         None => "speed fastest",
@@ -694,6 +698,10 @@ mod tests {
                 "{file}"
             );
             assert_eq!(product, study.cases().len(), "{file}: {text}");
+            assert!(
+                !text.contains(" 1 models") && !text.contains(" 1 bumps"),
+                "{text}"
+            );
         }
     }
 }
