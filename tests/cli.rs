@@ -486,8 +486,9 @@ fn bad_sweeps_are_rejected_with_file_line_and_key() {
             file: "studies/paper.toml",
             from: "[[load]]",
             to: "[overrides]\n\"tandem.damping\" = [1.0, 2.0]\ntandem.damping = 3.0\n\n[[load]]",
+            // The line of the table: the message names the path given twice.
             key: "overrides",
-            line: line_of(&study, "[[load]]") + 1,
+            line: line_of(&study, "[[load]]"),
             hint: "`tandem.damping` is given twice",
         },
         Broken {
