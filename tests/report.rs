@@ -382,6 +382,34 @@ fn the_weighing_groups_panel_says_what_its_groups_are() {
     }
 }
 
+/// A colour bar's labels carry one number of decimals, enough for every tick plotters puts on
+/// it: each label reads back as its tick's value, over ranges of many sizes and offsets.
+#[test]
+fn colour_bar_labels_keep_every_ticks_digits() {
+    use plotters::coord::ranged1d::Ranged;
+    use plotters::coord::types::RangedCoordf64;
+    for (z0, z1) in [
+        (13.70, 14.05),
+        (7.88, 8.43),
+        (0.53, 1.17),
+        (0.0, 20.0),
+        (120.0, 480.0),
+        (0.0012, 0.0047),
+        (-3.0, 2.5),
+    ] {
+        let d = charts::colour_bar_decimals((z0, z1));
+        let ticks = RangedCoordf64::from(z0..z1).key_points(10);
+        assert!(ticks.len() >= 2, "{z0}..{z1}");
+        for t in ticks {
+            let back: f64 = format!("{t:.d$}").parse().unwrap();
+            assert!(
+                (back - t).abs() <= 1e-9 * (z1 - z0),
+                "{z0}..{z1}: {t} labelled {back}"
+            );
+        }
+    }
+}
+
 /// Empty and one-point series draw a frame and never panic.
 #[test]
 fn empty_and_one_point_series_do_not_panic() {

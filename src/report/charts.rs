@@ -1112,6 +1112,13 @@ fn draw_contour<'a, B: DrawingBackend + 'a>(
 }
 
 /// The colour bar over `(z0, z1)`, titled `z`.
+/// The decimals of every label of a colour bar over `(z0, z1)`: those of the finest tick step
+/// plotters may take for its ten labels (a power of ten times 1, 2 or 5, never below a tenth of
+/// the range), at least one, so that the labels read "13.95" and "14.00", not "13.95" and "14.0".
+pub fn colour_bar_decimals((z0, z1): (f64, f64)) -> usize {
+    (-((z1 - z0) / 10.0).log10().floor()).max(1.0) as usize
+}
+
 fn draw_colour_bar<B: DrawingBackend>(
     bar: &DrawingArea<B, Shift>,
     z: &str,
@@ -1123,10 +1130,13 @@ fn draw_colour_bar<B: DrawingBackend>(
         .margin_right(30)
         .y_label_area_size(120)
         .build_cartesian_2d(0.0..1.0, z0..z1)?;
+    let decimals = colour_bar_decimals((z0, z1));
+    let label = |v: &f64| format!("{v:.decimals$}");
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .y_desc(z)
+        .y_label_formatter(&label)
         .axis_desc_style((FONT, 20))
         .label_style((FONT, 18))
         .draw()?;
