@@ -483,6 +483,15 @@ fn bad_sweeps_are_rejected_with_file_line_and_key() {
             hint: "equal lengths",
         },
         Broken {
+            // A top-level key left out: the key alone, not the first key of the file before it.
+            file: "studies/paper.toml",
+            from: "name = \"paper\"\n",
+            to: "",
+            key: "name",
+            line: 1,
+            hint: "missing field `name`",
+        },
+        Broken {
             file: "studies/paper.toml",
             from: "[[load]]",
             to: "[overrides]\n\"tandem.damping\" = [1.0, 2.0]\ntandem.damping = 3.0\n\n[[load]]",
@@ -532,6 +541,30 @@ fn check_counts_cases_and_force_lifts_the_limit() {
     // 6 vehicle variants × 2 loads × 2 models × 1 bump × 100 000 speeds.
     assert!(String::from_utf8_lossy(&out.stdout).contains("2400000 cases"));
     assert!(!dir.path().join("results").exists());
+}
+
+/// A study of one case says so in the singular, in `check` and in the run's summary line:
+/// "1 case", "1 vehicle variant", "time series kept for case 0".
+#[test]
+fn one_case_reads_in_the_singular() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = crossings_file(dir.path(), "one", 2, "[output]\nseries_cases = [0]\n");
+    let text = std::fs::read_to_string(&file).unwrap();
+    // Only the laden load state, at one speed: one case.
+    let one = text
+        .replacen("[[load]]\nname = \"empty\"\npayload = 0.0\n", "", 1)
+        .replacen("{ from = 1.8, to = 7.0, n = 2 }", "7.0", 1);
+    std::fs::write(&file, one).unwrap();
+    let check = run_in(dir.path(), ["check", "one.toml"]);
+    let stdout = String::from_utf8_lossy(&check.stdout);
+    assert!(
+        stdout.contains("1 case = 1 vehicle variant × 1 load state × 1 model × 1 bump × 1 speed"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("time series kept for case 0\n"), "{stdout}");
+    let run = run_in(dir.path(), ["study", "one.toml", "--out", "out"]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("\n1 case, 0 flagged; "), "{stdout}");
 }
 
 /// A polyline file that is not there names the study's key.

@@ -74,20 +74,19 @@ impl fmt::Display for Headline<'_> {
                 .collect();
             format!("{} flagged ({})", self.flagged, detail.join(", "))
         };
+        let cases = match self.cases {
+            1 => "1 case".to_string(),
+            n => format!("{n} cases"),
+        };
         let Some(valid) = &self.valid else {
-            return write!(
-                f,
-                "{} cases, {flagged}; no case gave a distance",
-                self.cases
-            );
+            return write!(f, "{cases}, {flagged}; no case gave a distance");
         };
         let study = self.study;
         let worst = &valid.worst;
         write!(
             f,
-            "{} cases, {flagged}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \
+            "{cases}, {flagged}; valid cases need {:.2} to {:.2} m; worst: case {} ({}, {}, \
              {}bump `{}`, {} km/h)",
-            self.cases,
             valid.shortest_m,
             valid.longest_m,
             worst.index,
@@ -175,11 +174,13 @@ pub fn check_text(file: &Path, study: &Study) -> String {
         let names: Vec<&str> = study.models.iter().map(|m| m.name.as_str()).collect();
         s.push_str(&format!("models: {}\n", names.join(", ")));
     }
-    if !study.series_cases.is_empty() {
-        s.push_str(&format!(
-            "time series kept for {} cases\n",
-            study.series_cases.len()
-        ));
+    match study.series_cases.len() {
+        0 => {}
+        1 => s.push_str(&format!(
+            "time series kept for case {}\n",
+            study.series_cases[0]
+        )),
+        n => s.push_str(&format!("time series kept for {n} cases\n")),
     }
     s
 }

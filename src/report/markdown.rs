@@ -86,7 +86,8 @@ pub(crate) fn case_count(study: &Study, cases: usize) -> String {
         None => "speed fastest",
     };
     format!(
-        "{cases} cases = {}, in that order ({fastest})",
+        "{} = {}, in that order ({fastest})",
+        count(cases, "case"),
         dims.join(" × ")
     )
 }

@@ -74,7 +74,19 @@ impl Source {
                        `{ from = .., to = .., step = .. }` / `{ from = .., to = .., n = .. }`"
                 .into();
         }
+        // serde names a missing or unknown field only in its message; the span is the table's
+        // (empty for the document itself, whose missing field is then the key alone).
+        let field = ["missing field `", "unknown field `"]
+            .iter()
+            .find_map(|prefix| {
+                message
+                    .strip_prefix(prefix)
+                    .and_then(|rest| rest.split('`').next())
+            });
         let (mut key, line) = match e.span() {
+            Some(span) if span.is_empty() && field.is_some() => {
+                (KeyPath::root(), Some(self.line_of(span.start)))
+            }
             Some(span) => {
                 let key = DeTable::parse(&self.text)
                     .map(|doc| key_at(doc.get_ref(), &span, KeyPath::root()))
@@ -84,18 +96,15 @@ impl Source {
             None => (KeyPath::root(), None),
         };
         if key.0.is_empty()
+            && field.is_none()
             && let Some(line) = line
         {
             key = self.nearest_key(line);
         }
-        // serde names a missing or unknown field only in its message; the span is the table's.
-        for prefix in ["missing field `", "unknown field `"] {
-            if let Some(rest) = message.strip_prefix(prefix)
-                && let Some(name) = rest.split('`').next()
-                && key.last_key() != Some(name)
-            {
-                key = key.key(name);
-            }
+        if let Some(name) = field
+            && key.last_key() != Some(name)
+        {
+            key = key.key(name);
         }
         InputError {
             file: self.path.clone(),
