@@ -934,6 +934,16 @@ fn bad_vehicles() -> Vec<(&'static str, String, &'static str)> {
         ),
         ("a cycle of pins", cycle, "pin[0]"),
         (
+            // Checked with the bodies, named where the file writes it.
+            "a pin beyond the wheelbase",
+            edit(
+                &text,
+                "x = 3.00                 # m behind the steer axle, x_k",
+                &format!("x = 30.0{HERE}"),
+            ),
+            "pin[0].x",
+        ),
+        (
             "an axle on an unknown body",
             edit(
                 &text,
