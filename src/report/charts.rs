@@ -287,7 +287,6 @@ fn legend_place(lines: &[Line], markers: &[Marker]) -> FontResult<LegendPlace> {
             (1.0 - (p.1 - y.0) / (y.1 - y.0)) * PLOT.1,
         )
     };
-    let ink = ink_points(lines, markers, &pixel);
     let covers = |corner: &SeriesLabelPosition| {
         use SeriesLabelPosition as P;
         let (left, right, middle) = (5.0, PLOT.0 - w - 5.0, (PLOT.0 - w) / 2.0);
@@ -303,10 +302,10 @@ fn legend_place(lines: &[Line], markers: &[Marker]) -> FontResult<LegendPlace> {
             _ => (middle, bottom),
         };
         // A point's circle or a line's width reaches 6 px from its centre.
-        let inside = |q: &(f64, f64)| {
+        let inside = |q: (f64, f64)| {
             q.0 > left - 6.0 && q.0 < left + w + 6.0 && q.1 > top - 6.0 && q.1 < top + h + 6.0
         };
-        ink.iter().any(inside)
+        inks(lines, markers, &pixel, &inside)
     };
     let first = emptiest_corner(lines.iter().flat_map(|l| l.points.iter().copied()), x, y);
     let corners = [
@@ -333,35 +332,43 @@ fn legend_place(lines: &[Line], markers: &[Marker]) -> FontResult<LegendPlace> {
     })
 }
 
-/// Every place a line chart inks, in the plot's pixels by `pixel`: its points and markers, and
-/// each drawn line's course between its points every 4 px or less.
-fn ink_points(
+/// Whether a line chart inks any place where `inside` holds, in the plot's pixels by `pixel`:
+/// its points and markers, and each drawn line's course between its points every 4 px or less.
+/// Nothing is gathered, so that a scatter of a million points costs no memory here.
+fn inks(
     lines: &[Line],
     markers: &[Marker],
     pixel: &dyn Fn((f64, f64)) -> (f64, f64),
-) -> Vec<(f64, f64)> {
-    let mut ink: Vec<(f64, f64)> = markers.iter().map(|m| pixel((m.x, m.y))).collect();
-    for line in lines {
-        let pts: Vec<(f64, f64)> = line
+    inside: &dyn Fn((f64, f64)) -> bool,
+) -> bool {
+    if markers.iter().any(|m| inside(pixel((m.x, m.y)))) {
+        return true;
+    }
+    lines.iter().any(|line| {
+        let mut pts = line
             .points
             .iter()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
-            .map(|p| pixel(*p))
-            .collect();
-        ink.extend(&pts);
-        if line.scatter {
-            continue;
+            .map(|p| pixel(*p));
+        let Some(mut a) = pts.next() else {
+            return false;
+        };
+        if inside(a) {
+            return true;
         }
-        for pair in pts.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 4.0).ceil().max(1.0);
-            for k in 1..steps as usize {
-                let t = k as f64 / steps;
-                ink.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
-            }
-        }
-    }
-    ink
+        pts.any(|b| {
+            let hit = inside(b)
+                || !line.scatter && {
+                    let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 4.0).ceil().max(1.0);
+                    (1..steps as usize).any(|k| {
+                        let t = k as f64 / steps;
+                        inside((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)))
+                    })
+                };
+            a = b;
+            hit
+        })
+    })
 }
 
 /// The legend entry of a line's flagged points.
