@@ -78,9 +78,8 @@ pub struct Digest {
     distance: Vec<[f64; 2]>,
     /// VDV at the seat (comfort studies), NaN where none.
     vdv: Vec<f64>,
-    /// Peak accelerations, `n_peaks` a case in the order of [`PeakSlots`], NaN where none.
+    /// Peak accelerations, [`PeakSlots::len`] a case in its order, NaN where none.
     peaks: Vec<f64>,
-    n_peaks: usize,
     slots: PeakSlots,
     /// Whether the study has a scale (and `d_class` is kept).
     scale: bool,
@@ -125,7 +124,6 @@ impl Digest {
             distance: Vec::new(),
             vdv: Vec::new(),
             peaks: Vec::new(),
-            n_peaks: PeakSlots::of(study).len(),
             slots: PeakSlots::of(study),
             scale: study.settings.scale.is_some(),
             d_class: Vec::new(),
@@ -155,7 +153,7 @@ impl Digest {
         self.outcomes.reserve_exact(n);
         self.critical.reserve_exact(n);
         self.distance.reserve_exact(n);
-        self.peaks.reserve_exact(n * self.n_peaks);
+        self.peaks.reserve_exact(n * self.slots.len());
         if !self.comfort.is_empty() {
             self.vdv.reserve_exact(n);
         }
@@ -206,7 +204,7 @@ impl Digest {
             self.vdv
                 .push(nan(res.and_then(|c| c.comfort.as_ref()).map(|x| x.vdv)));
         }
-        for k in 0..self.n_peaks {
+        for k in 0..self.slots.len() {
             let s = self.slots.signal(k);
             self.peaks
                 .push(nan(res.and_then(|c| c.signal(s)).map(|x| x.peak)));
@@ -393,9 +391,9 @@ impl Digest {
     }
 }
 
-/// The signal of peak column `k`: body, pitch, then each axle.
-/// Where a case's peaks stand among its `n_peaks`: the root body's bounce and pitch, each axle
-/// (as many as the study's vehicle with most), then each further body's bounce and pitch.
+/// Where a case's peaks stand among its [`PeakSlots::len`]: the root body's bounce and pitch,
+/// each axle (as many as the study's vehicle with most), then each further body's bounce and
+/// pitch.
 #[derive(Debug, Clone, Copy)]
 struct PeakSlots {
     axles: usize,
@@ -513,7 +511,7 @@ impl Brief<'_> {
     /// The peak of `s`: any body's bounce or pitch, or an axle's; `None` for other signals.
     pub fn peak(&self, s: Signal) -> Option<f64> {
         let k = self.d.slots.slot(s)?;
-        some(self.d.peaks[self.i * self.d.n_peaks + k])
+        some(self.d.peaks[self.i * self.d.slots.len() + k])
     }
 
     /// `d_class` of the study's class (studies with a scale), m.

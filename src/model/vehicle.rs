@@ -23,6 +23,15 @@ pub enum ModelError {
     Invalid { key: KeyPath, reason: String },
 }
 
+impl ModelError {
+    /// The key of the value at fault.
+    pub fn key_mut(&mut self) -> &mut KeyPath {
+        match self {
+            Self::OutOfRange { key, .. } | Self::Invalid { key, .. } => key,
+        }
+    }
+}
+
 /// A sprung body of the curb vehicle (no payload).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {

@@ -262,18 +262,14 @@ fn legend_place(lines: &[Line], markers: &[Marker]) -> FontResult<LegendPlace> {
         .iter()
         .any(|l| l.flagged.iter().take(l.points.len()).any(|f| *f));
     let font = FontDesc::new(FontFamily::Name(FONT), LINE_LEGEND_FONT, FontStyle::Normal);
+    let entries = lines.len() + markers.len() + usize::from(flagged);
     let mut widest = 0;
-    let mut entries = usize::from(flagged);
     let labels = lines
         .iter()
-        .map(|l| &l.label)
-        .chain(markers.iter().map(|m| &m.label));
-    for label in labels
-        .map(String::as_str)
-        .chain(flagged.then_some(FLAGGED_LABEL))
-    {
+        .map(|l| l.label.as_str())
+        .chain(markers.iter().map(|m| m.label.as_str()));
+    for label in labels.chain(flagged.then_some(FLAGGED_LABEL)) {
         widest = widest.max(font.box_size(label)?.0);
-        entries += usize::from(!std::ptr::eq(label, FLAGGED_LABEL));
     }
     // plotters' legend box: a 30 px sample and 10 px margins around its text.
     let (w, h) = (
@@ -1118,7 +1114,6 @@ fn draw_contour<'a, B: DrawingBackend + 'a>(
     Ok(())
 }
 
-/// The colour bar over `(z0, z1)`, titled `z`.
 /// The decimals of every label of a colour bar over `(z0, z1)`: those of the finest tick step
 /// plotters may take for its ten labels (a power of ten times 1, 2 or 5, never below a tenth of
 /// the range), at least one, so that the labels read "13.95" and "14.00", not "13.95" and "14.0".
@@ -1126,6 +1121,7 @@ pub fn colour_bar_decimals((z0, z1): (f64, f64)) -> usize {
     (-((z1 - z0) / 10.0).log10().floor()).max(1.0) as usize
 }
 
+/// The colour bar over `(z0, z1)`, titled `z`.
 fn draw_colour_bar<B: DrawingBackend>(
     bar: &DrawingArea<B, Shift>,
     z: &str,

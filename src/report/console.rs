@@ -74,10 +74,7 @@ impl fmt::Display for Headline<'_> {
                 .collect();
             format!("{} flagged ({})", self.flagged, detail.join(", "))
         };
-        let cases = match self.cases {
-            1 => "1 case".to_string(),
-            n => format!("{n} cases"),
-        };
+        let cases = super::markdown::count(self.cases, "case");
         let Some(valid) = &self.valid else {
             return write!(f, "{cases}, {flagged}; no case gave a distance");
         };

@@ -60,14 +60,18 @@ pub fn report(
     s
 }
 
+/// `n` things, in words: "1 case", "2 cases".
+pub(crate) fn count(n: usize, one: &str) -> String {
+    match n {
+        1 => format!("1 {one}"),
+        n => format!("{n} {one}s"),
+    }
+}
+
 /// How the cases are made: the product of the listed dimensions, in expansion order, and in a
 /// drawn study its runs, a drawn vehicle or speed taking its listed dimension's place.
 pub(crate) fn case_count(study: &Study, cases: usize) -> String {
     let mut dims = Vec::new();
-    let count = |n: usize, one: &str| match n {
-        1 => format!("1 {one}"),
-        n => format!("{n} {one}s"),
-    };
     let draws = |t: &Target| study.drawn.as_ref().is_some_and(|d| d.draws(t));
     if !draws(&Target::Vehicle) {
         dims.push(count(study.vehicles.len(), "vehicle variant"));

@@ -27,7 +27,10 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle, StudyError> {
 pub fn vehicle_from_source(src: &Source) -> Result<Vehicle, InputError> {
     let raw: RawVehicle = src.parse()?;
     let vehicle = resolve(&raw, src)?;
-    let located = |e| model_error(src, pin_written_apart(&raw, &vehicle, e));
+    let located = |mut e: ModelError| {
+        pin_written_apart(&raw, &vehicle, e.key_mut());
+        model_error(src, e)
+    };
     vehicle.validate().map_err(located)?;
     vehicle.check_statically_stable().map_err(located)?;
     Ok(vehicle)
@@ -35,31 +38,19 @@ pub fn vehicle_from_source(src: &Source) -> Result<Vehicle, InputError> {
 
 /// The model names a body's pin under the body (`body[1].pin.x`); the file writes it as a
 /// `[[pin]]` table of its own, where the error's line is (`pin[0].x`).
-fn pin_written_apart(raw: &RawVehicle, v: &Vehicle, e: ModelError) -> ModelError {
-    let moved = |key: KeyPath| -> KeyPath {
-        let [Seg::Key(body), Seg::Index(k), Seg::Key(pin), rest @ ..] = key.0.as_slice() else {
-            return key;
-        };
-        let name = v.bodies.get(*k).map(|b| b.name.as_str());
-        match raw.pin.iter().position(|p| Some(p.body.as_str()) == name) {
-            Some(p) if body == "body" && pin == "pin" => {
-                let mut segs = KeyPath::root().key("pin").index(p).0;
-                segs.extend_from_slice(rest);
-                KeyPath(segs)
-            }
-            _ => key,
-        }
+fn pin_written_apart(raw: &RawVehicle, v: &Vehicle, key: &mut KeyPath) {
+    let [Seg::Key(body), Seg::Index(k), Seg::Key(pin), rest @ ..] = key.0.as_slice() else {
+        return;
     };
-    match e {
-        ModelError::OutOfRange { key, value, range } => ModelError::OutOfRange {
-            key: moved(key),
-            value,
-            range,
-        },
-        ModelError::Invalid { key, reason } => ModelError::Invalid {
-            key: moved(key),
-            reason,
-        },
+    if body != "body" || pin != "pin" {
+        return;
+    }
+    let name = v.bodies.get(*k).map(|b| b.name.as_str());
+    if let Some(p) = raw.pin.iter().position(|p| Some(p.body.as_str()) == name) {
+        *key = KeyPath::root()
+            .key("pin")
+            .index(p)
+            .join(&KeyPath(rest.to_vec()));
     }
 }
 
