@@ -1086,3 +1086,67 @@ dt = {dt}
         }
     }
 }
+
+/// A criterion that names a body the vehicle does not have is refused, and the message lists
+/// the signals it has: with two bodies, `body2` and `pitch2`, and no range of one.
+#[test]
+fn a_criterion_beyond_the_bodies_is_refused_with_the_signals_there_are() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let study = dir.path().join("studies/articulated.toml");
+    let text = format!("{ARTICULATED_STUDY}[settings]\ncriterion = \"body3\"\n");
+    let line = text.lines().count();
+    std::fs::write(&study, text).unwrap();
+    let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+    assert!(
+        err.contains(&format!("articulated.toml:{line}:"))
+            && err.contains("`settings.criterion`")
+            && err.contains("use `body`, `pitch`, `body2`, `pitch2` or `axle1` to `axle5`"),
+        "{err}"
+    );
+}
+
+/// A traffic without a scale has no weighing and so no `d_class`: the console and the report
+/// say so instead of "not weighed within the class", the traffic's `v·t_s` is the case's own
+/// distance from `summary.csv`, and `traffic.csv` leaves both weighing figures empty.
+#[test]
+fn a_traffic_without_a_scale_says_why_it_has_no_d_class() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let study = dir.path().join("studies/articulated.toml");
+    std::fs::write(
+        &study,
+        format!("traffic_shares = [1.0]\n{ARTICULATED_STUDY}"),
+    )
+    .unwrap();
+    let out = common::run_in(dir.path(), &["study", "studies/articulated.toml"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let results = dir.path().join("results/articulated");
+    let (header, rows) = common::read_csv(&results.join("summary.csv"));
+    let col = |h: &[String], name: &str| h.iter().position(|c| c == name).unwrap();
+    let distance: f64 = rows[0][col(&header, "required_distance_m")]
+        .parse()
+        .unwrap();
+    assert!(
+        stdout.contains(&format!(
+            "traffic: bump `type-B` at 5 km/h: v·t_s {distance:.2} m, set by \
+             tractor_semitrailer; no [scale], so no d_class"
+        )),
+        "{stdout}"
+    );
+    let report = std::fs::read_to_string(results.join("report.md")).unwrap();
+    assert!(report.contains("This study has no `[scale]`"), "{report}");
+    assert!(report.contains("**— (no scale)**"), "{report}");
+    assert!(
+        report.contains(&format!(
+            "| 5 | tractor_semitrailer | 100 % | {distance:.2} | — | — |"
+        )),
+        "{report}"
+    );
+    let (header, rows) = common::read_csv(&results.join("traffic.csv"));
+    for row in &rows {
+        assert_eq!(row[col(&header, "d_class_m")], "", "{row:?}");
+        assert_eq!(row[col(&header, "served_at_own_d_class")], "", "{row:?}");
+        let d: f64 = row[col(&header, "distance_m")].parse().unwrap();
+        assert_eq!(d, distance, "{row:?}");
+    }
+}

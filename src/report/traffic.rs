@@ -45,7 +45,7 @@ pub fn traffic_table(study: &Study, needs: &[TrafficNeed]) -> Result<DataFrame, 
                 share: share(v.share),
                 distance_m: v.distance_m,
                 d_class_m: v.d_class_m,
-                served: Some(share(*served)),
+                served: v.d_class_m.map(|_| share(*served)),
                 flagged: v.flagged,
                 sets: (None, None),
             });
@@ -144,6 +144,9 @@ pub fn traffic_section(study: &Study, needs: &[TrafficNeed]) -> String {
          the study's (`traffic_shares`, `[[load]] share`).\n\n",
     );
     s.push_str(LENGTH_NOTE);
+    if study.settings.scale.is_none() {
+        s.push_str(NO_SCALE_NOTE);
+    }
     let mut keys: Vec<(usize, usize)> = needs.iter().map(|n| (n.model, n.bump)).collect();
     keys.dedup();
     for (model, bump) in keys {
@@ -174,13 +177,14 @@ fn write_speed_rows(s: &mut String, study: &Study, n: &TrafficNeed) {
         };
         let _ = writeln!(
             s,
-            "| {} | {}{flagged} | {:.0} % | {} | {} | {:.0} % |",
+            "| {} | {}{flagged} | {:.0} % | {} | {} | {} |",
             n.speed_kmh,
             name(study, v.file),
             100.0 * v.share,
             m(v.distance_m),
             m(v.d_class_m),
-            100.0 * served
+            v.d_class_m
+                .map_or("—".into(), |_| format!("{:.0} %", 100.0 * served))
         );
     }
     let setter = |x: Option<(f64, usize)>| {
@@ -188,12 +192,16 @@ fn write_speed_rows(s: &mut String, study: &Study, n: &TrafficNeed) {
             format!("{:.2} m, set by {}", x.0, name(study, x.1))
         })
     };
+    let d_class = if study.settings.scale.is_some() {
+        setter(n.d_class)
+    } else {
+        "— (no scale)".into()
+    };
     let _ = writeln!(
         s,
-        "| {} | **the traffic** | 100 % | {} | **{}** | |",
+        "| {} | **the traffic** | 100 % | {} | **{d_class}** | |",
         n.speed_kmh,
         setter(n.distance),
-        setter(n.d_class)
     );
 }
 
@@ -206,6 +214,10 @@ axles have crossed the bump. `d_class` is the distance from the bump's leading e
 scale's near edge at which every axle, axle group, vehicle unit and the whole vehicle is \
 weighed within the class, each axle as it crosses the platform (docs/physics.md sections 9 and \
 13): it is the distance to build to. `v·t_s` answers the paper's question for the body alone.\n";
+
+/// Said in the section of a study without a scale, whose `d_class` columns are empty.
+const NO_SCALE_NOTE: &str = "\nThis study has no `[scale]`, so no crossing is weighed and \
+there is no `d_class`: give a `[scale]` (studies/README.md) for the distance to build to.\n";
 
 /// One line per model and bump for the console: the traffic's `d_class` at the fastest speed
 /// and which vehicle sets it.
@@ -222,9 +234,16 @@ pub fn traffic_lines(study: &Study, needs: &[TrafficNeed]) -> Vec<String> {
         } else {
             String::new()
         };
-        let answer = match n.d_class {
-            Some((d, f)) => format!("d_class {d:.2} m, set by {}", name(study, f)),
-            None => "no d_class: some vehicle is not weighed within the class".into(),
+        let answer = match (n.d_class, n.distance) {
+            (Some((d, f)), _) => format!("d_class {d:.2} m, set by {}", name(study, f)),
+            (None, _) if study.settings.scale.is_some() => {
+                "no d_class: some vehicle is not weighed within the class".into()
+            }
+            (None, Some((d, f))) => format!(
+                "v·t_s {d:.2} m, set by {}; no [scale], so no d_class",
+                name(study, f)
+            ),
+            (None, None) => "no distance: some vehicle has none; no [scale], so no d_class".into(),
         };
         out.push(format!(
             "traffic: {models}bump `{}` at {} km/h: {answer}",

@@ -55,10 +55,10 @@ pub fn resolve_settings(
     let criterion = match raw.criterion.as_deref() {
         None => d.criterion,
         Some(name) => parse_criterion(name, n_bodies, n_axles).ok_or_else(|| {
-            let bodies = if n_bodies > 1 {
-                format!(", `body2`/`pitch2` to `body{n_bodies}`/`pitch{n_bodies}`")
-            } else {
-                String::new()
+            let bodies = match n_bodies {
+                0 | 1 => String::new(),
+                2 => ", `body2`, `pitch2`".into(),
+                n => format!(", `body2`/`pitch2` to `body{n}`/`pitch{n}`"),
             };
             src.error(
                 key.key("criterion"),
