@@ -11,16 +11,18 @@
 //! A profile is realised as a sum of harmonics with deterministic amplitudes and independent
 //! uniform random phases (the spectral representation used throughout vehicle-road studies;
 //! Cebon 1999, chapter 4): on a periodic grid of `N` points, spacing `dx`, length `L = N·dx`,
-//! harmonic `k` has the frequency `n_k = k/L`, the amplitude `A_k = sqrt(2·G_d(n_k)·Δn)` with
-//! `Δn = 1/L` inside the band `n_lo <= n_k <= n_hi` (0 outside), and the phase `φ_k`; the
-//! height is `z(x_j) = Σ_k A_k·cos(2π·n_k·x_j + φ_k)`. One inverse real FFT evaluates the sum
-//! at all `N` nodes at once. Since the phases are uniform and the amplitudes fixed, every
-//! realisation's variance over the periodic grid is exactly `Σ A_k²/2`, a rectangle-rule
-//! estimate of the band integral `∫ G_d dn`; what varies from one realisation to the next is the
-//! waveform, and the variance over a window shorter than `L`. The rectangle rule's error sits
-//! in the lowest bins: with the default band and a spacing of 0.01 m times a power of two, every
-//! road up to 163 m gets `L = 163.84 m` and `Σ A_k²/2` 5.7 % above the band integral; the gap
-//! is of order `1/(2·n_lo·L)` and shrinks on longer grids (-1.1 % at 2 km).
+//! harmonic `k` has the frequency `n_k = k/L`, the phase `φ_k` and the amplitude `A_k` that
+//! carries the power of its cell of the frequency axis, `[(k - ½)·Δn, (k + ½)·Δn]` with
+//! `Δn = 1/L`: `A_k²/2 = ∫ G_d(n) dn` over the cell clipped to the band `[n_lo, n_hi]` (0 for a
+//! cell outside it). The height is `z(x_j) = Σ_k A_k·cos(2π·n_k·x_j + φ_k)`. One inverse real
+//! FFT evaluates the sum at all `N` nodes at once. Since the phases are uniform and the
+//! amplitudes fixed, every realisation's variance over the periodic grid is exactly
+//! `Σ A_k²/2`, and since the cells tile the band that is the band integral `∫ G_d dn` itself;
+//! what varies from one realisation to the next is the waveform, and the variance over a window
+//! shorter than `L`. (The common alternative, `A_k = sqrt(2·G_d(n_k)·Δn)` for the bins inside
+//! the band, is a rectangle rule whose error sits in the lowest bins, where the power is: every
+//! road up to 163 m at the default band and spacing has `L = 163.84 m` and would get 5.7 % too
+//! much variance, one of 164 to 327 m 7.0 % too little.)
 //!
 //! `N` is the smallest power of two that holds the requested profile and is at least
 //! `1/(n_lo·dx)`, so that `L >= 1/n_lo` and the band's longest wavelength fits on the grid.
@@ -135,6 +137,23 @@ impl RoughRoad {
     /// which is `G_d(n_0)·n_0·ln r` at `w = 1`.
     pub fn band_variance(&self) -> f64 {
         let (lo, hi) = self.band;
+        self.integral(lo, hi)
+    }
+
+    /// The power of harmonic `k` of a grid whose bins are `dn` apart, m²: `∫ G_d(n) dn` over its
+    /// cell `[(k - ½)·dn, (k + ½)·dn]` clipped to the band (0 for a cell outside it). The cells
+    /// tile the frequency axis, so the powers of the bins `0 < k < N/2` add up to the band
+    /// integral ([`band_variance`](RoughRoad::band_variance)) for any band below the Nyquist
+    /// bin's cell.
+    pub fn cell_power(&self, k: usize, dn: f64) -> f64 {
+        let (lo, hi) = self.band;
+        let a = ((k as f64 - 0.5) * dn).max(lo);
+        let b = ((k as f64 + 0.5) * dn).min(hi);
+        if a < b { self.integral(a, b) } else { 0.0 }
+    }
+
+    /// `∫ G_d(n) dn` from `lo` to `hi`, `0 < lo < hi`, m².
+    fn integral(&self, lo: f64, hi: f64) -> f64 {
         let a = 1.0 - self.w;
         let log_ratio = (hi / lo).ln();
         // (r^a - 1)/a through expm1: no cancellation as w nears 1, and exactly ln r at w = 1.
@@ -251,26 +270,26 @@ impl RoughRoad {
     }
 
     /// Fills the half spectrum (`N/2 + 1` bins, zeroed) of an `N`-point grid at spacing `dx`
-    /// (m): bin `k`, `0 < k < N/2`, in band gets `(A_k/2)·e^(iφ_k)`. The unnormalised inverse
-    /// real FFT adds each bin and its Hermitian mirror, `2·Re[(A_k/2)·e^(i(2πkj/N + φ_k))]`,
-    /// which is `A_k·cos(2π·n_k·x_j + φ_k)` at `x_j = j·dx`.
+    /// (m): bin `k`, `0 < k < N/2`, whose cell meets the band gets `(A_k/2)·e^(iφ_k)` with
+    /// `A_k²/2` its [`cell_power`](RoughRoad::cell_power). The unnormalised inverse real FFT adds
+    /// each bin and its Hermitian mirror, `2·Re[(A_k/2)·e^(i(2πkj/N + φ_k))]`, which is
+    /// `A_k·cos(2π·n_k·x_j + φ_k)` at `x_j = j·dx`.
     fn fill_spectrum(&self, seed: u64, case: u64, dx: f64, spectrum: &mut [Complex<f64>]) {
         let nyquist_bin = spectrum.len() - 1;
         let period = 2.0 * nyquist_bin as f64 * dx;
         let dn = 1.0 / period;
-        let (lo, hi) = self.band;
+        let hi = self.band.1;
         let mut rng = phase_rng(seed, case);
         // DC (n = 0 is below any band) and Nyquist (see the module docs) stay zero.
         for (k, bin) in spectrum.iter_mut().enumerate().take(nyquist_bin).skip(1) {
-            let n = k as f64 / period;
-            if n > hi {
+            if (k as f64 - 0.5) * dn >= hi {
                 break;
             }
             // Drawn below the band too, so that bin k always takes the k-th draw.
             let phase = TAU * rng.random::<f64>();
-            if n >= lo {
-                let amplitude = (2.0 * self.psd(n) * dn).sqrt();
-                *bin = Complex::from_polar(0.5 * amplitude, phase);
+            let power = self.cell_power(k, dn);
+            if power > 0.0 {
+                *bin = Complex::from_polar(0.5 * (2.0 * power).sqrt(), phase);
             }
         }
     }
@@ -499,17 +518,6 @@ mod tests {
         }
     }
 
-    /// Σ A_k²/2 = Σ G_d(n_k)·Δn over the in-band bins `0 < k < N/2` of an `N`-point grid at
-    /// spacing `dx`, m², summed here independently of the synthesis.
-    fn harmonic_power(road: &RoughRoad, grid: usize, dx: f64) -> f64 {
-        let period = grid as f64 * dx;
-        (1..grid / 2)
-            .map(|k| k as f64 / period)
-            .filter(|&n| n >= road.band.0 && n <= road.band.1)
-            .map(|n| road.psd(n) / period)
-            .sum()
-    }
-
     /// Population variance of `z`, m².
     fn population_variance(z: &[f64]) -> f64 {
         let mean = z.iter().sum::<f64>() / z.len() as f64;
@@ -548,15 +556,23 @@ mod tests {
         assert!((a.band_variance() / (16e-6 * 0.01 * 99.9) - 1.0).abs() < 1e-12);
     }
 
-    /// Parseval on the periodic grid: with fixed amplitudes the variance is Σ A_k²/2 for every
-    /// seed, to rounding (1e-9 relative), and the mean is 0 (no DC bin).
+    /// The contract's check (docs/physics.md section 14): on the periodic grid the realised
+    /// variance is the band integral `∫ G_d dn` (the closed form, itself held to Simpson's rule
+    /// above) for every seed, to rounding (1e-9 relative), on grids whose bins fall on either
+    /// side of the band's lower end; and the mean is 0 (no DC bin).
     #[test]
-    fn periodic_variance_is_the_sum_of_the_harmonic_powers() {
-        for name in ["A", "B", "C"] {
+    fn periodic_variance_is_the_band_integral() {
+        for (name, points, grid_len) in [
+            ("A", 10_001, 16_384),
+            ("B", 10_001, 16_384),
+            ("C", 10_001, 16_384),
+            ("B", 20_001, 32_768),
+            ("D", 100_001, 131_072),
+        ] {
             let road = RoughRoad::class(name).expect("a class");
-            let grid = road.grid_len(10_001, DEFAULT_DX);
-            assert_eq!(grid, 16_384);
-            let expected = harmonic_power(&road, grid, DEFAULT_DX);
+            let grid = road.grid_len(points, DEFAULT_DX);
+            assert_eq!(grid, grid_len);
+            let expected = road.band_variance();
             for (seed, case) in [(0, 0), (1, 0), (42, 7), (u64::MAX - 3, 123_456)] {
                 let z = road.periodic(seed, case, grid, DEFAULT_DX);
                 let mean = z.iter().sum::<f64>() / grid as f64;
@@ -575,43 +591,51 @@ mod tests {
         RoughRoad { band, ..*road }
     }
 
-    /// Σ A_k²/2 against the band integral. Bin `k` stands for the cell `[k - ½, k + ½]·Δn`, so
-    /// the sum is the midpoint rule for `∫ G_d` over the in-band bins' cells, within the rule's
-    /// error `Σ G_d''(cell's left end)·Δn³/24` (`G_d` convex and decreasing). The cells' lower
-    /// end differs from `n_lo` by up to `Δn/2`: that is the lowest bins' discretisation error,
-    /// bracketed rigorously by moving `n_lo` by `±Δn`. With the default band and spacing every
-    /// road up to 163 m has `L = 163.84 m` and Σ = +5.7 % of the band integral; at 2 km -1.1 %.
+    /// Each harmonic's power is `∫ G_d` over its cell clipped to the band: against Simpson's
+    /// rule on that cell, for the cells at both ends of the band (one straddling `n_lo`, one
+    /// `n_hi`), every cell below it (0) and some inside; and the powers of all bins add up to
+    /// the band integral, on grids of 7 m to 2 km and a band whose ends fall mid-cell.
     #[test]
-    fn harmonic_power_approximates_the_band_integral() {
-        for (name, length) in [("B", 100.0), ("C", 2000.0), ("A", 7.0)] {
-            let road = RoughRoad::class(name).expect("a class");
+    fn harmonic_powers_tile_the_band_integral() {
+        let odd = RoughRoad {
+            gd_n0: 256e-6,
+            w: 2.5,
+            band: (0.0137, 3.3),
+        };
+        let roads = [
+            (RoughRoad::class("B").expect("class B"), 100.0),
+            (RoughRoad::class("C").expect("class C"), 2000.0),
+            (RoughRoad::class("A").expect("class A"), 7.0),
+            (odd, 300.0),
+        ];
+        for (road, length) in roads {
             let points = whole_steps(length / DEFAULT_DX) + 1;
             let grid = road.grid_len(points, DEFAULT_DX);
             let dn = 1.0 / (grid as f64 * DEFAULT_DX);
-            let sum = harmonic_power(&road, grid, DEFAULT_DX);
             let (lo, hi) = road.band;
-            let below = with_band(&road, (lo + dn, hi)).band_variance();
-            let above = with_band(&road, (lo - dn, hi)).band_variance();
+            let powers: Vec<f64> = (1..grid / 2).map(|k| road.cell_power(k, dn)).collect();
+            let sum: f64 = powers.iter().sum();
+            let whole = road.band_variance();
             assert!(
-                below <= sum && sum <= above,
-                "{name}: {below} <= {sum} <= {above}"
+                (sum / whole - 1.0).abs() < 1e-12,
+                "{length} m: {sum} vs {whole}"
             );
-            let bins: Vec<f64> = (1..grid / 2)
-                .map(|k| k as f64 * dn)
-                .filter(|&n| n >= lo && n <= hi)
-                .collect();
-            let (first, last) = (bins[0], bins[bins.len() - 1]);
-            let cells = with_band(&road, (first - dn / 2.0, last + dn / 2.0)).band_variance();
-            let w = road.w;
-            let rule_error: f64 = bins
-                .iter()
-                .map(|n| n - dn / 2.0)
-                .map(|n| w * (w + 1.0) * road.psd(n) / (n * n) * dn.powi(3) / 24.0)
-                .sum();
-            assert!(
-                (sum - cells).abs() <= rule_error,
-                "{name}: {sum} vs {cells}"
-            );
+            let first = (lo / dn + 0.5).floor() as usize;
+            let last = (hi / dn + 0.5).floor() as usize;
+            for k in (1..first).chain([first, first + 1, first + 7, last - 1, last]) {
+                let (a, b) = ((k as f64 - 0.5) * dn, (k as f64 + 0.5) * dn);
+                let want = if b <= lo {
+                    0.0
+                } else {
+                    simpson_log(&with_band(&road, (a.max(lo), b.min(hi))), 200)
+                };
+                let got = powers[k - 1];
+                assert!(
+                    (got - want).abs() <= 1e-10 * want,
+                    "{length} m, bin {k}: {got} vs {want}"
+                );
+            }
+            assert_eq!(powers[last..].iter().copied().fold(0.0, f64::max), 0.0);
         }
     }
 
@@ -633,14 +657,17 @@ mod tests {
         rng.set_stream(case);
         rng.set_word_pos(1 << 67);
         let mut direct = vec![0.0; grid];
+        let (lo, hi) = road.band;
         for k in 1..grid / 2 {
             let n = k as f64 / period;
-            if n > road.band.1 {
+            let (a, b) = ((n - 0.5 / period).max(lo), (n + 0.5 / period).min(hi));
+            if n - 0.5 / period >= hi {
                 break;
             }
             let phase = TAU * rng.random::<f64>();
-            if n >= road.band.0 {
-                let amplitude = (2.0 * road.psd(n) / period).sqrt();
+            if a < b {
+                let power = simpson_log(&with_band(&road, (a, b)), 200);
+                let amplitude = (2.0 * power).sqrt();
                 for (j, z) in direct.iter_mut().enumerate() {
                     *z += amplitude * (TAU * n * j as f64 * dx + phase).cos();
                 }
@@ -666,12 +693,11 @@ mod tests {
         let period = grid as f64 * dx;
         let m = points as f64;
         let expected: f64 = (1..grid / 2)
-            .filter(|&k| (road.band.0..=road.band.1).contains(&(k as f64 / period)))
             .map(|k| {
                 let theta = k as f64 / grid as f64;
                 let d = (std::f64::consts::PI * m * theta).sin()
                     / (m * (std::f64::consts::PI * theta).sin());
-                road.psd(k as f64 / period) / period * (1.0 - d * d)
+                road.cell_power(k, 1.0 / period) * (1.0 - d * d)
             })
             .sum();
         let seeds = 64;
