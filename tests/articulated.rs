@@ -1117,7 +1117,7 @@ fn a_traffic_without_a_scale_says_why_it_has_no_d_class() {
         format!("traffic_shares = [1.0]\n{ARTICULATED_STUDY}"),
     )
     .unwrap();
-    let out = common::run_in(dir.path(), &["study", "studies/articulated.toml"]);
+    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}");
     let results = dir.path().join("results/articulated");

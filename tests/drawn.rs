@@ -357,6 +357,36 @@ fn an_input_that_changes_nothing_has_zero_sobol_indices() {
     assert!(speed.total > 0.1 && speed.total_lo > 0.0, "{speed:?}");
 }
 
+/// On a rough road whose realisation is one of the inputs, the runs of a Saltelli design that
+/// share it cross the same road: an input that changes nothing (the payload's CoG height) has
+/// total indices of exactly zero for every output, `d_class` included, which the road moves;
+/// the road's own total index for `d_class` is not zero. (Were each run to cross its own road,
+/// the roads' differences would show in every total index, the CoG height's among them.)
+#[test]
+fn on_a_rough_road_the_realisation_is_an_input_and_nothing_else_carries_it() {
+    let study = common::study(&format!(
+        "{}\n[road]\niso8608 = \"B\"\napproach = 10.0\n[sensitivity]\nsobol = true\n\
+         [[random]]\npath = \"payload.cog_height\"\ndist = \"uniform\"\nmin = 1.6\nmax = 2.4\n\
+         [[random]]\npath = \"road.realisation\"\ndist = \"uniform\"\n",
+        text("").replace("n = 32", "n = 16")
+    ));
+    let run = speedbump::pipeline::run(&study, Par::Threads(0)).unwrap();
+    assert_eq!(run.rows.len(), 16 * (5 + 2));
+    let rows = &run.drawn.as_ref().unwrap()[0].sobol;
+    let of = |output: &str, input: &str| {
+        rows.iter()
+            .find(|r| r.output == output && r.input == input)
+            .unwrap_or_else(|| panic!("no {output} × {input}"))
+            .indices
+    };
+    for output in ["required_distance_m", "d_class_m"] {
+        let cog = of(output, "payload.cog_height");
+        assert_eq!(cog.total, 0.0, "{output}: {cog:?}");
+    }
+    let road = of("d_class_m", "road_realisation");
+    assert!(road.total > 0.05, "{road:?}");
+}
+
 /// Three shards of a drawn study with a scale and a Saltelli design, merged, give the whole
 /// run's summary and its quantiles, `d_p` and Sobol tables, byte for byte: the merge analyses
 /// what the shards' parts carry as the whole run analyses its rows. Without the study the
@@ -473,7 +503,12 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
         (
             format!("{base}[road]\niso8608 = \"B\"\nband = [0.5, 0.2]\n"),
             "road.band",
-            "cycles/m",
+            "0 < n_lo < n_hi <= 50, in cycles/m",
+        ),
+        (
+            format!("{base}[[random]]\npath = \"vehicle\"\ndist = \"discrete\"\nshares = [-1.0]\n"),
+            "random[3].shares",
+            "must be >= 0",
         ),
         (
             format!("{base}[road]\niso8608 = \"B\"\nband = [0.01, 80.0]\n"),
@@ -484,6 +519,32 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             format!("{base}[[random]]\npath = \"vehicle\"\ndist = \"discrete\"\nshares = [0.0]\n"),
             "random[3].shares",
             "positive sum",
+        ),
+        (
+            format!("{base}[road]\niso8608 = \"B\"\n[sensitivity]\nsobol = true\n"),
+            "sensitivity.sobol",
+            "road.realisation",
+        ),
+        (
+            format!("{base}[[random]]\npath = \"road.realisation\"\ndist = \"uniform\"\n"),
+            "random[3].path",
+            "needs `[road]`",
+        ),
+        (
+            format!(
+                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.realisation\"\n\
+                 dist = \"uniform\"\nmax = 0.5\n"
+            ),
+            "random[3].max",
+            "uniformly on [0, 1)",
+        ),
+        (
+            format!(
+                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.realisation\"\n\
+                 dist = \"normal\"\n"
+            ),
+            "random[3].dist",
+            "uniformly on [0, 1)",
         ),
     ];
     for (study, key, words) in cases {

@@ -1,15 +1,17 @@
 //! What a drawn study answers (docs/physics.md section 14): for each combination of its listed
 //! values (a group of `n_runs` consecutive cases), the quantiles of the distance, of `d_class`,
 //! of the weighing error and of the comfort figures with their confidence intervals; the design
-//! distance `d_p` of every OIML class at the study's probability `p`; the exceedance curves; each quantile's convergence with the number of runs; and with a Saltelli
-//! design the Sobol indices of the distance and of `d_class` for every drawn input.
+//! distance `d_p` of every OIML class at the study's probability `p`; the exceedance curves;
+//! each quantile's convergence with the number of runs; and with a Saltelli design the Sobol
+//! indices of the distance and of `d_class` for every drawn input.
 //!
 //! A case whose figure does not exist (a distance that never settles, a class never reached
 //! within the search) counts as `+∞`: it is a crossing the distance does not serve. `d_p` is the
-//! smallest distance that serves at least a fraction `p` of the crossings, `P(d_class <= d_p) >=
-//! p`, which is the `p`-quantile of `d_class` (so `d_p` is non-decreasing in `p`, and a crossing
-//! served at `d_p` stays within its class at every longer distance too, by section 9's
-//! definition of `d_class`).
+//! smallest distance of the search grid from which at least a fraction `p` of the crossings are
+//! weighed within the class at every distance to the end of the search (the exceedance curve
+//! has settled at or below `1 - p`), `+∞` if it never does. It does not decrease with `p`. It
+//! is not the `p`-quantile of `d_class`, which asks each crossing to stay within its class from
+//! `d` on and so, on a rough road whose errors never stop moving, grows with the search.
 //!
 //! References: docs/physics.md sections 9 and 14; `crate::uq` for the estimators.
 

@@ -14,7 +14,7 @@ use super::charts::{self, Axes, Line, TornadoBar};
 use super::{ReportError, table_error};
 use crate::optimize::drawn::{CONFIDENCE, GroupResult};
 use crate::study::Study;
-use crate::study::drawn::Target;
+use crate::study::drawn::{Drawn, Target};
 use crate::uq::Law;
 
 /// The drawn study's tables, by name.
@@ -281,37 +281,7 @@ pub fn drawn_section(study: &Study, groups: &[GroupResult]) -> String {
         d.n,
         d.seed
     );
-    for inp in &d.inputs {
-        let law = match (&inp.target, &inp.dist.law) {
-            (Target::Vehicle, Law::Discrete { values, shares }) => {
-                let total: f64 = shares.iter().sum();
-                let each: Vec<String> = values
-                    .iter()
-                    .zip(shares)
-                    .map(|(v, w)| {
-                        let name = &study.vehicles[*v as usize].name;
-                        format!("{name} {:.0} %", 100.0 * w / total)
-                    })
-                    .collect();
-                format!("one of the vehicles: {}", each.join(", "))
-            }
-            _ => inp.dist.describe(),
-        };
-        let _ = writeln!(s, "- `{}`: {law}", inp.target.column());
-    }
-    if let Some(road) = &study.road {
-        let gd = if d.draws(&Target::RoadGd) {
-            "G_d(n0) drawn".to_string()
-        } else {
-            format!("G_d(n0) = {:.3e} m³", road.rough.gd_n0)
-        };
-        let _ = writeln!(
-            s,
-            "- road: ISO 8608, {gd}, w = {}, band {}–{} cycles/m, {} m before the bump; one \
-             realisation per case",
-            road.rough.w, road.rough.band.0, road.rough.band.1, road.approach
-        );
-    }
+    inputs_and_road(&mut s, study, d);
     for (k, g) in groups.iter().enumerate() {
         group_section(&mut s, d.p, g);
         let tag = if groups.len() > 1 {
@@ -338,6 +308,46 @@ pub fn drawn_section(study: &Study, groups: &[GroupResult]) -> String {
     }
     s.push('\n');
     s
+}
+
+/// The drawn inputs' laws and the road, one line each.
+fn inputs_and_road(s: &mut String, study: &Study, d: &Drawn) {
+    for inp in &d.inputs {
+        let law = match (&inp.target, &inp.dist.law) {
+            (Target::Vehicle, Law::Discrete { values, shares }) => {
+                let total: f64 = shares.iter().sum();
+                let each: Vec<String> = values
+                    .iter()
+                    .zip(shares)
+                    .map(|(v, w)| {
+                        let name = &study.vehicles[*v as usize].name;
+                        format!("{name} {:.0} %", 100.0 * w / total)
+                    })
+                    .collect();
+                format!("one of the vehicles: {}", each.join(", "))
+            }
+            _ => inp.dist.describe(),
+        };
+        let _ = writeln!(s, "- `{}`: {law}", inp.target.column());
+    }
+    if let Some(road) = &study.road {
+        let gd = if d.draws(&Target::RoadGd) {
+            "G_d(n0) drawn".to_string()
+        } else {
+            format!("G_d(n0) = {:.3e} m³", road.rough.gd_n0)
+        };
+        let realisation = if d.draws(&Target::RoadRealisation) {
+            "the realisation drawn (`road_realisation`): runs that share it cross the same road"
+        } else {
+            "one realisation per case"
+        };
+        let _ = writeln!(
+            s,
+            "- road: ISO 8608, {gd}, w = {}, band {}–{} cycles/m, {} m before the bump; \
+             {realisation}",
+            road.rough.w, road.rough.band.0, road.rough.band.1, road.approach
+        );
+    }
 }
 
 /// One group's part of the section: its quantiles, `d_p` per class, and Sobol indices.

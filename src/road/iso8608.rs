@@ -184,13 +184,6 @@ impl RoughRoad {
                 self.w
             ));
         }
-        if !(lo > 0.0 && lo < hi && hi.is_finite()) {
-            return Err(format!(
-                "the band must satisfy 0 < n_lo < n_hi < inf, in cycles/m (default {} to {}), \
-                 got {lo} to {hi}",
-                DEFAULT_BAND.0, DEFAULT_BAND.1
-            ));
-        }
         if !(dx > 0.0 && dx.is_finite()) {
             return Err(format!(
                 "the road's sample spacing must be positive and finite, in m (default \
@@ -198,6 +191,15 @@ impl RoughRoad {
             ));
         }
         let nyquist = 0.5 / dx;
+        if !(lo > 0.0 && lo < hi && hi.is_finite()) {
+            return Err(format!(
+                "the band must satisfy 0 < n_lo < n_hi <= {}, in cycles/m (default {} to {}), \
+                 got {lo} to {hi}",
+                num(nyquist),
+                DEFAULT_BAND.0,
+                DEFAULT_BAND.1
+            ));
+        }
         if hi > nyquist * (1.0 + NYQUIST_SLACK) {
             return Err(format!(
                 "the band's upper end {hi} cycles/m is finer than a {dx} m sample spacing can \

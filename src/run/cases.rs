@@ -19,6 +19,7 @@ use super::{Par, RunError, map_items};
 use crate::model::ModelError;
 use crate::road::{ProfileError, RoadPath};
 use crate::sim::{CaseResult, Plant, Settings, TyreLaw, Workspace, run_case};
+use crate::study::drawn::Target;
 use crate::study::{Case, Study};
 
 /// What became of a case.
@@ -325,13 +326,20 @@ impl Shared {
             (Ok(plant), Ok(paths)) => {
                 let r = match &study.road {
                     Some(road) => {
-                        let mut road = road.clone();
-                        let drawn_gd = study.drawn.as_ref().and_then(|d| {
-                            values.get(d.index_of(&crate::study::drawn::Target::RoadGd)?)
-                        });
-                        if let Some(gd) = drawn_gd {
-                            road.rough.gd_n0 = *gd;
+                        let mut spec = road.clone();
+                        let drawn = |t: Target| {
+                            let d = study.drawn.as_ref()?;
+                            values.get(d.index_of(&t)?).copied()
+                        };
+                        if let Some(gd) = drawn(Target::RoadGd) {
+                            spec.rough.gd_n0 = gd;
                         }
+                        // A drawn realisation picks the road by its value's bits, so that the
+                        // runs of a Saltelli design that share it cross the same road; else
+                        // each case crosses its own.
+                        let stream =
+                            drawn(Target::RoadRealisation).map_or(case.index as u64, f64::to_bits);
+                        let road = super::rough::CaseRoad { spec, stream };
                         super::rough::run(study, &road, case, plant, paths, settings, ws)
                     }
                     None => run_case(plant, paths, case.speed_kmh / 3.6, settings, ws),

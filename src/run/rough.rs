@@ -17,18 +17,24 @@ use crate::study::{Bump, Case, ContactKind, RoadSpec, Study};
 /// so that the bump's width is a whole number of steps).
 const FINE: f64 = 1e-3;
 
-/// Case `case` of `study` on `road` (the study's, with the case's drawn roughness), with its
-/// plant, paths and settings.
+/// The study's road as one case meets it: with the case's drawn roughness, realised from the
+/// study's seed and `stream` (the case's number, or the bits of its drawn realisation).
+pub(super) struct CaseRoad {
+    pub spec: RoadSpec,
+    pub stream: u64,
+}
+
+/// Case `case` of `study` on its `road`, with its plant, paths and settings.
 pub(super) fn run(
     study: &Study,
-    road: &RoadSpec,
+    road: &CaseRoad,
     case: &Case,
     plant: &Plant,
     paths: &[RoadPath],
     settings: &Settings,
     ws: &mut Workspace,
 ) -> CaseResult {
-    let rough = road.rough;
+    let rough = road.spec.rough;
     let seed = study.drawn.as_ref().map_or(0, |d| d.seed);
     let x_last = plant.vehicle.axles.iter().map(|a| a.x).fold(0.0, f64::max);
     let far = settings
@@ -37,14 +43,14 @@ pub(super) fn run(
         .map_or(0.0, |s| s.d_max + s.platform);
     // From behind the last axle at the approach's start to past the front axle at the search's
     // end, a metre spare at each end.
-    let x0 = -(road.approach + x_last) - 1.0;
+    let x0 = -(road.spec.approach + x_last) - 1.0;
     let length = far + x_last + 1.0 - x0;
-    let profile = rough.realise(seed, case.index as u64, x0, length, DEFAULT_DX);
+    let profile = rough.realise(seed, road.stream, x0, length, DEFAULT_DX);
     let speed = case.speed_kmh / 3.6;
     if study.contact(case) == ContactKind::Point {
         let on = RoughCase {
             roads: vec![&profile; paths.len()],
-            approach: road.approach,
+            approach: road.spec.approach,
         };
         return run_case_on_road(plant, paths, speed, settings, ws, &on);
     }
@@ -75,7 +81,7 @@ pub(super) fn run(
         .collect();
     let on = RoughCase {
         roads: cams.iter().map(|(c, _)| &distinct[of(c)].1).collect(),
-        approach: road.approach,
+        approach: road.spec.approach,
     };
     run_case_on_road(plant, &own, speed, settings, ws, &on)
 }

@@ -125,7 +125,9 @@ impl VehicleSetup {
                     change.plant |= id.is_dynamic();
                     continue;
                 }
-                Target::Speed | Target::Vehicle | Target::RoadGd => continue,
+                Target::Speed | Target::Vehicle | Target::RoadGd | Target::RoadRealisation => {
+                    continue;
+                }
             }
             change.plant = true;
         }

@@ -31,6 +31,9 @@ pub enum Target {
     Vehicle,
     /// The ISO 8608 roughness `G_d(n_0)`, m³.
     RoadGd,
+    /// The rough road's realisation: a value in `[0, 1)` whose bits pick the road's phases
+    /// (docs/physics.md section 14), so that runs with the same value cross the same road.
+    RoadRealisation,
     /// A vehicle parameter, by its override path.
     Parameter(String),
 }
@@ -44,6 +47,7 @@ impl Target {
             Target::PayloadFraction => "payload_fraction".into(),
             Target::Vehicle => "vehicle".into(),
             Target::RoadGd => "road_gd_n0_m3".into(),
+            Target::RoadRealisation => "road_realisation".into(),
             Target::Parameter(p) => p.clone(),
         }
     }
@@ -265,6 +269,7 @@ fn resolve_input(
         "payload_fraction" => Target::PayloadFraction,
         "vehicle" => Target::Vehicle,
         "road.gd_n0" => Target::RoadGd,
+        "road.realisation" => Target::RoadRealisation,
         path => {
             for v in vehicles {
                 v.locate(path).map_err(|e| {
@@ -272,8 +277,8 @@ fn resolve_input(
                         k.key("path"),
                         format!(
                             "{e}; a drawn input is `speed_kmh`, `payload_kg`, \
-                             `payload_fraction`, `vehicle`, `road.gd_n0` or a vehicle \
-                             parameter's override path"
+                             `payload_fraction`, `vehicle`, `road.gd_n0`, \
+                             `road.realisation` or a vehicle parameter's override path"
                         ),
                     )
                 })?;
@@ -291,7 +296,11 @@ fn resolve_input(
 /// The key a law's error is about: the parameter its message starts with, the truncation
 /// bounds for a probability the bounds exclude, else `dist`.
 fn key_of(message: &str, r: &RawRandom) -> &'static str {
-    let first = message.split([' ', ',', ':']).next().unwrap_or("");
+    let first = match message.split([' ', ',', ':']).next().unwrap_or("") {
+        // "share 2 of 5 must be >= 0": one of the `shares`.
+        "share" => "shares",
+        word => word,
+    };
     let named = [
         "sd", "sigma", "mean", "mu", "min", "max", "shares", "values",
     ]
@@ -327,6 +336,9 @@ fn law(
             "the vehicle is drawn from a discrete law: dist = \"discrete\" with one share per \
              file of `vehicles`",
         ));
+    }
+    if *target == Target::RoadRealisation {
+        return realisation_law(src, k, r);
     }
     if !["uniform", "normal", "lognormal", "discrete"].contains(&r.dist.as_str()) {
         return Err(src.error(
@@ -382,6 +394,34 @@ fn law(
         },
         _ => discrete(src, k, r, target, n_vehicles)?,
     })
+}
+
+/// The law of the road's realisation: uniform on `[0, 1)`, written `dist = "uniform"` with no
+/// other key (or with `min = 0`, `max = 1`).
+fn realisation_law(src: &Source, k: &KeyPath, r: &RawRandom) -> Result<Law, InputError> {
+    let unit = Law::Uniform { min: 0.0, max: 1.0 };
+    let extra = [
+        ("min", r.min.is_some_and(|v| v != 0.0)),
+        ("max", r.max.is_some_and(|v| v != 1.0)),
+        ("mean", r.mean.is_some()),
+        ("sd", r.sd.is_some()),
+        ("mu", r.mu.is_some()),
+        ("sigma", r.sigma.is_some()),
+        ("values", r.values.is_some()),
+        ("shares", r.shares.is_some()),
+    ]
+    .into_iter()
+    .find(|(_, given)| *given);
+    let key = match extra {
+        _ if r.dist != "uniform" => "dist",
+        Some((key, _)) => key,
+        None => return Ok(unit),
+    };
+    Err(src.error(
+        k.key(key),
+        "the road's realisation is drawn uniformly on [0, 1): write dist = \"uniform\" and no \
+         other key; the value picks the road's random phases",
+    ))
 }
 
 /// A discrete law: `values` with `shares` (the vehicle: the study's vehicles, by index).

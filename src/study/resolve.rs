@@ -165,7 +165,8 @@ fn drawn_speeds(
 
 /// What a drawn study cannot combine: a drawn vehicle with listed overrides (which make
 /// several variants of one file), a drawn parameter also listed, a payload drawn beside listed
-/// load states, a drawn speed beside listed speeds, a drawn roughness without `[road]`.
+/// load states, a drawn speed beside listed speeds, a drawn roughness or road realisation
+/// without `[road]`, and Sobol indices on a rough road whose realisation is not an input.
 fn check_drawn(
     src: &Source,
     raw: &RawStudy,
@@ -201,11 +202,24 @@ fn check_drawn(
             drawn::Target::RoadGd if raw.road.is_none() => Some(
                 "a drawn roughness needs `[road]` (its band, waviness and approach)".to_string(),
             ),
+            drawn::Target::RoadRealisation if raw.road.is_none() => Some(
+                "a drawn road realisation needs `[road]` (its roughness, band and approach)"
+                    .to_string(),
+            ),
             _ => None,
         };
         if let Some(message) = clash {
             return Err(src.error(k, message));
         }
+    }
+    if d.is_saltelli() && raw.road.is_some() && !d.draws(&drawn::Target::RoadRealisation) {
+        return Err(src.error(
+            KeyPath::root().key("sensitivity").key("sobol"),
+            "Sobol indices on a rough road need the road's realisation as one of the inputs: \
+             add a `[[random]]` with path = \"road.realisation\" and dist = \"uniform\" \
+             (otherwise every run crosses its own road, and that noise inflates every total \
+             index; docs/physics.md section 14)",
+        ));
     }
     Ok(())
 }
