@@ -350,14 +350,7 @@ fn law(
             ),
         ));
     }
-    let given = [
-        ("mean", r.mean.is_some()),
-        ("sd", r.sd.is_some()),
-        ("mu", r.mu.is_some()),
-        ("sigma", r.sigma.is_some()),
-        ("values", r.values.is_some()),
-        ("shares", r.shares.is_some()),
-    ];
+    let given = law_keys_given(r);
     let takes: &[&str] = match r.dist.as_str() {
         "uniform" => &[],
         "normal" => &["mean", "sd"],
@@ -396,13 +389,9 @@ fn law(
     })
 }
 
-/// The law of the road's realisation: uniform on `[0, 1)`, written `dist = "uniform"` with no
-/// other key (or with `min = 0`, `max = 1`).
-fn realisation_law(src: &Source, k: &KeyPath, r: &RawRandom) -> Result<Law, InputError> {
-    let unit = Law::Uniform { min: 0.0, max: 1.0 };
-    let extra = [
-        ("min", r.min.is_some_and(|v| v != 0.0)),
-        ("max", r.max.is_some_and(|v| v != 1.0)),
+/// Which of a law's own keys (all but `min` and `max`) `r` gives.
+fn law_keys_given(r: &RawRandom) -> [(&'static str, bool); 6] {
+    [
         ("mean", r.mean.is_some()),
         ("sd", r.sd.is_some()),
         ("mu", r.mu.is_some()),
@@ -410,8 +399,20 @@ fn realisation_law(src: &Source, k: &KeyPath, r: &RawRandom) -> Result<Law, Inpu
         ("values", r.values.is_some()),
         ("shares", r.shares.is_some()),
     ]
-    .into_iter()
-    .find(|(_, given)| *given);
+}
+
+/// The law of the road's realisation: uniform on `[0, 1)`, written `dist = "uniform"` with no
+/// other key (or with `min = 0`, `max = 1`).
+fn realisation_law(src: &Source, k: &KeyPath, r: &RawRandom) -> Result<Law, InputError> {
+    let unit = Law::Uniform { min: 0.0, max: 1.0 };
+    let ends = [
+        ("min", r.min.is_some_and(|v| v != 0.0)),
+        ("max", r.max.is_some_and(|v| v != 1.0)),
+    ];
+    let extra = ends
+        .into_iter()
+        .chain(law_keys_given(r))
+        .find(|(_, given)| *given);
     let key = match extra {
         _ if r.dist != "uniform" => "dist",
         Some((key, _)) => key,
