@@ -1150,3 +1150,20 @@ fn a_traffic_without_a_scale_says_why_it_has_no_d_class() {
         assert_eq!(d, distance, "{row:?}");
     }
 }
+
+/// A study of an articulated vehicle without a traffic says in its report how `v·t_s`, which
+/// includes driving the vehicle's own length over the bump, relates to `d_class`: the
+/// preset's last axle is 13.22 m behind its first (docs/physics.md section 13).
+#[test]
+fn an_articulated_vehicles_report_says_which_distance_to_build() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml"]);
+    assert_eq!(out.status.code(), Some(0));
+    let report = std::fs::read_to_string(dir.path().join("results/articulated/report.md")).unwrap();
+    assert!(
+        report.contains(
+            "the last axle of `tractor_semitrailer` meets the bump 13.2 m after its first"
+        ) && report.contains("A `[scale]` gives `d_class`"),
+        "{report}"
+    );
+}

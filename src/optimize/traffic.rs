@@ -6,9 +6,10 @@
 //! Two distances, as everywhere (docs/physics.md sections 6, 9 and 13): `d = v·t_s`, the decay
 //! criterion, is measured from the front tyre's first contact and so includes the time the
 //! vehicle takes to drive its own length over the bump (a 13 m semitrailer's last axle meets
-//! the bump 13 m after its first); `d_class` is the bump-to-scale distance at which every
-//! axle, axle group, vehicle unit and the whole vehicle is weighed within the class, each axle
-//! as it crosses the platform. The second is the design answer.
+//! the bump 13 m after its first); `d_class` is the bump-to-scale distance from which the whole
+//! vehicle (and, where the scale sets their limits, every axle and axle group, each vehicle unit
+//! among them) is weighed within the class, each axle as it crosses the platform. The second is
+//! the design answer.
 //!
 //! A crossing whose figure is missing (it never settles, the class is not reached within the
 //! search, or the case is flagged) makes its vehicle's figure missing: no distance serves it.

@@ -37,6 +37,9 @@ pub fn report(
     what_was_run(&mut s, study, d.len(), command);
     vehicles(&mut s, study);
     summary_table(&mut s, study, d);
+    if study.traffic.is_none() {
+        two_distances(&mut s, study);
+    }
     let _ = writeln!(s, "## Charts\n");
     for f in figures {
         let _ = writeln!(
@@ -58,6 +61,38 @@ pub fn report(
     }
     warnings(&mut s, d);
     s
+}
+
+/// For a study of an articulated vehicle (a traffic's section says it for the traffic): how
+/// `v·t_s`, which includes driving the vehicle's own length over the bump, relates to
+/// `d_class`, the distance to build to (docs/physics.md section 13).
+fn two_distances(s: &mut String, study: &Study) {
+    let span = |v: &crate::model::Vehicle| v.axles.iter().map(|a| a.x).fold(0.0, f64::max);
+    let Some(longest) = study
+        .vehicles
+        .iter()
+        .filter(|v| v.bodies.len() > 1)
+        .max_by(|a, b| span(a).total_cmp(&span(b)))
+    else {
+        return;
+    };
+    let weighed = if study.settings.scale.is_some() {
+        "`d_class` (the weighing section below) is measured from the bump's leading edge to the \
+         scale's near edge, each axle weighed as it crosses the platform: it is the distance to \
+         build to."
+    } else {
+        "A `[scale]` gives `d_class`, measured from the bump's leading edge to the scale's near \
+         edge with each axle weighed as it crosses the platform: the distance to build to."
+    };
+    let _ = writeln!(
+        s,
+        "**Two distances.** `v·t_s` is measured from the instant the front tyre meets the bump, \
+         so it includes the time the vehicle takes to drive its own length over it: the last \
+         axle of `{}` meets the bump {:.1} m after its first, and its `v·t_s` can never be \
+         shorter. {weighed} (docs/physics.md section 13)\n",
+        longest.name,
+        span(longest)
+    );
 }
 
 /// `n` things, in words: "1 case", "2 cases".

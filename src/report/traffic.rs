@@ -211,9 +211,10 @@ so it includes the time the vehicle takes to drive its own length over it: a 13.
 tractor-semitrailer's last axle meets the bump 13.2 m after its first, and its `v·t_s` can never \
 be shorter than that, while a scale placed closer weighs its front axles long before its rear \
 axles have crossed the bump. `d_class` is the distance from the bump's leading edge to the \
-scale's near edge at which every axle, axle group, vehicle unit and the whole vehicle is \
-weighed within the class, each axle as it crosses the platform (docs/physics.md sections 9 and \
-13): it is the distance to build to. `v·t_s` answers the paper's question for the body alone.\n";
+scale's near edge from which the whole vehicle is weighed within the class (and, where the \
+study's `[scale]` sets their limits, every axle and every axle group, each vehicle unit among \
+them), each axle as it crosses the platform (docs/physics.md sections 9 and 13): it is the \
+distance to build to. `v·t_s` answers the paper's question for the body alone.\n";
 
 /// Said in the section of a study without a scale, whose `d_class` columns are empty.
 const NO_SCALE_NOTE: &str = "\nThis study has no `[scale]`, so no crossing is weighed and \
