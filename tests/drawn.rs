@@ -247,9 +247,9 @@ fn column(path: &Path, name: &str) -> Vec<f64> {
         .collect()
 }
 
-/// `quantiles.csv` holds the order statistics of the summary's own columns: the
-/// `ceil(p·n)`-th smallest (1-based), found here by sorting, inside its interval, and not
-/// decreasing with `p`.
+/// `quantiles.csv` holds the order statistics of the summary's own columns (the errors' as
+/// magnitudes, the largest axle error of each crossing over its axles' columns): the
+/// `ceil(p·n)`-th smallest (1-based), found here by sorting, inside its interval.
 #[test]
 fn written_quantiles_are_the_summarys_order_statistics() {
     let dir = common::workdir();
@@ -262,12 +262,33 @@ fn written_quantiles_are_the_summarys_order_statistics() {
     );
     let results = dir.path().join("results/d");
     let (qh, qrows) = common::read_csv(&results.join("quantiles.csv"));
-    for (output, summary_column) in [
-        ("required_distance_m", "required_distance_m"),
-        ("d_class_m", "d_class_m"),
+    let summary = results.join("summary.csv");
+    let magnitude =
+        |name: &str| -> Vec<f64> { column(&summary, name).iter().map(|x| x.abs()).collect() };
+    // The largest axle error of each crossing: the 6x4's three axles.
+    let axles: Vec<Vec<f64>> = (1..=3)
+        .map(|i| magnitude(&format!("error_axle{i}_pct")))
+        .collect();
+    let largest: Vec<f64> = (0..axles[0].len())
+        .map(|c| axles.iter().map(|a| a[c]).fold(0.0, f64::max))
+        .collect();
+    for (output, values) in [
+        (
+            "required_distance_m",
+            column(&summary, "required_distance_m"),
+        ),
+        ("d_class_m", column(&summary, "d_class_m")),
+        ("abs_error_vehicle_pct", magnitude("error_vehicle_pct")),
+        ("abs_error_axle_max_pct", largest),
     ] {
-        let mut values = column(&results.join("summary.csv"), summary_column);
+        let mut values = values;
         values.sort_by(f64::total_cmp);
+        assert!(
+            qrows
+                .iter()
+                .any(|r| common::col(&qh, r, "output") == output),
+            "no quantiles of {output}"
+        );
         for r in qrows
             .iter()
             .filter(|r| common::col(&qh, r, "output") == output)

@@ -228,13 +228,22 @@ pub fn analyse_cases(
     )
 }
 
-/// One figure whose quantiles are reported: its name, how a row gives it, and the summary
-/// column it is read back from (its magnitude where `abs`).
+/// One figure whose quantiles are reported: its name, how a row gives it, and how it is read
+/// back from the summary's columns.
 struct Figure {
     name: &'static str,
     of: fn(&CaseRow) -> Option<f64>,
-    column: &'static str,
-    abs: bool,
+    read: Read,
+}
+
+/// How a figure is read back from the summary (`speedbump merge`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Read {
+    /// One column, or its magnitude where `abs`.
+    Column { name: &'static str, abs: bool },
+    /// The largest magnitude over these columns where they are not empty (`None` where all
+    /// are): the largest axle error of a crossing, whatever its vehicle's number of axles.
+    LargestAbs(Vec<String>),
 }
 
 /// The figures whose quantiles are reported.
@@ -242,15 +251,19 @@ fn figures(study: &Study) -> Vec<Figure> {
     let mut out = vec![Figure {
         name: "required_distance_m",
         of: |r| r.result.as_ref()?.required_distance.clone().ok(),
-        column: "required_distance_m",
-        abs: false,
+        read: Read::Column {
+            name: "required_distance_m",
+            abs: false,
+        },
     }];
     if study.settings.scale.is_some() {
         out.push(Figure {
             name: "d_class_m",
             of: |r| r.result.as_ref()?.weighing.as_ref()?.d_class,
-            column: "d_class_m",
-            abs: false,
+            read: Read::Column {
+                name: "d_class_m",
+                abs: false,
+            },
         });
         out.push(Figure {
             name: "abs_error_vehicle_pct",
@@ -258,31 +271,58 @@ fn figures(study: &Study) -> Vec<Figure> {
                 let e = r.result.as_ref()?.weighing.as_ref()?.error_vehicle;
                 e.is_finite().then(|| 100.0 * e.abs())
             },
-            column: "error_vehicle_pct",
-            abs: true,
+            read: Read::Column {
+                name: "error_vehicle_pct",
+                abs: true,
+            },
+        });
+        let axles = study.vehicles.iter().map(|v| v.axles.len()).max();
+        out.push(Figure {
+            name: "abs_error_axle_max_pct",
+            of: |r| {
+                let w = r.result.as_ref()?.weighing.as_ref()?;
+                largest_abs(w.error_axles.iter().map(|e| Some(100.0 * e)))
+            },
+            read: Read::LargestAbs(
+                (1..=axles.unwrap_or(0))
+                    .map(|i| format!("error_axle{i}_pct"))
+                    .collect(),
+            ),
         });
     }
     if study.comfort {
         out.push(Figure {
             name: "vdv_seat_ms175",
             of: |r| Some(r.result.as_ref()?.comfort.as_ref()?.vdv),
-            column: "vdv_seat_ms175",
-            abs: false,
+            read: Read::Column {
+                name: "vdv_seat_ms175",
+                abs: false,
+            },
         });
         out.push(Figure {
             name: "mtvv_seat_ms2",
             of: |r| Some(r.result.as_ref()?.comfort.as_ref()?.mtvv),
-            column: "mtvv_seat_ms2",
-            abs: false,
+            read: Read::Column {
+                name: "mtvv_seat_ms2",
+                abs: false,
+            },
         });
     }
     out
 }
 
-/// The summary columns the figures of [`DrawnCase::figures`] are read back from, in their
-/// order, each with whether its magnitude is taken.
-pub fn figure_columns(study: &Study) -> Vec<(&'static str, bool)> {
-    figures(study).iter().map(|f| (f.column, f.abs)).collect()
+/// How the figures of [`DrawnCase::figures`] are read back from the summary, in their order.
+pub fn figure_columns(study: &Study) -> Vec<Read> {
+    figures(study).into_iter().map(|f| f.read).collect()
+}
+
+/// The largest magnitude of the finite values given, `None` if there is none.
+pub fn largest_abs(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
+    values
+        .flatten()
+        .filter(|x| x.is_finite())
+        .map(f64::abs)
+        .reduce(f64::max)
 }
 
 fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {

@@ -24,7 +24,9 @@ use polars::prelude::{Column, DataFrame, IdxCa, IdxSize, ParquetReader, SerReade
 
 use super::output::{self, WriteError};
 use super::{ReportError, drawn, summary, table_error};
-use crate::optimize::drawn::{DrawnCase, DrawnCases, GroupResult, analyse_cases, figure_columns};
+use crate::optimize::drawn::{
+    DrawnCase, DrawnCases, GroupResult, Read, analyse_cases, figure_columns, largest_abs,
+};
 use crate::run::{CaseRow, Shard};
 use crate::sim::weigh::OIML_CLASSES;
 use crate::study::{Case, Study};
@@ -395,11 +397,20 @@ fn drawn_cases(study: &Study, cases: &[Case], df: &DataFrame) -> Result<Vec<Draw
     }
     let figures = figure_columns(study)
         .into_iter()
-        .map(|(name, abs)| {
-            let v = f64s(name)?;
-            Ok(v.into_iter()
+        .map(|read| match read {
+            Read::Column { name, abs } => Ok(f64s(name)?
+                .into_iter()
                 .map(|x| if abs { x.map(f64::abs) } else { x })
-                .collect::<Vec<_>>())
+                .collect::<Vec<_>>()),
+            Read::LargestAbs(names) => {
+                let cols = names
+                    .iter()
+                    .map(|n| f64s(n))
+                    .collect::<Result<Vec<_>, String>>()?;
+                Ok((0..cases.len())
+                    .map(|i| largest_abs(cols.iter().map(|c| c[i])))
+                    .collect())
+            }
         })
         .collect::<Result<Vec<_>, String>>()?;
     let outcome = df
