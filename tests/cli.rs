@@ -752,3 +752,32 @@ fn console_tables_keep_their_columns_under_their_titles() {
         }
     }
 }
+
+/// A bad point of an inline polyline is reported on the point's own line, under its index.
+#[test]
+fn a_bad_polyline_point_names_its_own_line() {
+    let dir = workdir();
+    let text = r#"name = "poly"
+vehicles = ["vehicles/sx3255dr434c.toml"]
+speeds_kmh = [5.0]
+[[load]]
+name = "laden"
+payload_fraction = 1.0
+[[bump]]
+name = "hump"
+kind = "polyline"
+points = [
+  [0.0, 0.0],
+  [0.1, -0.01],
+  [0.2, 0.0],
+]
+"#;
+    std::fs::write(dir.path().join("studies/poly.toml"), text).unwrap();
+    let err = refused(dir.path(), ["study", "studies/poly.toml"]);
+    let line = line_of(text, "[0.1, -0.01]");
+    assert!(
+        err.contains(&format!("poly.toml:{line}: key `bump[0].points[1].h`"))
+            && err.contains("0 <= h"),
+        "{err}"
+    );
+}

@@ -173,5 +173,20 @@ fn profile_error(
             message: e.to_string(),
         };
     }
-    src.error(key.key(field), e.to_string())
+    src.error(field_key(key, field), e.to_string())
+}
+
+/// `key` extended by a profile error's field as written (`points[1].h`), index by index, so
+/// that its line is the point's own.
+fn field_key(key: &KeyPath, field: &str) -> KeyPath {
+    field.split('.').fold(key.clone(), |k, part| {
+        let mut pieces = part.split('[');
+        let name = pieces.next().unwrap_or(part);
+        pieces.fold(k.key(name), |k, index| {
+            match index.trim_end_matches(']').parse() {
+                Ok(i) => k.index(i),
+                Err(_) => k.key(index),
+            }
+        })
+    })
 }

@@ -443,9 +443,12 @@ fn discrete(
         }
         (0..n_vehicles).map(|i| i as f64).collect()
     } else {
-        r.values
-            .clone()
-            .ok_or_else(|| src.error(k.key("values"), "\"discrete\" needs `values` and `shares`"))?
+        r.values.clone().ok_or_else(|| {
+            src.error(
+                k.key("values"),
+                "\"discrete\" needs `values` (and `shares`, equal when left out)",
+            )
+        })?
     };
     let shares = r.shares.clone().unwrap_or_else(|| vec![1.0; values.len()]);
     if shares.len() != values.len() {
