@@ -1167,3 +1167,52 @@ fn an_articulated_vehicles_report_says_which_distance_to_build() {
         "{report}"
     );
 }
+
+/// A traffic's bad shares are refused with the file, the line and the key: too many shares for
+/// the files, a negative one, vehicle shares or load shares that add up to zero, and a load
+/// state without a share beside one with.
+#[test]
+fn bad_traffic_shares_are_refused_at_their_key() {
+    let laden = "payload_fraction = 1.0\n";
+    let cases = [
+        (
+            "traffic_shares = [1.0, 2.0]\n",
+            "",
+            "traffic_shares",
+            "2 shares for 1 vehicle",
+        ),
+        ("traffic_shares = [-1.0]\n", "", "traffic_shares[0]", ">= 0"),
+        (
+            "traffic_shares = [0.0]\n",
+            "",
+            "traffic_shares",
+            "vehicle files' shares add up to 0",
+        ),
+        (
+            "",
+            "share = 0.0\n",
+            "load[0].share",
+            "load states' shares add up to 0",
+        ),
+        (
+            "",
+            "share = 1.0\n[[load]]\nname = \"empty\"\npayload = 0.0\n",
+            "load",
+            "load `empty` has no `share`",
+        ),
+    ];
+    for (top, load, key, words) in cases {
+        let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+        let text = format!(
+            "{top}{}",
+            ARTICULATED_STUDY.replacen(laden, &format!("{laden}{load}"), 1)
+        );
+        std::fs::write(dir.path().join("studies/articulated.toml"), &text).unwrap();
+        let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+        assert!(
+            err.contains("articulated.toml:") && err.contains(&format!("key `{key}`")),
+            "{key}: {err}"
+        );
+        assert!(err.contains(words), "{key}: `{words}` not in {err}");
+    }
+}

@@ -65,17 +65,23 @@ pub fn resolve(
     let file_of: Vec<usize> = (0..study.vehicles.len())
         .map(|v| v / variants_per_file.max(1))
         .collect();
-    let total = file_share.iter().sum::<f64>() * load_share.iter().sum::<f64>();
-    if !(total.is_finite() && total > 0.0) {
-        return Err(src.error(
-            if raw.traffic_shares.is_some() {
-                key
-            } else {
-                KeyPath::root().key("load")
-            },
-            "the shares add up to 0: at least one vehicle and one load need a positive share",
-        ));
+    let (files_total, loads_total) = (file_share.iter().sum::<f64>(), load_share.iter().sum());
+    for (sum, key, what) in [
+        (files_total, key, "vehicle files"),
+        (
+            loads_total,
+            KeyPath::root().key("load").index(0).key("share"),
+            "load states",
+        ),
+    ] {
+        if !(sum.is_finite() && sum > 0.0) {
+            return Err(src.error(
+                key,
+                format!("the {what}' shares add up to {sum}: give at least one a positive share"),
+            ));
+        }
     }
+    let total = files_total * loads_total;
     let share = file_of
         .iter()
         .map(|&f| {
