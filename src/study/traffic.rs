@@ -65,6 +65,32 @@ pub fn resolve(
     let file_of: Vec<usize> = (0..study.vehicles.len())
         .map(|v| v / variants_per_file.max(1))
         .collect();
+    let (files_total, loads_total) = positive_sums(src, key, &file_share, &load_share)?;
+    let total = files_total * loads_total;
+    let share = file_of
+        .iter()
+        .map(|&f| {
+            load_share
+                .iter()
+                .map(|l| file_share[f] * l / (total * variants_per_file as f64))
+                .collect()
+        })
+        .collect();
+    Ok(Some(Traffic {
+        share,
+        file_of,
+        files: files.iter().map(|v| v.name.clone()).collect(),
+    }))
+}
+
+/// The vehicle files' and the load states' share sums, each refused at its key (`key` for the
+/// files, the first load's share for the loads) unless positive.
+fn positive_sums(
+    src: &Source,
+    key: KeyPath,
+    file_share: &[f64],
+    load_share: &[f64],
+) -> Result<(f64, f64), InputError> {
     let (files_total, loads_total) = (file_share.iter().sum::<f64>(), load_share.iter().sum());
     for (sum, key, what) in [
         (files_total, key, "vehicle files"),
@@ -81,19 +107,5 @@ pub fn resolve(
             ));
         }
     }
-    let total = files_total * loads_total;
-    let share = file_of
-        .iter()
-        .map(|&f| {
-            load_share
-                .iter()
-                .map(|l| file_share[f] * l / (total * variants_per_file as f64))
-                .collect()
-        })
-        .collect();
-    Ok(Some(Traffic {
-        share,
-        file_of,
-        files: files.iter().map(|v| v.name.clone()).collect(),
-    }))
+    Ok((files_total, loads_total))
 }
