@@ -67,12 +67,11 @@ pub fn report(
 /// `v·t_s`, which includes driving the vehicle's own length over the bump, relates to
 /// `d_class`, the distance to build to (docs/physics.md section 13).
 fn two_distances(s: &mut String, study: &Study) {
-    let span = |v: &crate::model::Vehicle| v.axles.iter().map(|a| a.x).fold(0.0, f64::max);
     let Some(longest) = study
         .vehicles
         .iter()
-        .filter(|v| v.bodies.len() > 1)
-        .max_by(|a, b| span(a).total_cmp(&span(b)))
+        .filter(|v| v.is_articulated())
+        .max_by(|a, b| a.wheelbase().total_cmp(&b.wheelbase()))
     else {
         return;
     };
@@ -91,7 +90,7 @@ fn two_distances(s: &mut String, study: &Study) {
          axle of `{}` meets the bump {:.1} m after its first, and its `v·t_s` can never be \
          shorter. {weighed} (docs/physics.md section 13)\n",
         longest.name,
-        span(longest)
+        longest.wheelbase()
     );
 }
 

@@ -65,8 +65,7 @@ pub fn resolve(
     let file_of: Vec<usize> = (0..study.vehicles.len())
         .map(|v| v / variants_per_file.max(1))
         .collect();
-    let (files_total, loads_total) = positive_sums(src, key, &file_share, &load_share)?;
-    let total = files_total * loads_total;
+    let total = total_share(src, key, &file_share, &load_share)?;
     let share = file_of
         .iter()
         .map(|&f| {
@@ -83,14 +82,14 @@ pub fn resolve(
     }))
 }
 
-/// The vehicle files' and the load states' share sums, each refused at its key (`key` for the
-/// files, the first load's share for the loads) unless positive.
-fn positive_sums(
+/// The product of the vehicle files' and the load states' share sums, each sum refused at its
+/// key (`key` for the files, the first load's share for the loads) unless positive.
+fn total_share(
     src: &Source,
     key: KeyPath,
     file_share: &[f64],
     load_share: &[f64],
-) -> Result<(f64, f64), InputError> {
+) -> Result<f64, InputError> {
     let (files_total, loads_total) = (file_share.iter().sum::<f64>(), load_share.iter().sum());
     for (sum, key, what) in [
         (files_total, key, "vehicle files"),
@@ -107,5 +106,5 @@ fn positive_sums(
             ));
         }
     }
-    Ok((files_total, loads_total))
+    Ok(files_total * loads_total)
 }
