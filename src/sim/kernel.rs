@@ -64,6 +64,14 @@ impl Cols {
         &self.data[c * self.nb..(c + 1) * self.nb]
     }
 
+    /// The columns as arrays of `NB` lanes, for loops whose lane count is fixed at compile
+    /// time. `NB` must be [`Self::nb`].
+    #[inline(always)]
+    pub fn fixed<const NB: usize>(&self) -> &[[Lane; NB]] {
+        debug_assert_eq!(self.nb, NB);
+        as_columns(&self.data)
+    }
+
     /// `out = M·x`, `x` of length `cols`, `out` of `nb` lanes.
     #[inline(always)]
     pub fn mul(&self, x: &[f64], out: &mut [Lane]) {

@@ -44,8 +44,15 @@ pub struct FastWorkspace {
     own: Vec<(usize, usize)>,
     track: LaneExtremes,
     supports: Vec<(f64, f64)>,
+    /// The axles on the bump in the window being stepped, and their input columns.
+    active: Vec<usize>,
+    columns: Vec<usize>,
     scan: ScanBuffers,
     terms: Vec<Term>,
+    /// Steps every window sample by sample, for the test that the fixed-lane loop gives the
+    /// same bits.
+    #[cfg(test)]
+    by_sample: bool,
 }
 
 /// One crossing for the fast path, with the plant's modal form.
@@ -180,6 +187,56 @@ mod tests {
                 assert_eq!(vector, base, "{kmh} km/h");
             }
             assert_eq!(result(run(job, &mut ws)), base);
+        }
+    }
+
+    /// The windows stepped with the lane counts fixed at compile time and sample by sample:
+    /// the same bits, for the 6x4 and the tractor-semitrailer, under point and envelope
+    /// contact.
+    #[test]
+    fn fixed_lane_windows_are_the_sample_by_sample_windows_bit_for_bit() {
+        use crate::road::{Contact, Profile, RoadPath};
+        use crate::samples::tractor_semitrailer;
+        let arc = Profile::Arc {
+            height: 0.05,
+            width: 0.38,
+        };
+        for vehicle in [sx3255dr434c().with_payload(12_500.0), tractor_semitrailer()] {
+            let plant = Plant::new(vehicle, 1e-3).unwrap();
+            let form = plant.modal.as_ref().expect("an accurate modal form");
+            let enveloped: Vec<RoadPath> = plant
+                .vehicle
+                .axles
+                .iter()
+                .map(|a| {
+                    let cam = a.cam.expect("the preset's tyres have cams");
+                    RoadPath::new(arc.clone(), Contact::Envelope { cam }).unwrap()
+                })
+                .collect();
+            let point = vec![type_b(); plant.vehicle.n_axles()];
+            let settings = Settings::default();
+            let mut ws = FastWorkspace::default();
+            for paths in [&point, &enveloped] {
+                for kmh in [1.8, 7.0, 15.0] {
+                    let job = Job {
+                        c: Traversal {
+                            plant: &plant,
+                            paths,
+                            speed: kmh / 3.6,
+                            settings: &settings,
+                        },
+                        form,
+                    };
+                    let result = |(timing, readings)| assemble(job.c, &timing, readings);
+                    ws.by_sample = false;
+                    let fixed = result(run(job, &mut ws));
+                    let ys = ws.record.ys.clone();
+                    ws.by_sample = true;
+                    let by_sample = result(run(job, &mut ws));
+                    assert_eq!(ws.record.ys, ys, "{kmh} km/h");
+                    assert_eq!(fixed, by_sample, "{kmh} km/h");
+                }
+            }
         }
     }
 }

@@ -62,6 +62,27 @@ impl LaneExtremes {
         }
     }
 
+    /// The extremes as arrays of `NY` lanes, for [`window_fixed`].
+    #[inline(always)]
+    fn fixed<const NY: usize>(&self) -> FixedExtremes<NY> {
+        let lanes = |v: &[Lane]| -> [Lane; NY] { v.try_into().expect("NY lanes") };
+        FixedExtremes {
+            peak: lanes(&self.peak),
+            at: lanes(&self.at),
+            neg: lanes(&self.neg),
+            pos: lanes(&self.pos),
+        }
+    }
+
+    /// Back from [`Self::fixed`].
+    #[inline(always)]
+    fn set_fixed<const NY: usize>(&mut self, e: &FixedExtremes<NY>) {
+        self.peak.copy_from_slice(&e.peak);
+        self.at.copy_from_slice(&e.at);
+        self.neg.copy_from_slice(&e.neg);
+        self.pos.copy_from_slice(&e.pos);
+    }
+
     /// Into the per-output extremes.
     pub(super) fn copy_to(&self, ext: &mut crate::sim::record::Extremes) {
         let (p, a, n, q) = (
@@ -75,6 +96,39 @@ impl LaneExtremes {
             ext.at[r] = a[r] as usize;
             ext.neg[r] = n[r];
             ext.pos[r] = q[r];
+        }
+    }
+}
+
+/// [`LaneExtremes`] with the lane count fixed at compile time.
+struct FixedExtremes<const NY: usize> {
+    peak: [Lane; NY],
+    at: [Lane; NY],
+    neg: [Lane; NY],
+    pos: [Lane; NY],
+}
+
+impl<const NY: usize> FixedExtremes<NY> {
+    /// [`LaneExtremes::see`], comparison for comparison.
+    #[inline(always)]
+    fn see(&mut self, k: usize, y: &[Lane; NY]) {
+        let kf = k as f64;
+        for i in 0..NY {
+            let (y, p, a, n, q) = (
+                &y[i],
+                &mut self.peak[i],
+                &mut self.at[i],
+                &mut self.neg[i],
+                &mut self.pos[i],
+            );
+            for l in 0..4 {
+                let v = y[l].abs();
+                let up = v > p[l];
+                p[l] = if up { v } else { p[l] };
+                a[l] = if up { kf } else { a[l] };
+                n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
+                q[l] = if y[l] > q[l] { y[l] } else { q[l] };
+            }
         }
     }
 }
@@ -126,7 +180,7 @@ pub(super) fn step(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace) {
     ws.track.reset(form.g_cols.nb);
     ws.record.reset(ny);
     let stored: usize = ws.windows.iter().map(|(lo, hi)| hi + 1 - lo).sum();
-    ws.record.ys.reserve(ny * stored);
+    ws.record.ys.reserve(ny * stored + 4 * form.g_cols.nb);
     ws.record.ys.extend(std::iter::repeat_n(0.0, ny));
     let mut k = 0usize;
     for w in 0..ws.windows.len() {
@@ -143,11 +197,8 @@ pub(super) fn step(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace) {
             last: hi,
             offset,
         }));
-        while k < hi {
-            step_once(job, timing, ws, k);
-            k += 1;
-            ws.track.see(k, &ws.y);
-        }
+        window(job, timing, ws, k, hi);
+        k = hi;
     }
     debug_assert_eq!(k, timing.k_forced);
 }
@@ -171,6 +222,150 @@ fn jump_gap(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize, lo:
         .ys
         .extend_from_slice(&ws.y.as_flattened()[..c.plant.n_outputs()]);
     ws.track.see(lo, &ws.y);
+}
+
+/// Steps a window from sample `k` to `hi`, storing the outputs of `k + 1 ..= hi` and tracking
+/// their extremes: with the lane counts of the state and the outputs fixed at compile time where
+/// a vehicle's sizes allow ([`window_fixed`]), else sample by sample ([`step_once`]). Both do
+/// the same operations in the same order, so they give the same bits.
+#[inline(always)]
+fn window(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize, hi: usize) {
+    macro_rules! by_outputs {
+        ($NS:literal) => {
+            match job.form.g_cols.nb {
+                1 => window_fixed::<$NS, 1>(job, timing, ws, k, hi),
+                2 => window_fixed::<$NS, 2>(job, timing, ws, k, hi),
+                3 => window_fixed::<$NS, 3>(job, timing, ws, k, hi),
+                4 => window_fixed::<$NS, 4>(job, timing, ws, k, hi),
+                5 => window_fixed::<$NS, 5>(job, timing, ws, k, hi),
+                6 => window_fixed::<$NS, 6>(job, timing, ws, k, hi),
+                _ => window_by_sample(job, timing, ws, k, hi),
+            }
+        };
+    }
+    #[cfg(test)]
+    if ws.by_sample {
+        return window_by_sample(job, timing, ws, k, hi);
+    }
+    match ws.zeta.len() {
+        1 => by_outputs!(1),
+        2 => by_outputs!(2),
+        3 => by_outputs!(3),
+        4 => by_outputs!(4),
+        5 => by_outputs!(5),
+        6 => by_outputs!(6),
+        _ => window_by_sample(job, timing, ws, k, hi),
+    }
+}
+
+/// [`window`] one sample at a time, for any size.
+#[inline(always)]
+fn window_by_sample(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize, hi: usize) {
+    for k in k..hi {
+        step_once(job, timing, ws, k);
+        ws.track.see(k + 1, &ws.y);
+    }
+}
+
+/// [`window`] with `NS` lanes of modal state and `NY` lanes of outputs: the state, the outputs
+/// and the loop's matrices held as arrays of known size, so that the state and each sum stay in
+/// registers and nothing is checked inside the loop. Each sample is [`step_once`] and
+/// [`LaneExtremes::see`] term for term.
+#[inline(always)]
+fn window_fixed<const NS: usize, const NY: usize>(
+    job: Job<'_>,
+    timing: &Timing,
+    ws: &mut FastWorkspace,
+    k0: usize,
+    hi: usize,
+) {
+    let (form, c) = (job.form, job.c);
+    let (na, ny) = (c.plant.vehicle.n_axles(), c.plant.n_outputs());
+    let (sg0, sg1) = (form.sg0.fixed::<NS>(), form.sg1.fixed::<NS>());
+    let (g, d) = (form.g_cols.fixed::<NY>(), form.d_cols.fixed::<NY>());
+    let (turn_c, turn_s) = form.forward_turn();
+    let turn_c: &[Lane; NS] = turn_c.try_into().expect("NS lanes");
+    let turn_s: &[Lane; NS] = turn_s.try_into().expect("NS lanes");
+    // The state stays in the workspace: each of its coordinates is read on its own for the
+    // outputs, which a copy in registers would have to take apart and put together every step.
+    let z: &mut [Lane; NS] = (&mut ws.zeta[..]).try_into().expect("NS lanes");
+    let mut ext = ws.track.fixed::<NY>();
+    // The axles on the bump somewhere in the window, and their input columns in order: every
+    // other column is zero throughout, and a zero input is skipped anyway.
+    ws.active.clear();
+    ws.active
+        .extend((0..na).filter(|&i| ws.own[i].0 <= hi && ws.own[i].1 >= k0));
+    ws.columns.clear();
+    ws.columns.extend(ws.active.iter().copied());
+    ws.columns.extend(ws.active.iter().map(|i| na + i));
+    for i in (0..na).filter(|i| !ws.active.contains(i)) {
+        debug_assert!(ws.w0[i] == 0.0 && ws.w0[na + i] == 0.0);
+        ws.w1[i] = 0.0;
+        ws.w1[na + i] = 0.0;
+    }
+    let ys = &mut ws.record.ys;
+    ys.reserve((hi - k0) * ny + 4 * NY);
+    for k in k0..hi {
+        let t1 = timing.time(k + 1);
+        for &i in &ws.active {
+            let (lo, hi) = ws.own[i];
+            let s = c.speed * t1 - timing.axle_x[i];
+            let on = on_path(s, ws.supports[i], t1, timing.t_exit);
+            let (p, dp) = if (lo..=hi).contains(&(k + 1)) && on {
+                c.paths[i].eval(s)
+            } else {
+                (0.0, 0.0)
+            };
+            ws.w1[i] = p;
+            ws.w1[na + i] = c.speed * dp;
+        }
+        for ((z, c), s) in z.iter_mut().zip(turn_c).zip(turn_s) {
+            // Each part's pair of coordinates swapped: `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}`.
+            let w = *z;
+            *z = [
+                c[0] * w[0] + s[0] * w[1],
+                c[1] * w[1] + s[1] * w[0],
+                c[2] * w[2] + s[2] * w[3],
+                c[3] * w[3] + s[3] * w[2],
+            ];
+        }
+        for &col in &ws.columns {
+            let (a, b) = (ws.w0[col], ws.w1[col]);
+            if a != 0.0 {
+                lanes_add(z, &sg0[col], a);
+            }
+            if b != 0.0 {
+                lanes_add(z, &sg1[col], b);
+            }
+        }
+        let mut y = [[0.0f64; 4]; NY];
+        for (col, &s) in g.iter().zip(z.as_flattened()) {
+            lanes_add(&mut y, col, s);
+        }
+        for &col in &ws.columns {
+            let s = ws.w1[col];
+            if s != 0.0 {
+                lanes_add(&mut y, &d[col], s);
+            }
+        }
+        // All NY lanes are written, a copy of known length, and the padding beyond the `ny`
+        // outputs cut off again.
+        ys.extend_from_slice(y.as_flattened());
+        ys.truncate(ys.len() - (4 * NY - ny));
+        ext.see(k + 1, &y);
+        std::mem::swap(&mut ws.w0, &mut ws.w1);
+    }
+    ws.track.set_fixed(&ext);
+}
+
+/// `acc += col·s`, lane by lane.
+#[inline(always)]
+fn lanes_add<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
+    for (a, c) in acc.iter_mut().zip(col) {
+        for l in 0..4 {
+            a[l] += c[l] * s;
+        }
+    }
 }
 
 /// One step from sample `k` to `k + 1` inside a window, storing the outputs of `k + 1` in
