@@ -32,6 +32,7 @@
 use std::sync::Arc;
 
 use super::error::ProfileError;
+use super::lift::{Surface, max_sum};
 use super::profile::Profile;
 
 /// Grid spacing of the effective road, m (adjusted so that the bump's width is a whole number
@@ -252,7 +253,6 @@ impl EffectiveRoad {
 pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam) -> Vec<f64> {
     let reach = (cam.a_e / step).floor() as usize;
     let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
-    let zc_rev: Vec<f64> = zc.iter().rev().copied().collect();
     let half = 0.5 * cam.l_s;
     let lift = |centre: f64| -> Vec<f64> {
         // Samples j = 0 .. n + 2·reach at centre - reach·step + j·step: node k's cam spans
@@ -261,11 +261,11 @@ pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam)
         let samples: Vec<f64> = (0..n + 2 * reach)
             .map(|j| h(start + j as f64 * step))
             .collect();
+        let surface = Surface::new(&samples, &zc);
         (0..n)
             .map(|k| {
-                let behind = max_sum(&samples[k..=k + reach], &zc_rev);
-                let ahead = max_sum(&samples[k + reach + 1..=k + 2 * reach], &zc[1..]);
-                behind.max(ahead) - cam.b_e
+                let top = surface.lift((k + reach) as i64, k, k + 2 * reach, f64::NEG_INFINITY);
+                top - cam.b_e
             })
             .collect()
     };
@@ -312,25 +312,6 @@ fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -
             (best - cam.b_e).max(0.0)
         })
         .collect()
-}
-
-/// `max_i (a_i + b_i)` of two equal-length runs, in four interleaved partial maxima so that the
-/// vector unit can keep them (a single running maximum is a serial chain).
-fn max_sum(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [f64::NEG_INFINITY; 4];
-    let (ac, ar) = a.as_chunks::<4>();
-    let (bc, br) = b.as_chunks::<4>();
-    for (x, y) in ac.iter().zip(bc) {
-        for l in 0..4 {
-            let c = x[l] + y[l];
-            acc[l] = if c > acc[l] { c } else { acc[l] };
-        }
-    }
-    let tail = ar
-        .iter()
-        .zip(br)
-        .fold(f64::NEG_INFINITY, |m, (x, y)| m.max(x + y));
-    acc.iter().fold(tail, |m, v| m.max(*v))
 }
 
 /// The straight pieces of a piecewise-linear profile, each with the cam point that peaks on it.

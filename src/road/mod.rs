@@ -22,6 +22,7 @@ mod cosine;
 mod critical;
 mod error;
 pub mod iso8608;
+mod lift;
 mod polygon;
 mod profile;
 
