@@ -32,7 +32,7 @@
 use std::sync::Arc;
 
 use super::error::ProfileError;
-use super::lift::{Surface, max_sum};
+use super::lift::Surface;
 use super::profile::Profile;
 
 /// Grid spacing of the effective road, m (adjusted so that the bump's width is a whole number
@@ -289,7 +289,7 @@ fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -
         .collect();
     let reach = (cam.a_e / step).floor() as usize;
     let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
-    let zc_rev: Vec<f64> = zc.iter().rev().copied().collect();
+    let surface = Surface::new(&h, &zc);
     (0..count)
         .map(|k| {
             let x = x0 + k as f64 * step;
@@ -297,17 +297,8 @@ fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -
             let mut best = if x <= 0.0 || x >= width { cam.b_e } else { 0.0 };
             let (lo, hi) = (k.saturating_sub(reach).max(i_lo), (k + reach).min(i_hi));
             if !h.is_empty() && lo <= hi {
-                // Behind the cam's centre (i <= k), offsets k - i falling; then ahead of it.
-                let mid = hi.min(k);
-                if lo <= mid {
-                    let zs = &zc_rev[reach - (k - lo)..=reach - (k - mid)];
-                    best = best.max(max_sum(&h[lo - i_lo..=mid - i_lo], zs));
-                }
-                let start = lo.max(k + 1);
-                if start <= hi {
-                    let zs = &zc[start - k..=hi - k];
-                    best = best.max(max_sum(&h[start - i_lo..=hi - i_lo], zs));
-                }
+                let centre = k as i64 - i_lo as i64;
+                best = surface.lift(centre, lo - i_lo, hi - i_lo, best);
             }
             (best - cam.b_e).max(0.0)
         })
