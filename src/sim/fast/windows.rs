@@ -303,6 +303,7 @@ fn window_fixed<const NS: usize, const NY: usize>(
         ws.w1[i] = 0.0;
         ws.w1[na + i] = 0.0;
     }
+    let y: &mut [Lane; NY] = (&mut ws.y[..]).try_into().expect("NY lanes");
     let ys = &mut ws.record.ys;
     ys.reserve((hi - k0) * ny + 4 * NY);
     for k in k0..hi {
@@ -338,21 +339,24 @@ fn window_fixed<const NS: usize, const NY: usize>(
                 lanes_add(z, &sg1[col], b);
             }
         }
-        let mut y = [[0.0f64; 4]; NY];
+        // The sums in a local, stored whole: with the outputs themselves held as a local the
+        // compiler may take them apart into single numbers.
+        let mut acc = [[0.0f64; 4]; NY];
         for (col, &s) in g.iter().zip(z.as_flattened()) {
-            lanes_add(&mut y, col, s);
+            lanes_add(&mut acc, col, s);
         }
         for &col in &ws.columns {
             let s = ws.w1[col];
             if s != 0.0 {
-                lanes_add(&mut y, &d[col], s);
+                lanes_add(&mut acc, &d[col], s);
             }
         }
+        *y = acc;
         // All NY lanes are written, a copy of known length, and the padding beyond the `ny`
         // outputs cut off again.
         ys.extend_from_slice(y.as_flattened());
         ys.truncate(ys.len() - (4 * NY - ny));
-        ext.see(k + 1, &y);
+        ext.see(k + 1, y);
         std::mem::swap(&mut ws.w0, &mut ws.w1);
     }
     ws.track.set_fixed(&ext);
