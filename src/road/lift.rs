@@ -64,8 +64,8 @@ impl<'a> Surface<'a> {
         }
         // The samples behind the centre (to `mid`) and ahead of it (from `mid + 1`).
         let mid = centre.clamp(lo as i64 - 1, hi as i64);
-        let behind = (mid >= lo as i64).then(|| (lo, mid as usize));
-        let ahead = (mid < hi as i64).then(|| ((mid + 1) as usize, hi));
+        let behind = (mid >= lo as i64).then_some((lo, mid as usize));
+        let ahead = (mid < hi as i64).then_some(((mid + 1) as usize, hi));
         // The run next to the centre on each side first: the cam is highest there.
         let mut best = floor;
         if let Some((lo, b)) = behind {

@@ -604,14 +604,21 @@ fn steps_of(parts: &[Part], m: f64, dt: f64) -> Vec<(f64, f64)> {
 fn turn(zeta: &mut [f64], c: &[[f64; 4]], s: &[[f64; 4]]) {
     let (z, _) = zeta.as_chunks_mut::<4>();
     for ((z, c), s) in z.iter_mut().zip(c).zip(s) {
-        let w = *z;
-        *z = [
-            c[0] * w[0] + s[0] * w[1],
-            c[1] * w[1] + s[1] * w[0],
-            c[2] * w[2] + s[2] * w[3],
-            c[3] * w[3] + s[3] * w[2],
-        ];
+        turn_lane(z, c, s);
     }
+}
+
+/// [`turn`] of one lane: each part's pair of coordinates swapped and summed in one expression,
+/// which the compiler keeps as vector operations.
+#[inline(always)]
+pub(crate) fn turn_lane(z: &mut [f64; 4], c: &[f64; 4], s: &[f64; 4]) {
+    let w = *z;
+    *z = [
+        c[0] * w[0] + s[0] * w[1],
+        c[1] * w[1] + s[1] * w[0],
+        c[2] * w[2] + s[2] * w[3],
+        c[3] * w[3] + s[3] * w[2],
+    ];
 }
 
 #[cfg(test)]

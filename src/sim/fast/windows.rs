@@ -12,7 +12,7 @@
 use super::FastWorkspace;
 use super::Job;
 use crate::sim::kernel::Lane;
-use crate::sim::modal::ModalForm;
+use crate::sim::modal::{ModalForm, turn_lane};
 use crate::sim::record::{Free, Segment, Stored};
 use crate::sim::traversal::{Timing, on_path};
 
@@ -43,23 +43,14 @@ impl LaneExtremes {
 
     #[inline(always)]
     fn see(&mut self, k: usize, y: &[Lane]) {
-        let kf = k as f64;
-        for ((((y, p), a), n), q) in y
-            .iter()
-            .zip(&mut self.peak)
-            .zip(&mut self.at)
-            .zip(&mut self.neg)
-            .zip(&mut self.pos)
-        {
-            for l in 0..4 {
-                let v = y[l].abs();
-                let up = v > p[l];
-                p[l] = if up { v } else { p[l] };
-                a[l] = if up { kf } else { a[l] };
-                n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
-                q[l] = if y[l] > q[l] { y[l] } else { q[l] };
-            }
-        }
+        see_all(
+            k,
+            y,
+            &mut self.peak,
+            &mut self.at,
+            &mut self.neg,
+            &mut self.pos,
+        );
     }
 
     /// The extremes as arrays of `NY` lanes, for [`window_fixed`].
@@ -100,7 +91,7 @@ impl LaneExtremes {
     }
 }
 
-/// [`LaneExtremes`] with the lane count fixed at compile time.
+/// [`LaneExtremes`] with the lane count fixed at compile time, seen by [`see_all`] as they are.
 struct FixedExtremes<const NY: usize> {
     peak: [Lane; NY],
     at: [Lane; NY],
@@ -108,28 +99,34 @@ struct FixedExtremes<const NY: usize> {
     pos: [Lane; NY],
 }
 
-impl<const NY: usize> FixedExtremes<NY> {
-    /// [`LaneExtremes::see`], comparison for comparison.
-    #[inline(always)]
-    fn see(&mut self, k: usize, y: &[Lane; NY]) {
-        let kf = k as f64;
-        for i in 0..NY {
-            let (y, p, a, n, q) = (
-                &y[i],
-                &mut self.peak[i],
-                &mut self.at[i],
-                &mut self.neg[i],
-                &mut self.pos[i],
-            );
-            for l in 0..4 {
-                let v = y[l].abs();
-                let up = v > p[l];
-                p[l] = if up { v } else { p[l] };
-                a[l] = if up { kf } else { a[l] };
-                n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
-                q[l] = if y[l] > q[l] { y[l] } else { q[l] };
-            }
-        }
+/// The outputs `y` of sample `k` against their peaks (and the samples they were first
+/// reached at) and their largest negative and positive excursions, lane by lane.
+#[inline(always)]
+fn see_all(
+    k: usize,
+    y: &[Lane],
+    peak: &mut [Lane],
+    at: &mut [Lane],
+    neg: &mut [Lane],
+    pos: &mut [Lane],
+) {
+    let kf = k as f64;
+    for ((((y, p), a), n), q) in y.iter().zip(peak).zip(at).zip(neg).zip(pos) {
+        see_lane(kf, y, p, a, n, q);
+    }
+}
+
+/// One lane of outputs `y` at sample `kf` against its peaks `p` (first reached at `a`) and its
+/// largest negative and positive excursions `n` and `q`.
+#[inline(always)]
+fn see_lane(kf: f64, y: &Lane, p: &mut Lane, a: &mut Lane, n: &mut Lane, q: &mut Lane) {
+    for l in 0..4 {
+        let v = y[l].abs();
+        let up = v > p[l];
+        p[l] = if up { v } else { p[l] };
+        a[l] = if up { kf } else { a[l] };
+        n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
+        q[l] = if y[l] > q[l] { y[l] } else { q[l] };
     }
 }
 
@@ -321,14 +318,7 @@ fn window_fixed<const NS: usize, const NY: usize>(
             ws.w1[na + i] = c.speed * dp;
         }
         for ((z, c), s) in z.iter_mut().zip(turn_c).zip(turn_s) {
-            // Each part's pair of coordinates swapped: `ζ'_i = c_i·ζ_i + s_i·ζ_{i^1}`.
-            let w = *z;
-            *z = [
-                c[0] * w[0] + s[0] * w[1],
-                c[1] * w[1] + s[1] * w[0],
-                c[2] * w[2] + s[2] * w[3],
-                c[3] * w[3] + s[3] * w[2],
-            ];
+            turn_lane(z, c, s);
         }
         for &col in &ws.columns {
             let (a, b) = (ws.w0[col], ws.w1[col]);
@@ -356,7 +346,14 @@ fn window_fixed<const NS: usize, const NY: usize>(
         // outputs cut off again.
         ys.extend_from_slice(y.as_flattened());
         ys.truncate(ys.len() - (4 * NY - ny));
-        ext.see(k + 1, y);
+        see_all(
+            k + 1,
+            y,
+            &mut ext.peak,
+            &mut ext.at,
+            &mut ext.neg,
+            &mut ext.pos,
+        );
         std::mem::swap(&mut ws.w0, &mut ws.w1);
     }
     ws.track.set_fixed(&ext);
