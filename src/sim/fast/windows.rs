@@ -317,18 +317,22 @@ fn window_fixed<const NS: usize, const NY: usize>(
             ws.w1[i] = p;
             ws.w1[na + i] = c.speed * dp;
         }
-        for ((z, c), s) in z.iter_mut().zip(turn_c).zip(turn_s) {
+        // The step in a local, stored whole, as the outputs below: summed in place the state
+        // is updated one number at a time.
+        let mut next = *z;
+        for ((z, c), s) in next.iter_mut().zip(turn_c).zip(turn_s) {
             turn_lane(z, c, s);
         }
         for &col in &ws.columns {
             let (a, b) = (ws.w0[col], ws.w1[col]);
             if a != 0.0 {
-                lanes_add(z, &sg0[col], a);
+                lanes_add(&mut next, &sg0[col], a);
             }
             if b != 0.0 {
-                lanes_add(z, &sg1[col], b);
+                lanes_add(&mut next, &sg1[col], b);
             }
         }
+        *z = next;
         // The sums in a local, stored whole: with the outputs themselves held as a local the
         // compiler may take them apart into single numbers.
         let mut acc = [[0.0f64; 4]; NY];
