@@ -149,7 +149,7 @@ fn add_fixed<const NB: usize>(m: &Cols, a: &[f64], o: Option<(&Cols, &[f64])>, o
 
 /// [`axpy`] with the lane count known at compile time, into a register accumulator.
 #[inline(always)]
-fn lanes_axpy<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
+pub(crate) fn lanes_axpy<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
     for (a, c) in acc.iter_mut().zip(col) {
         for l in 0..4 {
             a[l] += c[l] * s;

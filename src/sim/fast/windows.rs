@@ -11,7 +11,7 @@
 
 use super::FastWorkspace;
 use super::Job;
-use crate::sim::kernel::Lane;
+use crate::sim::kernel::{Lane, lanes_axpy};
 use crate::sim::modal::{ModalForm, turn_lane};
 use crate::sim::record::{Free, Segment, Stored};
 use crate::sim::traversal::{Timing, on_path};
@@ -91,7 +91,9 @@ impl LaneExtremes {
     }
 }
 
-/// [`LaneExtremes`] with the lane count fixed at compile time, seen by [`see_all`] as they are.
+/// [`LaneExtremes`] with the lane count fixed at compile time, seen by [`see_all`] as they are:
+/// a window's own copy, since through the workspace's vectors the compiler loads and stores
+/// them at every sample (some 7 % more instructions a case).
 struct FixedExtremes<const NY: usize> {
     peak: [Lane; NY],
     at: [Lane; NY],
@@ -266,7 +268,7 @@ fn window_by_sample(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: us
 
 /// [`window`] with `NS` lanes of modal state and `NY` lanes of outputs: the state, the outputs
 /// and the loop's matrices held as arrays of known size, so that the state and each sum stay in
-/// registers and nothing is checked inside the loop. Each sample is [`step_once`] and
+/// registers and the loop does not dispatch on a size. Each sample is [`step_once`] and
 /// [`LaneExtremes::see`] term for term.
 #[inline(always)]
 fn window_fixed<const NS: usize, const NY: usize>(
@@ -301,21 +303,18 @@ fn window_fixed<const NS: usize, const NY: usize>(
         ws.w1[na + i] = 0.0;
     }
     let y: &mut [Lane; NY] = (&mut ws.y[..]).try_into().expect("NY lanes");
+    // `step` has reserved every window's outputs and the padding of one sample.
     let ys = &mut ws.record.ys;
-    ys.reserve((hi - k0) * ny + 4 * NY);
     for k in k0..hi {
-        let t1 = timing.time(k + 1);
         for &i in &ws.active {
-            let (lo, hi) = ws.own[i];
-            let s = c.speed * t1 - timing.axle_x[i];
-            let on = on_path(s, ws.supports[i], t1, timing.t_exit);
-            let (p, dp) = if (lo..=hi).contains(&(k + 1)) && on {
-                c.paths[i].eval(s)
-            } else {
-                (0.0, 0.0)
-            };
-            ws.w1[i] = p;
-            ws.w1[na + i] = c.speed * dp;
+            road_under(
+                job,
+                timing,
+                (ws.own[i], ws.supports[i]),
+                i,
+                k + 1,
+                &mut ws.w1,
+            );
         }
         // The step in a local, stored whole, as the outputs below: summed in place the state
         // is updated one number at a time.
@@ -326,10 +325,10 @@ fn window_fixed<const NS: usize, const NY: usize>(
         for &col in &ws.columns {
             let (a, b) = (ws.w0[col], ws.w1[col]);
             if a != 0.0 {
-                lanes_add(&mut next, &sg0[col], a);
+                lanes_axpy(&mut next, &sg0[col], a);
             }
             if b != 0.0 {
-                lanes_add(&mut next, &sg1[col], b);
+                lanes_axpy(&mut next, &sg1[col], b);
             }
         }
         *z = next;
@@ -337,12 +336,12 @@ fn window_fixed<const NS: usize, const NY: usize>(
         // compiler may take them apart into single numbers.
         let mut acc = [[0.0f64; 4]; NY];
         for (col, &s) in g.iter().zip(z.as_flattened()) {
-            lanes_add(&mut acc, col, s);
+            lanes_axpy(&mut acc, col, s);
         }
         for &col in &ws.columns {
             let s = ws.w1[col];
             if s != 0.0 {
-                lanes_add(&mut acc, &d[col], s);
+                lanes_axpy(&mut acc, &d[col], s);
             }
         }
         *y = acc;
@@ -363,36 +362,21 @@ fn window_fixed<const NS: usize, const NY: usize>(
     ws.track.set_fixed(&ext);
 }
 
-/// `acc += col·s`, lane by lane.
-#[inline(always)]
-fn lanes_add<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB], s: f64) {
-    for (a, c) in acc.iter_mut().zip(col) {
-        for l in 0..4 {
-            a[l] += c[l] * s;
-        }
-    }
-}
-
 /// One step from sample `k` to `k + 1` inside a window, storing the outputs of `k + 1` in
 /// `ws.y` and the record.
 #[inline(always)]
 fn step_once(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize) {
     let (form, c) = (job.form, job.c);
-    let na = c.plant.vehicle.n_axles();
-    // The road under each axle as `road_input` gives it, evaluated only for the axles whose own
-    // window holds the sample.
-    let t1 = timing.time(k + 1);
-    for (i, path) in c.paths.iter().enumerate() {
-        let (lo, hi) = ws.own[i];
-        let s = c.speed * t1 - timing.axle_x[i];
-        let on = on_path(s, ws.supports[i], t1, timing.t_exit);
-        let (p, dp) = if (lo..=hi).contains(&(k + 1)) && on {
-            path.eval(s)
-        } else {
-            (0.0, 0.0)
-        };
-        ws.w1[i] = p;
-        ws.w1[na + i] = c.speed * dp;
+    // The road under each axle, evaluated only for the axles whose own window holds the sample.
+    for i in 0..c.plant.vehicle.n_axles() {
+        road_under(
+            job,
+            timing,
+            (ws.own[i], ws.supports[i]),
+            i,
+            k + 1,
+            &mut ws.w1,
+        );
     }
     form.step(ws.zeta.as_flattened_mut());
     form.sg0.add_pairs(&ws.w0, &form.sg1, &ws.w1, &mut ws.zeta);
@@ -401,6 +385,30 @@ fn step_once(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: usize) {
         .ys
         .extend_from_slice(&ws.y.as_flattened()[..c.plant.n_outputs()]);
     std::mem::swap(&mut ws.w0, &mut ws.w1);
+}
+
+/// The road under axle `i` at sample `k` into `w`, its height at `i` and its rate at
+/// `n_axles + i`, as `road_input` gives it: evaluated only where the axle's own window holds
+/// the sample, given with its path's support as `(own, support)`.
+#[inline(always)]
+fn road_under(
+    job: Job<'_>,
+    timing: &Timing,
+    (own, support): ((usize, usize), (f64, f64)),
+    i: usize,
+    k: usize,
+    w: &mut [f64],
+) {
+    let c = job.c;
+    let t = timing.time(k);
+    let s = c.speed * t - timing.axle_x[i];
+    let (p, dp) = if (own.0..=own.1).contains(&k) && on_path(s, support, t, timing.t_exit) {
+        c.paths[i].eval(s)
+    } else {
+        (0.0, 0.0)
+    };
+    w[i] = p;
+    w[c.plant.vehicle.n_axles() + i] = c.speed * dp;
 }
 
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
