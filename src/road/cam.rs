@@ -220,7 +220,7 @@ impl EffectiveRoad {
 
     /// `(w(s), w'(s))`, m and dimensionless: `w` interpolated linearly between the nodes, `w'`
     /// the slope of that interpolant (the right derivative at a node).
-    #[inline]
+    #[inline(always)]
     pub(super) fn eval(&self, s: f64) -> (f64, f64) {
         if s < self.support.0 || s >= self.support.1 {
             return (0.0, 0.0);

@@ -30,6 +30,7 @@ pub use cam::{CURVATURE_BASE, Cam, enveloped};
 pub use contact::Contact;
 pub use critical::{critical_contour, critical_contour_on_grid, critical_height};
 pub use error::ProfileError;
+use profile::ArcSurface;
 pub use profile::{Profile, Shape};
 
 use cam::EffectiveRoad;
@@ -67,6 +68,8 @@ pub struct RoadPath {
 enum Follower {
     /// Point contact: the profile itself.
     Surface,
+    /// Point contact on an arc, its constant terms worked out once.
+    SurfaceArc(ArcSurface),
     Arc(ArcEnvelope),
     Cosine(CosineRollingPath),
     Polygon(PolygonEnvelope),
@@ -81,7 +84,12 @@ impl RoadPath {
         profile.validate()?;
         contact.validate()?;
         let follower = match contact {
-            Contact::Point => Follower::Surface,
+            Contact::Point => match profile {
+                Profile::Arc { height, width } => {
+                    Follower::SurfaceArc(ArcSurface::new(height, width))
+                }
+                _ => Follower::Surface,
+            },
             Contact::Rolling { radius } => rolling_follower(&profile, radius),
             Contact::Envelope { cam } => Follower::Effective(EffectiveRoad::new(&profile, cam)),
         };
@@ -122,10 +130,25 @@ impl RoadPath {
     /// `(p(s), p'(s))`: the path height in m and its slope, at `s` m from the bump's leading
     /// edge: exactly at `s` for point and rolling contact, by the shared table for envelope
     /// contact. At a kink `p'` is the right derivative.
-    #[inline]
+    ///
+    /// The arc under point contact and the effective road are evaluated in the caller's code
+    /// (so that a stepping loop compiled for a processor's vector units evaluates them with
+    /// it); the other paths are a call.
+    #[inline(always)]
     pub fn eval(&self, s: f64) -> (f64, f64) {
         match &self.follower {
+            Follower::SurfaceArc(arc) => arc.h_dh(s),
+            Follower::Effective(road) => road.eval(s),
+            _ => self.eval_other(s),
+        }
+    }
+
+    /// [`RoadPath::eval`] of the paths it does not evaluate itself.
+    #[inline(never)]
+    fn eval_other(&self, s: f64) -> (f64, f64) {
+        match &self.follower {
             Follower::Surface => self.profile.h_dh(s),
+            Follower::SurfaceArc(arc) => arc.h_dh(s),
             Follower::Arc(arc) => arc.eval(s),
             Follower::Cosine(cosine) => cosine.eval(s),
             Follower::Polygon(polygon) => polygon.eval(s),
@@ -159,7 +182,7 @@ impl RoadPath {
     /// `[0, B]`.
     pub fn support(&self) -> (f64, f64) {
         match &self.follower {
-            Follower::Surface => (0.0, self.profile.width()),
+            Follower::Surface | Follower::SurfaceArc(_) => (0.0, self.profile.width()),
             Follower::Arc(arc) => arc.support(),
             Follower::Cosine(cosine) => cosine.support(),
             Follower::Polygon(polygon) => polygon.support(),

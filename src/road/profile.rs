@@ -358,17 +358,46 @@ fn arc_dh(height: f64, width: f64, s: f64) -> f64 {
 
 /// `(arc_h, arc_dh)` with their common terms computed once, in the same operations.
 fn arc_h_dh(height: f64, width: f64, s: f64) -> (f64, f64) {
-    if !(0.0..=width).contains(&s) {
-        return (0.0, 0.0);
+    ArcSurface::new(height, width).h_dh(s)
+}
+
+/// An arc profile under point contact with the terms that do not depend on `s` worked out
+/// once, for the stepping loops: [`ArcSurface::h_dh`] does the operations of `arc_h` and
+/// `arc_dh` that depend on `s`, so it gives the same bits, without the radius's division.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ArcSurface {
+    height: f64,
+    width: f64,
+    half: f64,
+    r: f64,
+    r2: f64,
+}
+
+impl ArcSurface {
+    pub(super) fn new(height: f64, width: f64) -> Self {
+        let r = arc_radius(height, width);
+        Self {
+            height,
+            width,
+            half: width / 2.0,
+            r,
+            r2: r * r,
+        }
     }
-    let r = arc_radius(height, width);
-    let d = s - width / 2.0;
-    let half = width / 2.0;
-    let root = (r * r - d * d).max(0.0).sqrt();
-    let h = (half - d) * (half + d) / (root + (r - height));
-    // The slope is the right derivative: 0 at the far end, like `arc_dh`.
-    let dh = if s < width { -d / root } else { 0.0 };
-    (h, dh)
+
+    /// `(h(s), dh(s))` of the arc, as `Profile::h_dh` gives them.
+    #[inline(always)]
+    pub(super) fn h_dh(&self, s: f64) -> (f64, f64) {
+        if !(0.0..=self.width).contains(&s) {
+            return (0.0, 0.0);
+        }
+        let d = s - self.half;
+        let root = (self.r2 - d * d).max(0.0).sqrt();
+        let h = (self.half - d) * (self.half + d) / (root + (self.r - self.height));
+        // The slope is the right derivative: 0 at the far end, like `arc_dh`.
+        let dh = if s < self.width { -d / root } else { 0.0 };
+        (h, dh)
+    }
 }
 
 fn cosine_h(height: f64, width: f64, s: f64) -> f64 {

@@ -85,7 +85,7 @@ impl Discretized {
     }
 
     /// One step: `next = Φ·x + Γ0·w0 + Γ1·w1`. No allocation.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
         let (n, m) = (self.n, self.m);
         for (r, out) in next[..n].iter_mut().enumerate() {

@@ -56,29 +56,78 @@ const CURVATURE_SAFETY: f64 = 4.0;
 struct Scratch {
     end: Vec<f64>,
     wdot: Vec<f64>,
-    /// `(ẋ, ẍ)` at the step's start and end.
-    da: (Vec<f64>, Vec<f64>),
-    db: (Vec<f64>, Vec<f64>),
+    /// `ẍ` at the step's start and end.
+    da: Vec<f64>,
+    db: Vec<f64>,
+    /// What the last quiet step worked out at its end, which is the next step's start.
+    carry: Carry,
 }
 
-/// `ẋ = A·x + B·w` and `ẍ = A·ẋ + B·ẇ` (the hold's input is linear: `ẅ = 0`), into `out`.
+/// The end of a quiet step as the next step's start needs it: the state and input there,
+/// under which model, and `A·ẋ` there, row by row (`ẍ` wants only `B·ẇ` of the next step's
+/// hold added). Used only where model, state and input are those, bit for bit, so `ẍ` is the
+/// number [`derivatives`] gives.
+#[derive(Debug, Default)]
+struct Carry {
+    model: Option<*const ContactModel>,
+    x: Vec<f64>,
+    w: Vec<f64>,
+    xdot: Vec<f64>,
+    a_xdot: Vec<f64>,
+}
+
+// SAFETY: the pointer is only compared, never dereferenced.
+unsafe impl Send for Carry {}
+
+impl Carry {
+    /// `A·ẋ` at state `x` and input `w` under `model`, if it is the carried end.
+    #[inline(always)]
+    fn at(&self, model: &ContactModel, x: &[f64], w: &[f64]) -> Option<&[f64]> {
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits())
+        };
+        (self.model == Some(model as *const _) && same(&self.x, x) && same(&self.w, w))
+            .then_some(&self.a_xdot[..])
+    }
+
+    fn forget(&mut self) {
+        self.model = None;
+    }
+}
+
+/// `ẋ = A·x + B·w` into `xdot`, `A·ẋ` into `a_xdot` and `ẍ = A·ẋ + B·ẇ` into `xddot` (the
+/// hold's input is linear: `ẅ = 0`).
+#[inline(always)]
 fn derivatives(
     model: &ContactModel,
-    x: &[f64],
-    w: &[f64],
-    wdot: &[f64],
-    out: &mut (Vec<f64>, Vec<f64>),
+    (x, w, wdot): (&[f64], &[f64], &[f64]),
+    xdot: &mut Vec<f64>,
+    a_xdot: &mut Vec<f64>,
+    xddot: &mut Vec<f64>,
 ) {
+    // Plain loops rather than iterator adaptors, so that nothing is left to a call that would
+    // not be compiled for the caller's target features.
     let (nx, nw) = (x.len(), w.len());
-    out.0.clear();
-    out.0.extend((0..nx).map(|r| {
-        dot(&model.a_rm[r * nx..(r + 1) * nx], x) + dot(&model.b_rm[r * nw..(r + 1) * nw], w)
-    }));
-    let xdot = &out.0;
-    out.1.clear();
-    out.1.extend((0..nx).map(|r| {
-        dot(&model.a_rm[r * nx..(r + 1) * nx], xdot) + dot(&model.b_rm[r * nw..(r + 1) * nw], wdot)
-    }));
+    xdot.resize(nx, 0.0);
+    for r in 0..nx {
+        xdot[r] =
+            dot(&model.a_rm[r * nx..(r + 1) * nx], x) + dot(&model.b_rm[r * nw..(r + 1) * nw], w);
+    }
+    a_xdot.resize(nx, 0.0);
+    for r in 0..nx {
+        a_xdot[r] = dot(&model.a_rm[r * nx..(r + 1) * nx], xdot);
+    }
+    second_derivative(model, a_xdot, wdot, xddot);
+}
+
+/// `ẍ = A·ẋ + B·ẇ` from `A·ẋ`, into `xddot`.
+#[inline(always)]
+fn second_derivative(model: &ContactModel, a_xdot: &[f64], wdot: &[f64], xddot: &mut Vec<f64>) {
+    let nw = wdot.len();
+    xddot.resize(a_xdot.len(), 0.0);
+    for (r, (out, ax)) in xddot.iter_mut().zip(a_xdot).enumerate() {
+        *out = ax + dot(&model.b_rm[r * nw..(r + 1) * nw], wdot);
+    }
 }
 
 /// Buffers of the unilateral path, reused from case to case.
@@ -91,6 +140,8 @@ pub(super) struct UnilateralWorkspace {
     scan: ScanBuffers,
     terms: Vec<Term>,
     step: Scratch,
+    /// The second run's, on a rough road.
+    step_with: Scratch,
 }
 
 /// Which tyres are on the road, and what they did.
@@ -153,11 +204,35 @@ impl Tyres {
 
 /// Simulates one crossing under the unilateral tyre law; `form` is the plant's modal form, for
 /// the free phase, when it has an accurate one.
+///
+/// On an x86-64 processor with AVX2 the stepping runs as code compiled for it; elsewhere as
+/// code for the baseline target. Both do the same floating-point operations in the same order
+/// (no fused multiply-add), so they give the same bits.
 pub(super) fn run(
     c: Traversal<'_>,
     form: Option<&ModalForm>,
     ws: &mut UnilateralWorkspace,
 ) -> Measured {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has the one feature `run_avx2` is compiled for.
+            return unsafe { run_avx2(c, form, ws) };
+        }
+    }
+    run_any(c, form, ws)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2(c: Traversal<'_>, form: Option<&ModalForm>, ws: &mut UnilateralWorkspace) -> Measured {
+    run_any(c, form, ws)
+}
+
+// The stepping loop and what it calls at every step are inlined into it, so that they are
+// compiled for the caller's target features.
+#[inline(always)]
+fn run_any(c: Traversal<'_>, form: Option<&ModalForm>, ws: &mut UnilateralWorkspace) -> Measured {
     let plant = c.plant;
     let sets = &plant.contacts;
     let timing = Timing::new(plant, c.paths, c.speed);
@@ -167,6 +242,7 @@ pub(super) fn run(
     ws.record.reset(ny);
     ws.x.clear();
     ws.x.resize(plant.disc.n_states(), 0.0);
+    ws.step.carry.forget();
     input(c, &timing, 0, &mut ws.w0);
     push_outputs(sets.model(tyres.mask), &ws.x, &ws.w0, &mut ws.record.ys);
     see_last(&ws.record, 0, &mut ext);
@@ -213,6 +289,7 @@ pub(super) fn run(
 
 /// The road inputs `w = [u; u̇; 1]` at sample `k`: zero before the first sample and after the
 /// last forced one, as on the other paths.
+#[inline(always)]
 fn input(c: Traversal<'_>, timing: &Timing, k: usize, w: &mut Vec<f64>) {
     let na = c.plant.vehicle.n_axles();
     w.clear();
@@ -350,6 +427,7 @@ fn free_phase(
 }
 
 /// `y = Cy·x + Dy·w` of the set's model, appended to `ys`.
+#[inline(always)]
 fn push_outputs(m: &ContactModel, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
     let (nx, nw) = (x.len(), w.len());
     let ny = m.c_rm.len() / nx;
@@ -359,6 +437,7 @@ fn push_outputs(m: &ContactModel, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
 }
 
 /// The extremes see the last stored sample, sample `k`.
+#[inline(always)]
 fn see_last(record: &Record, k: usize, ext: &mut Extremes) {
     let ny = record.ny;
     for (r, v) in record.ys[record.ys.len() - ny..].iter().enumerate() {
@@ -401,14 +480,28 @@ impl Step<'_> {
     }
 
     /// Advances `x` to the end of the step, switching `tyres` at every switch inside it.
+    #[inline(always)]
     fn take(&self, x: &mut Vec<f64>, tyres: &mut Tyres, scratch: &mut Scratch) {
         let model = self.sets.model(tyres.mask);
         scratch.end.resize(x.len(), 0.0);
         model.disc.step(x, self.w0, self.w1, &mut scratch.end);
         if self.quiet(model, tyres, x, scratch) {
             std::mem::swap(x, &mut scratch.end);
+            let carry = &mut scratch.carry;
+            carry.model = Some(model as *const _);
+            carry.x.clear();
+            carry.x.extend_from_slice(x);
+            carry.w.clear();
+            carry.w.extend_from_slice(self.w1);
             return;
         }
+        scratch.carry.forget();
+        self.take_switching(x, tyres);
+    }
+
+    /// [`Step::take`] of a step in which a tyre may switch.
+    #[inline(never)]
+    fn take_switching(&self, x: &mut Vec<f64>, tyres: &mut Tyres) {
         let mut from = Point {
             tau: 0.0,
             x: std::mem::take(x),
@@ -441,33 +534,58 @@ impl Step<'_> {
     /// step `|f''|` changes by about `ω·dt` of itself). A tyre on the road is quiet while its
     /// force stays positive by the bound; a tyre off the road while its compression or the
     /// force it would carry stays negative. `scratch.end` holds the state at the step's end.
+    ///
+    /// The start's `A·ẋ` is the last quiet step's end's where that step ended here
+    /// ([`Carry`]); the end's is carried on for the next step.
+    #[inline(always)]
     fn quiet(&self, model: &ContactModel, tyres: &Tyres, x: &[f64], scratch: &mut Scratch) -> bool {
         let wdot = &mut scratch.wdot;
-        wdot.clear();
-        wdot.extend(self.w0.iter().zip(self.w1).map(|(a, b)| (b - a) / self.dt));
-        derivatives(model, x, self.w0, wdot, &mut scratch.da);
-        derivatives(model, &scratch.end, self.w1, wdot, &mut scratch.db);
-        let reach = CURVATURE_SAFETY * self.dt * self.dt / 8.0;
-        let stays = |i: usize, f: usize, positive: bool| -> bool {
-            let (cx, dw) = &self.sets.events[i][f];
-            let fa = dot(cx, x) + dot(dw, self.w0);
-            let fb = dot(cx, &scratch.end) + dot(dw, self.w1);
-            let curv = dot(cx, &scratch.da.1)
-                .abs()
-                .max(dot(cx, &scratch.db.1).abs());
-            if positive {
-                fa.min(fb) - reach * curv > 0.0
-            } else {
-                fa.max(fb) + reach * curv < 0.0
-            }
-        };
+        wdot.resize(self.w0.len(), 0.0);
+        for ((d, a), b) in wdot.iter_mut().zip(self.w0).zip(self.w1) {
+            *d = (b - a) / self.dt;
+        }
+        let carry = &mut scratch.carry;
+        match carry.at(model, x, self.w0) {
+            Some(a_xdot) => second_derivative(model, a_xdot, wdot, &mut scratch.da),
+            None => derivatives(
+                model,
+                (x, self.w0, wdot),
+                &mut carry.xdot,
+                &mut carry.a_xdot,
+                &mut scratch.da,
+            ),
+        }
+        derivatives(
+            model,
+            (&scratch.end, self.w1, wdot),
+            &mut carry.xdot,
+            &mut carry.a_xdot,
+            &mut scratch.db,
+        );
+        carry.forget();
         (0..tyres.since.len()).all(|i| {
             if tyres.on_road(i) {
-                stays(i, 1, true)
+                self.stays(scratch, x, (i, 1), true)
             } else {
-                stays(i, 0, false) || stays(i, 1, false)
+                self.stays(scratch, x, (i, 0), false) || self.stays(scratch, x, (i, 1), false)
             }
         })
+    }
+
+    /// Whether contact function `f` of tyre `i` keeps its sign (positive or negative) over the
+    /// step by the bound of [`Step::quiet`], from state `x` at the start to `scratch.end`.
+    #[inline(always)]
+    fn stays(&self, scratch: &Scratch, x: &[f64], (i, f): (usize, usize), positive: bool) -> bool {
+        let reach = CURVATURE_SAFETY * self.dt * self.dt / 8.0;
+        let (cx, dw) = &self.sets.events[i][f];
+        let fa = dot(cx, x) + dot(dw, self.w0);
+        let fb = dot(cx, &scratch.end) + dot(dw, self.w1);
+        let curv = dot(cx, &scratch.da).abs().max(dot(cx, &scratch.db).abs());
+        if positive {
+            fa.min(fb) - reach * curv > 0.0
+        } else {
+            fa.max(fb) + reach * curv < 0.0
+        }
     }
 
     /// The exact state at `tau` from `from` under `model`; `disc` is the model's
@@ -888,6 +1006,8 @@ fn record_two_runs(
     };
     let alone_input = |k: i64, w: &mut Vec<f64>| inputs.alone(k, w);
     let with_input = |k: i64, w: &mut Vec<f64>| inputs.with(k, w);
+    ws.step.carry.forget();
+    ws.step_with.carry.forget();
     let mut runs = TwoRuns::start(plant, timing, ws, &alone_input, lead, last);
     ws.record.reset(plant.n_outputs());
     let stop = last.max(timing.k_forced);
@@ -926,7 +1046,7 @@ fn record_two_runs(
         runs.alone
             .step(sets, timing, k as i64, &alone_input, &mut ws.step);
         runs.with
-            .step(sets, timing, k as i64, &with_input, &mut ws.step);
+            .step(sets, timing, k as i64, &with_input, &mut ws.step_with);
         runs.k += 1;
     }
 }
