@@ -13,17 +13,36 @@ use super::kernel::Lane;
 use super::modal::ModalForm;
 use super::record::{CHECK_EVERY, Extremes, FLUSH_EVERY, MARGIN, Record, Segment};
 
+/// Most samples a block jumped whole may span.
+const MAX_BLOCK: usize = 64;
+
 /// Buffers of the scan, reused from case to case.
 #[derive(Debug, Default)]
 pub(super) struct ScanBuffers {
     growth8: Vec<f64>,
     active: Vec<usize>,
     y: Vec<Lane>,
+    /// Each output at the last sample reached, the state after a jump and the outputs still
+    /// scanned there.
+    last: Vec<f64>,
+    jumped: Vec<f64>,
+    ends: Vec<f64>,
+    /// Whether each output is a tyre force, and the bound of each output still scanned.
+    tyre: Vec<bool>,
+    bound: Vec<f64>,
 }
 
 /// Scans free segment `s` of `record` from its start for as long as its bound lets a sample
 /// beat a peak or a tyre-force extreme. Outputs that can no longer beat theirs drop out of the
 /// scan.
+///
+/// Samples go by in blocks of [`CHECK_EVERY`]. A block is first tried whole: the state jumps to
+/// its last sample with `R(CHECK_EVERY)`, and the outputs still scanned are evaluated there.
+/// With the second-difference bound `C` of each output over the block, no sample inside it lies
+/// above the chord between the block's ends by more than `C·m²/8` (`m` samples a block), so
+/// where that cannot beat an output's extremes the samples inside are not evaluated; otherwise
+/// the block is stepped sample by sample. A jump rounds differently from `m` single steps, so
+/// the extremes it sees may differ from stepping every sample in their last bits.
 #[inline(always)]
 pub(super) fn scan(
     form: &ModalForm,
@@ -47,8 +66,22 @@ pub(super) fn scan(
     zeta.extend_from_slice(&st.zeta);
     ws.growth8.clear();
     ws.growth8.extend(form.part_decay(CHECK_EVERY));
+    // Each output at the last sample reached, for the chord of the next block: the stretch's
+    // own first sample to begin with.
+    ws.last.clear();
+    ws.last
+        .extend((0..ext.peak.len()).map(|r| form.output(r, zeta)));
+    ws.tyre.clear();
+    ws.tyre.resize(ext.peak.len(), false);
+    for &r in tyre_rows {
+        ws.tyre[r] = true;
+    }
+    ws.active.clear();
+    ws.active.extend(0..ext.peak.len());
     let mut j = 0;
     let mut norms_at = usize::MAX;
+    let mut flush_at = 0;
+    let mut block = CHECK_EVERY;
     while j < len {
         // Part norms at sample j + 1, the next to evaluate; the bound never rises after it.
         if norms_at != j + 1 {
@@ -57,34 +90,65 @@ pub(super) fn scan(
             form.shrink(norms, j + 1);
             norms_at = j + 1;
         }
-        ws.active.clear();
-        for r in 0..ext.peak.len() {
-            let b = form.bound_from(r, norms) * up;
-            let tyre = tyre_rows.contains(&r);
-            if b > ext.peak[r] || (tyre && (b > ext.neg[r] || b > ext.pos[r])) {
-                ws.active.push(r);
+        // An output whose bound falls to its extremes stays there: its bound never rises and
+        // its extremes never fall.
+        ws.bound.clear();
+        let mut kept = 0;
+        for i in 0..ws.active.len() {
+            let r = ws.active[i];
+            let b = form.bound_from(r, norms);
+            let u = b * up;
+            if u > ext.peak[r] || (ws.tyre[r] && (u > ext.neg[r] || u > ext.pos[r])) {
+                ws.active[kept] = r;
+                ws.bound.push(b);
+                kept += 1;
             }
         }
+        ws.active.truncate(kept);
         if ws.active.is_empty() {
             return;
         }
-        if j % FLUSH_EVERY < CHECK_EVERY {
+        if j >= flush_at {
             form.flush_tiny(zeta);
+            flush_at = j + FLUSH_EVERY;
         }
-        let all = ws.active.len() > 3;
-        for _ in 0..CHECK_EVERY.min(len - j) {
-            form.step(zeta);
-            j += 1;
-            if all {
-                // Every output at once in lanes is cheaper than one dot product each.
-                form.g_cols.mul(zeta, &mut ws.y);
-                let y = ws.y.as_flattened();
+        // A block jumped whole doubles the next one, up to MAX_BLOCK; a block that is not
+        // tried again at the least size, then stepped.
+        let mut jumped = false;
+        let mut size = block.min(len - j);
+        while size >= CHECK_EVERY {
+            if jumped_block(form, zeta, norms, size, ext, ws) {
+                j += size;
                 for &r in &ws.active {
-                    ext.see_row(r, base + j, y[r]);
+                    ext.see_row(r, base + j, ws.last[r]);
                 }
-            } else {
-                for &r in &ws.active {
-                    ext.see_row(r, base + j, form.output(r, zeta));
+                block = (2 * size).min(MAX_BLOCK);
+                jumped = true;
+                break;
+            }
+            size = if size > CHECK_EVERY { CHECK_EVERY } else { 0 };
+        }
+        if !jumped {
+            block = CHECK_EVERY;
+            let m = CHECK_EVERY.min(len - j);
+            let all = ws.active.len() > 3;
+            for _ in 0..m {
+                form.step(zeta);
+                j += 1;
+                if all {
+                    // Every output at once in lanes is cheaper than one dot product each.
+                    form.g_cols.mul(zeta, &mut ws.y);
+                    let y = ws.y.as_flattened();
+                    for &r in &ws.active {
+                        ext.see_row(r, base + j, y[r]);
+                        ws.last[r] = y[r];
+                    }
+                } else {
+                    for &r in &ws.active {
+                        let y = form.output(r, zeta);
+                        ext.see_row(r, base + j, y);
+                        ws.last[r] = y;
+                    }
                 }
             }
         }
@@ -95,4 +159,43 @@ pub(super) fn scan(
             norms_at = j + 1;
         }
     }
+}
+
+/// Tries the next block of `block` samples whole, from the state `zeta` at its first sample's
+/// predecessor with part norms `norms` at its first sample: whether no sample inside it can
+/// beat the extremes of the outputs still scanned (`ws.active`). If so, `zeta` is the state at
+/// its last sample and `ws.last` the outputs there; otherwise both are as they were.
+#[inline(always)]
+fn jumped_block(
+    form: &ModalForm,
+    zeta: &mut Vec<f64>,
+    norms: &[f64],
+    block: usize,
+    ext: &Extremes,
+    ws: &mut ScanBuffers,
+) -> bool {
+    let m = block as f64;
+    ws.jumped.clear();
+    ws.jumped.extend_from_slice(zeta);
+    form.advance(&mut ws.jumped, block);
+    ws.ends.clear();
+    for (&r, &bound) in ws.active.iter().zip(&ws.bound) {
+        let (a, b) = (ws.last[r], form.output(r, &ws.jumped));
+        // Above the chord by at most C·m²/8, and a margin for the rounding of the two ends
+        // against the size of the terms they are summed from.
+        let over = form.curvature_bound(r, norms) * (m * m / 8.0) * (1.0 + MARGIN) + MARGIN * bound;
+        let top = a.max(b) + over;
+        let bottom = (-a).max(-b) + over;
+        if top.max(bottom) >= ext.peak[r]
+            || (ws.tyre[r] && (bottom >= ext.neg[r] || top >= ext.pos[r]))
+        {
+            return false;
+        }
+        ws.ends.push(b);
+    }
+    for (&r, &b) in ws.active.iter().zip(&ws.ends) {
+        ws.last[r] = b;
+    }
+    std::mem::swap(zeta, &mut ws.jumped);
+    true
 }
