@@ -303,11 +303,13 @@ impl Record {
     /// The last of samples `base + 1 ..= base + hi` of a free stretch at which
     /// `|y_row| > threshold`, searching back from `base + hi`.
     ///
-    /// Where the signal is well inside the band, a bound on its second difference says how far
-    /// back it cannot leave it: with `d0 = y(j) - y(j + 1)`, every `|y(j - i)|`, `0 <= i <= m`,
-    /// is at most `max(|y(j)|, |y(j) + m·d0|) + D2·m(m + 1)/2`, `D2` the bound on `|Δ²y|` at
-    /// `j - m` (it grows going back). Those `m` samples are jumped with powers of the modal step
-    /// back.
+    /// Where the signal is well inside the band, a bound on its second difference says that a
+    /// stretch of it cannot leave it: every sample between `j - m` and `j` lies within
+    /// `D2·m²/8` of the chord through `y(j - m)` and `y(j)`, `D2` the bound on `|Δ²y|` at
+    /// `j - m` (it grows going back), so where `max(|y(j - m)|, |y(j)|) + D2·m²/8` is below
+    /// the band the search jumps back to `j - m` with powers of the modal step back. A jump
+    /// that lands doubles the next one (to [`MAX_SKIP`]); one that does not halves it, and
+    /// below [`MIN_SKIP`] the search steps back a few samples one at a time.
     #[inline(always)]
     fn search_back(&mut self, form: &ModalForm, b: Back) -> Option<(usize, f64)> {
         let Back {
@@ -323,61 +325,56 @@ impl Record {
         } = &mut self.scratch;
         let up = 1.0 + MARGIN;
         let mut j = hi;
-        let mut next = 0.0;
+        let mut size = MIN_SKIP;
         let mut cooldown = 0;
-        let mut jumped = true;
         zeta.clear();
         zeta.extend_from_slice(&st.zeta);
         form.advance(zeta, j);
+        let mut y = form.output(row, zeta);
         loop {
-            if jumped {
-                // y(j + 1), for the first difference.
-                far.clear();
-                far.extend_from_slice(zeta);
-                form.step(far);
-                next = form.output(row, far);
-                jumped = false;
-            }
-            let y = form.output(row, zeta);
             if y.abs() > threshold {
                 return Some((base + j, y.abs()));
             }
             if j == 1 {
                 return None;
             }
-            let mut skip = 0;
+            let mut landed = false;
             if cooldown == 0 {
-                let d0 = y - next;
-                let mut m = (j - 1).min(MAX_SKIP);
+                let m = size.min(j - 1);
                 if m >= MIN_SKIP {
                     norms.clear();
                     norms.extend_from_slice(&st.norm);
                     form.shrink(norms, j - m);
                     let d2 = form.curvature_bound(row, norms) * up;
-                    while m >= MIN_SKIP {
-                        let mf = m as f64;
-                        let linear = y.abs().max((y + mf * d0).abs()) * up;
-                        if linear + d2 * mf * (mf + 1.0) / 2.0 < threshold {
-                            skip = m;
-                            break;
-                        }
-                        m /= 2;
+                    far.clear();
+                    far.extend_from_slice(zeta);
+                    form.retreat(far, m);
+                    let y_far = form.output(row, far);
+                    let mf = m as f64;
+                    // The margin covers the rounding of the two ends against the size of
+                    // the terms they are summed from.
+                    let slack = MARGIN * form.bound_from(row, norms);
+                    if y.abs().max(y_far.abs()) * up + d2 * mf * mf / 8.0 + slack < threshold {
+                        std::mem::swap(zeta, far);
+                        j -= m;
+                        y = y_far;
+                        size = (2 * m).min(MAX_SKIP);
+                        landed = true;
+                    } else {
+                        size = m / 2;
                     }
                 }
-                if skip == 0 {
+                if !landed && size < MIN_SKIP {
                     cooldown = MIN_SKIP / 4;
+                    size = MIN_SKIP;
                 }
             } else {
                 cooldown -= 1;
             }
-            if skip > 0 {
-                j -= skip;
-                form.retreat(zeta, skip);
-                jumped = true;
-            } else {
-                next = y;
+            if !landed {
                 form.step_back(zeta);
                 j -= 1;
+                y = form.output(row, zeta);
             }
         }
     }
