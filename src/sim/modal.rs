@@ -56,7 +56,6 @@ impl Part {
 #[derive(Debug, Clone)]
 pub struct ModalForm {
     n: usize,
-    dt: f64,
     pub(crate) parts: Vec<Part>,
     /// `S`, row-major `n × n`.
     s: Vec<f64>,
@@ -145,7 +144,6 @@ impl ModalForm {
         };
         let form = Self {
             n,
-            dt,
             gain: gains(&parts, g.as_ref()),
             curvature: curvatures(&parts, dt),
             parts,
@@ -371,12 +369,6 @@ impl ModalForm {
             .zip(&self.curvature)
             .map(|((g, z), c)| g * z * c)
             .sum()
-    }
-
-    /// `e^{Re λ·m·dt}` of each part: how part norms shrink over `m` steps.
-    pub(crate) fn part_decay(&self, m: usize) -> impl Iterator<Item = f64> + '_ {
-        let tau = m as f64 * self.dt;
-        self.parts.iter().map(move |p| (p.rate() * tau).exp())
     }
 
     /// The bound of output `row` from part norms `norms`.

@@ -14,12 +14,11 @@ use super::modal::ModalForm;
 use super::record::{CHECK_EVERY, Extremes, FLUSH_EVERY, MARGIN, Record, Segment};
 
 /// Most samples a block jumped whole may span.
-const MAX_BLOCK: usize = 64;
+const MAX_BLOCK: usize = 256;
 
 /// Buffers of the scan, reused from case to case.
 #[derive(Debug, Default)]
 pub(super) struct ScanBuffers {
-    growth8: Vec<f64>,
     active: Vec<usize>,
     y: Vec<Lane>,
     /// Each output at the last sample reached, the state after a jump and the outputs still
@@ -36,7 +35,7 @@ pub(super) struct ScanBuffers {
 /// beat a peak or a tyre-force extreme. Outputs that can no longer beat theirs drop out of the
 /// scan.
 ///
-/// Samples go by in blocks of [`CHECK_EVERY`]. A block is first tried whole: the state jumps to
+/// Samples go by in blocks of [`CHECK_EVERY`] or more. A block is first tried whole: the state jumps to
 /// its last sample with `R(CHECK_EVERY)`, and the outputs still scanned are evaluated there.
 /// With the second-difference bound `C` of each output over the block, no sample inside it lies
 /// above the chord between the block's ends by more than `C·m²/8` (`m` samples a block), so
@@ -64,8 +63,6 @@ pub(super) fn scan(
     let norms = &mut record.scratch.norms;
     zeta.clear();
     zeta.extend_from_slice(&st.zeta);
-    ws.growth8.clear();
-    ws.growth8.extend(form.part_decay(CHECK_EVERY));
     // Each output at the last sample reached, for the chord of the next block: the stretch's
     // own first sample to begin with.
     ws.last.clear();
@@ -79,17 +76,13 @@ pub(super) fn scan(
     ws.active.clear();
     ws.active.extend(0..ext.peak.len());
     let mut j = 0;
-    let mut norms_at = usize::MAX;
+    // Part norms at sample j + 1, the next to evaluate; the bound never rises after it.
+    norms.clear();
+    norms.extend_from_slice(&st.norm);
+    form.shrink(norms, 1);
     let mut flush_at = 0;
     let mut block = CHECK_EVERY;
     while j < len {
-        // Part norms at sample j + 1, the next to evaluate; the bound never rises after it.
-        if norms_at != j + 1 {
-            norms.clear();
-            norms.extend_from_slice(&st.norm);
-            form.shrink(norms, j + 1);
-            norms_at = j + 1;
-        }
         // An output whose bound falls to its extremes stays there: its bound never rises and
         // its extremes never fall.
         ws.bound.clear();
@@ -114,6 +107,7 @@ pub(super) fn scan(
         }
         // A block jumped whole doubles the next one, up to MAX_BLOCK; a block that is not
         // tried again at the least size, then stepped.
+        let from = j;
         let mut jumped = false;
         let mut size = block.min(len - j);
         while size >= CHECK_EVERY {
@@ -152,12 +146,7 @@ pub(super) fn scan(
                 }
             }
         }
-        if norms_at + CHECK_EVERY == j + 1 {
-            for (d, g) in norms.iter_mut().zip(&ws.growth8) {
-                *d *= g;
-            }
-            norms_at = j + 1;
-        }
+        form.shrink(norms, j - from);
     }
 }
 
