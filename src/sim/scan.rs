@@ -57,7 +57,6 @@ pub(super) fn scan(
     let st = &record.stretches[seg.stretch];
     let base = seg.first - 1;
     let len = seg.len();
-    let up = 1.0 + MARGIN;
     ws.y.resize(form.g_cols.nb, [0.0; 4]);
     let zeta = &mut record.scratch.zeta;
     let norms = &mut record.scratch.norms;
@@ -83,22 +82,7 @@ pub(super) fn scan(
     let mut flush_at = 0;
     let mut block = CHECK_EVERY;
     while j < len {
-        // An output whose bound falls to its extremes stays there: its bound never rises and
-        // its extremes never fall.
-        ws.bound.clear();
-        let mut kept = 0;
-        for i in 0..ws.active.len() {
-            let r = ws.active[i];
-            let b = form.bound_from(r, norms);
-            let u = b * up;
-            if u > ext.peak[r] || (ws.tyre[r] && (u > ext.neg[r] || u > ext.pos[r])) {
-                ws.active[kept] = r;
-                ws.bound.push(b);
-                kept += 1;
-            }
-        }
-        ws.active.truncate(kept);
-        if ws.active.is_empty() {
+        if !keep_active(form, norms, ext, ws) {
             return;
         }
         if j >= flush_at {
@@ -125,28 +109,63 @@ pub(super) fn scan(
         if !jumped {
             block = CHECK_EVERY;
             let m = CHECK_EVERY.min(len - j);
-            let all = ws.active.len() > 3;
-            for _ in 0..m {
-                form.step(zeta);
-                j += 1;
-                if all {
-                    // Every output at once in lanes is cheaper than one dot product each.
-                    form.g_cols.mul(zeta, &mut ws.y);
-                    let y = ws.y.as_flattened();
-                    for &r in &ws.active {
-                        ext.see_row(r, base + j, y[r]);
-                        ws.last[r] = y[r];
-                    }
-                } else {
-                    for &r in &ws.active {
-                        let y = form.output(r, zeta);
-                        ext.see_row(r, base + j, y);
-                        ws.last[r] = y;
-                    }
-                }
-            }
+            step_samples(form, zeta, (base + j, m), ext, ws);
+            j += m;
         }
         form.shrink(norms, j - from);
+    }
+}
+
+/// Drops from `ws.active` the outputs whose bound from part norms `norms` can no longer beat
+/// their extremes, keeping the bound of the others in `ws.bound`; whether any is left. An
+/// output dropped stays dropped: its bound never rises and its extremes never fall.
+#[inline(always)]
+fn keep_active(form: &ModalForm, norms: &[f64], ext: &Extremes, ws: &mut ScanBuffers) -> bool {
+    let up = 1.0 + MARGIN;
+    ws.bound.clear();
+    let mut kept = 0;
+    for i in 0..ws.active.len() {
+        let r = ws.active[i];
+        let b = form.bound_from(r, norms);
+        let u = b * up;
+        if u > ext.peak[r] || (ws.tyre[r] && (u > ext.neg[r] || u > ext.pos[r])) {
+            ws.active[kept] = r;
+            ws.bound.push(b);
+            kept += 1;
+        }
+    }
+    ws.active.truncate(kept);
+    !ws.active.is_empty()
+}
+
+/// Steps `zeta` `m` samples from sample `k`, the outputs still scanned seen at each of them
+/// and the last kept in `ws.last`.
+#[inline(always)]
+fn step_samples(
+    form: &ModalForm,
+    zeta: &mut [f64],
+    (k, m): (usize, usize),
+    ext: &mut Extremes,
+    ws: &mut ScanBuffers,
+) {
+    let all = ws.active.len() > 3;
+    for i in 1..=m {
+        form.step(zeta);
+        if all {
+            // Every output at once in lanes is cheaper than one dot product each.
+            form.g_cols.mul(zeta, &mut ws.y);
+            let y = ws.y.as_flattened();
+            for &r in &ws.active {
+                ext.see_row(r, k + i, y[r]);
+                ws.last[r] = y[r];
+            }
+        } else {
+            for &r in &ws.active {
+                let y = form.output(r, zeta);
+                ext.see_row(r, k + i, y);
+                ws.last[r] = y;
+            }
+        }
     }
 }
 

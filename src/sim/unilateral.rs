@@ -109,13 +109,12 @@ fn derivatives(
     // not be compiled for the caller's target features.
     let (nx, nw) = (x.len(), w.len());
     xdot.resize(nx, 0.0);
-    for r in 0..nx {
-        xdot[r] =
-            dot(&model.a_rm[r * nx..(r + 1) * nx], x) + dot(&model.b_rm[r * nw..(r + 1) * nw], w);
+    for (r, v) in xdot.iter_mut().enumerate() {
+        *v = dot(&model.a_rm[r * nx..(r + 1) * nx], x) + dot(&model.b_rm[r * nw..(r + 1) * nw], w);
     }
     a_xdot.resize(nx, 0.0);
-    for r in 0..nx {
-        a_xdot[r] = dot(&model.a_rm[r * nx..(r + 1) * nx], xdot);
+    for (r, v) in a_xdot.iter_mut().enumerate() {
+        *v = dot(&model.a_rm[r * nx..(r + 1) * nx], xdot);
     }
     second_derivative(model, a_xdot, wdot, xddot);
 }
