@@ -251,6 +251,26 @@ impl EffectiveRoad {
 /// `w(X) = (Z(X + l_s/2) + Z(X - l_s/2))/2`. Two surfaces that agree within a cam's reach of a
 /// node give the same `w` there, bit for bit (docs/physics.md section 14).
 pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has the one feature `enveloped_avx2` is compiled for.
+            return unsafe { enveloped_avx2(h, x0, step, n, cam) };
+        }
+    }
+    enveloped_any(h, x0, step, n, cam)
+}
+
+/// [`enveloped`] compiled for AVX2: the lift search's sums and maxima four lanes at a time,
+/// the same operations in the same order, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn enveloped_avx2(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam) -> Vec<f64> {
+    enveloped_any(h, x0, step, n, cam)
+}
+
+#[inline(always)]
+fn enveloped_any(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam) -> Vec<f64> {
     let reach = (cam.a_e / step).floor() as usize;
     let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
     let half = 0.5 * cam.l_s;
@@ -262,12 +282,14 @@ pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam)
             .map(|j| h(start + j as f64 * step))
             .collect();
         let surface = Surface::new(&samples, &zc);
-        (0..n)
-            .map(|k| {
-                let top = surface.lift((k + reach) as i64, k, k + 2 * reach, f64::NEG_INFINITY);
-                top - cam.b_e
-            })
-            .collect()
+        // A plain loop rather than an iterator chain, so that the search is inlined here and
+        // compiled for the caller's target features.
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let top = surface.lift((k + reach) as i64, k, k + 2 * reach, f64::NEG_INFINITY);
+            out.push(top - cam.b_e);
+        }
+        out
     };
     let (front, rear) = (lift(half), lift(-half));
     front
@@ -280,6 +302,25 @@ pub fn enveloped(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam)
 /// `Z` at the `count` cam positions `x0 + k·step` over a curved profile sampled at the points
 /// `x0 + i·step` that lie on the bump (so that every cam offset is a whole number of steps).
 fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has the one feature `sampled_lift_avx2` is compiled for.
+            return unsafe { sampled_lift_avx2(profile, cam, step, x0, count) };
+        }
+    }
+    sampled_lift_any(profile, cam, step, x0, count)
+}
+
+/// [`sampled_lift`] compiled for AVX2, as [`enveloped_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sampled_lift_avx2(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
+    sampled_lift_any(profile, cam, step, x0, count)
+}
+
+#[inline(always)]
+fn sampled_lift_any(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
     let width = profile.width();
     // Road samples i_lo..=i_hi: the points x0 + i·step with 0 <= x <= width.
     let i_lo = (-x0 / step).ceil().max(0.0) as usize;
@@ -290,19 +331,20 @@ fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -
     let reach = (cam.a_e / step).floor() as usize;
     let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
     let surface = Surface::new(&h, &zc);
-    (0..count)
-        .map(|k| {
-            let x = x0 + k as f64 * step;
-            // The flat road under the cam's top, before or after the bump.
-            let mut best = if x <= 0.0 || x >= width { cam.b_e } else { 0.0 };
-            let (lo, hi) = (k.saturating_sub(reach).max(i_lo), (k + reach).min(i_hi));
-            if !h.is_empty() && lo <= hi {
-                let centre = k as i64 - i_lo as i64;
-                best = surface.lift(centre, lo - i_lo, hi - i_lo, best);
-            }
-            (best - cam.b_e).max(0.0)
-        })
-        .collect()
+    // A plain loop rather than an iterator chain, as in `enveloped_any`.
+    let mut out = Vec::with_capacity(count);
+    for k in 0..count {
+        let x = x0 + k as f64 * step;
+        // The flat road under the cam's top, before or after the bump.
+        let mut best = if x <= 0.0 || x >= width { cam.b_e } else { 0.0 };
+        let (lo, hi) = (k.saturating_sub(reach).max(i_lo), (k + reach).min(i_hi));
+        if !h.is_empty() && lo <= hi {
+            let centre = k as i64 - i_lo as i64;
+            best = surface.lift(centre, lo - i_lo, hi - i_lo, best);
+        }
+        out.push((best - cam.b_e).max(0.0));
+    }
+    out
 }
 
 /// The straight pieces of a piecewise-linear profile, each with the cam point that peaks on it.

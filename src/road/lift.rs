@@ -58,6 +58,7 @@ impl<'a> Surface<'a> {
 
     /// `max(floor, max_{lo <= i <= hi} [h_i + zc_|i - centre|])`, with every offset
     /// `|i - centre|` within the cam's reach; `centre` may lie off the samples.
+    #[inline(always)]
     pub(super) fn lift(&self, centre: i64, lo: usize, hi: usize, floor: f64) -> f64 {
         if lo > hi {
             return floor;
@@ -108,6 +109,7 @@ impl<'a> Surface<'a> {
     }
 
     /// The largest sum over the run `a..=b`, which lies wholly on one side of `centre`.
+    #[inline(always)]
     fn run(&self, a: usize, b: usize, centre: i64) -> f64 {
         let reach = self.zc.len() - 1;
         if (b as i64) <= centre {
@@ -123,17 +125,20 @@ impl<'a> Surface<'a> {
 }
 
 /// The first sample of the block holding sample `i`.
+#[inline(always)]
 fn block_start(i: usize) -> usize {
     i / BLOCK * BLOCK
 }
 
 /// The last sample of the block holding sample `i`.
+#[inline(always)]
 fn block_end(i: usize) -> usize {
     block_start(i) + BLOCK - 1
 }
 
 /// `max_i (a_i + b_i)` of two equal-length runs, in four interleaved partial maxima so that the
 /// vector unit can keep them (a single running maximum is a serial chain).
+#[inline(always)]
 pub(super) fn max_sum(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let mut acc = [f64::NEG_INFINITY; 4];
@@ -174,6 +179,7 @@ impl RangeMax {
     }
 
     /// The largest value over `lo..=hi`.
+    #[inline(always)]
     fn max(&self, lo: usize, hi: usize) -> f64 {
         let j = (hi - lo + 1).ilog2() as usize;
         let level = &self.levels[j];
