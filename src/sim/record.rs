@@ -32,6 +32,22 @@ const MIN_SKIP: usize = 16;
 /// Longest jump tried by the backward search.
 const MAX_SKIP: usize = 1024;
 
+/// How far above the chord between two samples `m` apart any sample between them can lie for
+/// output `row`: `D2·m²/8` from the second-difference bound at part norms `norms` (the norms at
+/// the stretch's first sample), plus a margin for the rounding of the two ends against the size
+/// `bound` of the terms they are summed from (the output's bound at those norms).
+#[inline(always)]
+pub(super) fn chord_margin(
+    form: &ModalForm,
+    row: usize,
+    norms: &[f64],
+    m: usize,
+    bound: f64,
+) -> f64 {
+    let m = m as f64;
+    form.curvature_bound(row, norms) * (1.0 + MARGIN) * m * m / 8.0 + MARGIN * bound
+}
+
 /// A stretch of consecutive samples of the record.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Segment {
@@ -345,16 +361,12 @@ impl Record {
                     norms.clear();
                     norms.extend_from_slice(&st.norm);
                     form.shrink(norms, j - m);
-                    let d2 = form.curvature_bound(row, norms) * up;
                     far.clear();
                     far.extend_from_slice(zeta);
                     form.retreat(far, m);
                     let y_far = form.output(row, far);
-                    let mf = m as f64;
-                    // The margin covers the rounding of the two ends against the size of
-                    // the terms they are summed from.
-                    let slack = MARGIN * form.bound_from(row, norms);
-                    if y.abs().max(y_far.abs()) * up + d2 * mf * mf / 8.0 + slack < threshold {
+                    let over = chord_margin(form, row, norms, m, form.bound_from(row, norms));
+                    if y.abs().max(y_far.abs()) * up + over < threshold {
                         std::mem::swap(zeta, far);
                         j -= m;
                         y = y_far;

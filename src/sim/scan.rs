@@ -11,7 +11,7 @@
 
 use super::kernel::Lane;
 use super::modal::ModalForm;
-use super::record::{CHECK_EVERY, Extremes, FLUSH_EVERY, MARGIN, Record, Segment};
+use super::record::{CHECK_EVERY, Extremes, FLUSH_EVERY, MARGIN, Record, Segment, chord_margin};
 
 /// Most samples a block jumped whole may span.
 const MAX_BLOCK: usize = 256;
@@ -35,12 +35,12 @@ pub(super) struct ScanBuffers {
 /// beat a peak or a tyre-force extreme. Outputs that can no longer beat theirs drop out of the
 /// scan.
 ///
-/// Samples go by in blocks of [`CHECK_EVERY`] or more. A block is first tried whole: the state jumps to
-/// its last sample with `R(CHECK_EVERY)`, and the outputs still scanned are evaluated there.
-/// With the second-difference bound `C` of each output over the block, no sample inside it lies
-/// above the chord between the block's ends by more than `C·m²/8` (`m` samples a block), so
-/// where that cannot beat an output's extremes the samples inside are not evaluated; otherwise
-/// the block is stepped sample by sample. A jump rounds differently from `m` single steps, so
+/// Samples go by in blocks of [`CHECK_EVERY`] to [`MAX_BLOCK`]. A block of `m` samples is first
+/// tried whole: the state jumps to its last sample with `R(m)`, and the outputs still scanned
+/// are evaluated there. No sample inside lies further above the chord between the block's ends
+/// than [`chord_margin`], so where that cannot beat an output's extremes the samples inside are
+/// not evaluated and the next block is twice as long; otherwise the block is tried again at
+/// [`CHECK_EVERY`] samples, then stepped sample by sample. A jump rounds differently from `m` single steps, so
 /// the extremes it sees may differ from stepping every sample in their last bits.
 #[inline(always)]
 pub(super) fn scan(
@@ -182,16 +182,13 @@ fn jumped_block(
     ext: &Extremes,
     ws: &mut ScanBuffers,
 ) -> bool {
-    let m = block as f64;
     ws.jumped.clear();
     ws.jumped.extend_from_slice(zeta);
     form.advance(&mut ws.jumped, block);
     ws.ends.clear();
     for (&r, &bound) in ws.active.iter().zip(&ws.bound) {
         let (a, b) = (ws.last[r], form.output(r, &ws.jumped));
-        // Above the chord by at most C·m²/8, and a margin for the rounding of the two ends
-        // against the size of the terms they are summed from.
-        let over = form.curvature_bound(r, norms) * (m * m / 8.0) * (1.0 + MARGIN) + MARGIN * bound;
+        let over = chord_margin(form, r, norms, block, bound);
         let top = a.max(b) + over;
         let bottom = (-a).max(-b) + over;
         if top.max(bottom) >= ext.peak[r]

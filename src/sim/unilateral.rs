@@ -59,6 +59,8 @@ struct Scratch {
     /// `ẍ` at the step's start and end.
     da: Vec<f64>,
     db: Vec<f64>,
+    /// `ẋ` on the way to `ẍ`.
+    xdot: Vec<f64>,
     /// What the last quiet step worked out at its end, which is the next step's start.
     carry: Carry,
 }
@@ -69,15 +71,12 @@ struct Scratch {
 /// number [`derivatives`] gives.
 #[derive(Debug, Default)]
 struct Carry {
-    model: Option<*const ContactModel>,
+    /// The model's address, only ever compared.
+    model: Option<usize>,
     x: Vec<f64>,
     w: Vec<f64>,
-    xdot: Vec<f64>,
     a_xdot: Vec<f64>,
 }
-
-// SAFETY: the pointer is only compared, never dereferenced.
-unsafe impl Send for Carry {}
 
 impl Carry {
     /// `A·ẋ` at state `x` and input `w` under `model`, if it is the carried end.
@@ -86,13 +85,29 @@ impl Carry {
         let same = |a: &[f64], b: &[f64]| {
             a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits())
         };
-        (self.model == Some(model as *const _) && same(&self.x, x) && same(&self.w, w))
+        (self.model == Some(address(model)) && same(&self.x, x) && same(&self.w, w))
             .then_some(&self.a_xdot[..])
+    }
+
+    /// The end of a quiet step under `model`, at state `x` and input `w`, whose `A·ẋ` is
+    /// already in `a_xdot`.
+    #[inline(always)]
+    fn keep(&mut self, model: &ContactModel, x: &[f64], w: &[f64]) {
+        self.model = Some(address(model));
+        self.x.clear();
+        self.x.extend_from_slice(x);
+        self.w.clear();
+        self.w.extend_from_slice(w);
     }
 
     fn forget(&mut self) {
         self.model = None;
     }
+}
+
+/// Where `model` is, to tell one model from another.
+fn address(model: &ContactModel) -> usize {
+    model as *const ContactModel as usize
 }
 
 /// `ẋ = A·x + B·w` into `xdot`, `A·ẋ` into `a_xdot` and `ẍ = A·ẋ + B·ẇ` into `xddot` (the
@@ -486,15 +501,8 @@ impl Step<'_> {
         model.disc.step(x, self.w0, self.w1, &mut scratch.end);
         if self.quiet(model, tyres, x, scratch) {
             std::mem::swap(x, &mut scratch.end);
-            let carry = &mut scratch.carry;
-            carry.model = Some(model as *const _);
-            carry.x.clear();
-            carry.x.extend_from_slice(x);
-            carry.w.clear();
-            carry.w.extend_from_slice(self.w1);
             return;
         }
-        scratch.carry.forget();
         self.take_switching(x, tyres);
     }
 
@@ -535,7 +543,7 @@ impl Step<'_> {
     /// force it would carry stays negative. `scratch.end` holds the state at the step's end.
     ///
     /// The start's `A·ẋ` is the last quiet step's end's where that step ended here
-    /// ([`Carry`]); the end's is carried on for the next step.
+    /// ([`Carry`]); a quiet step carries its end's on for the next step, another forgets it.
     #[inline(always)]
     fn quiet(&self, model: &ContactModel, tyres: &Tyres, x: &[f64], scratch: &mut Scratch) -> bool {
         let wdot = &mut scratch.wdot;
@@ -549,7 +557,7 @@ impl Step<'_> {
             None => derivatives(
                 model,
                 (x, self.w0, wdot),
-                &mut carry.xdot,
+                &mut scratch.xdot,
                 &mut carry.a_xdot,
                 &mut scratch.da,
             ),
@@ -557,18 +565,23 @@ impl Step<'_> {
         derivatives(
             model,
             (&scratch.end, self.w1, wdot),
-            &mut carry.xdot,
+            &mut scratch.xdot,
             &mut carry.a_xdot,
             &mut scratch.db,
         );
-        carry.forget();
-        (0..tyres.since.len()).all(|i| {
+        let quiet = (0..tyres.since.len()).all(|i| {
             if tyres.on_road(i) {
                 self.stays(scratch, x, (i, 1), true)
             } else {
                 self.stays(scratch, x, (i, 0), false) || self.stays(scratch, x, (i, 1), false)
             }
-        })
+        });
+        if quiet {
+            scratch.carry.keep(model, &scratch.end, self.w1);
+        } else {
+            scratch.carry.forget();
+        }
+        quiet
     }
 
     /// Whether contact function `f` of tyre `i` keeps its sign (positive or negative) over the
