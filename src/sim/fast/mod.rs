@@ -47,6 +47,12 @@ pub struct FastWorkspace {
     /// The axles on the bump in the window being stepped, and their input columns.
     active: Vec<usize>,
     columns: Vec<usize>,
+    /// The window's inputs in those columns, a row per sample, and the columns' lanes of
+    /// `S·Γ0`, `S·Γ1` and `Dy`.
+    inputs: Vec<f64>,
+    kept0: Vec<Lane>,
+    kept1: Vec<Lane>,
+    kept_d: Vec<Lane>,
     scan: ScanBuffers,
     terms: Vec<Term>,
     /// Steps every window sample by sample, for the test that the fixed-lane loop gives the

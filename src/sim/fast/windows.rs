@@ -266,10 +266,13 @@ fn window_by_sample(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k: us
     }
 }
 
-/// [`window`] with `NS` lanes of modal state and `NY` lanes of outputs: the state, the outputs
-/// and the loop's matrices held as arrays of known size, so that the state and each sum stay in
-/// registers and the loop does not dispatch on a size. Each sample is [`step_once`] and
-/// [`LaneExtremes::see`] term for term.
+/// [`window`] with `NS` lanes of modal state and `NY` lanes of outputs, in two loops: the road
+/// under the axles on the bump first, for every sample of the window, then the stepping, with
+/// the state, the outputs and the loop's matrices held as arrays of known size and only the
+/// input columns that can contribute (an axle on the bump, a column not zero throughout: the
+/// rate columns of an undamped tyre are). Each sample is [`step_once`] and
+/// [`LaneExtremes::see`] term for term; a zero input adds a zero product where those skip it,
+/// which leaves every number as it was.
 #[inline(always)]
 fn window_fixed<const NS: usize, const NY: usize>(
     job: Job<'_>,
@@ -279,57 +282,41 @@ fn window_fixed<const NS: usize, const NY: usize>(
     hi: usize,
 ) {
     let (form, c) = (job.form, job.c);
-    let (na, ny) = (c.plant.vehicle.n_axles(), c.plant.n_outputs());
     let (sg0, sg1) = (form.sg0.fixed::<NS>(), form.sg1.fixed::<NS>());
     let (g, d) = (form.g_cols.fixed::<NY>(), form.d_cols.fixed::<NY>());
     let (turn_c, turn_s) = form.forward_turn();
     let turn_c: &[Lane; NS] = turn_c.try_into().expect("NS lanes");
     let turn_s: &[Lane; NS] = turn_s.try_into().expect("NS lanes");
+    window_inputs(job, timing, ws, k0, hi);
+    let nc = ws.columns.len();
+    for v in [&mut ws.kept0, &mut ws.kept1, &mut ws.kept_d] {
+        v.clear();
+    }
+    for &col in &ws.columns {
+        ws.kept0.extend_from_slice(&sg0[col]);
+        ws.kept1.extend_from_slice(&sg1[col]);
+        ws.kept_d.extend_from_slice(&d[col]);
+    }
+    let (kept0, kept1) = (ws.kept0.as_chunks::<NS>().0, ws.kept1.as_chunks::<NS>().0);
+    let kept_d = ws.kept_d.as_chunks::<NY>().0;
     // The state stays in the workspace: each of its coordinates is read on its own for the
     // outputs, which a copy in registers would have to take apart and put together every step.
     let z: &mut [Lane; NS] = (&mut ws.zeta[..]).try_into().expect("NS lanes");
     let mut ext = ws.track.fixed::<NY>();
-    // The axles on the bump somewhere in the window, and their input columns in order: every
-    // other column is zero throughout, and a zero input is skipped anyway.
-    ws.active.clear();
-    ws.active
-        .extend((0..na).filter(|&i| ws.own[i].0 <= hi && ws.own[i].1 >= k0));
-    ws.columns.clear();
-    ws.columns.extend(ws.active.iter().copied());
-    ws.columns.extend(ws.active.iter().map(|i| na + i));
-    for i in (0..na).filter(|i| !ws.active.contains(i)) {
-        debug_assert!(ws.w0[i] == 0.0 && ws.w0[na + i] == 0.0);
-        ws.w1[i] = 0.0;
-        ws.w1[na + i] = 0.0;
-    }
-    let y: &mut [Lane; NY] = (&mut ws.y[..]).try_into().expect("NY lanes");
+    let ny = c.plant.n_outputs();
     // `step` has reserved every window's outputs and the padding of one sample.
     let ys = &mut ws.record.ys;
-    for k in k0..hi {
-        for &i in &ws.active {
-            road_under(
-                job,
-                timing,
-                (ws.own[i], ws.supports[i]),
-                i,
-                k + 1,
-                &mut ws.w1,
-            );
-        }
+    let rows = ws.inputs.chunks_exact(nc);
+    for ((w0, w1), k) in rows.clone().zip(rows.skip(1)).zip(k0..hi) {
         // The step in a local, stored whole, as the outputs below: summed in place the state
         // is updated one number at a time.
         let mut next = *z;
         for ((z, c), s) in next.iter_mut().zip(turn_c).zip(turn_s) {
             turn_lane(z, c, s);
         }
-        for &col in &ws.columns {
-            let (a, b) = (ws.w0[col], ws.w1[col]);
-            if a != 0.0 {
-                lanes_axpy(&mut next, &sg0[col], a);
-            }
-            if b != 0.0 {
-                lanes_axpy(&mut next, &sg1[col], b);
-            }
+        for (((c0, c1), &a), &b) in kept0.iter().zip(kept1).zip(w0).zip(w1) {
+            lanes_axpy(&mut next, c0, a);
+            lanes_axpy(&mut next, c1, b);
         }
         *z = next;
         // The sums in a local, stored whole: with the outputs themselves held as a local the
@@ -338,28 +325,73 @@ fn window_fixed<const NS: usize, const NY: usize>(
         for (col, &s) in g.iter().zip(z.as_flattened()) {
             lanes_axpy(&mut acc, col, s);
         }
-        for &col in &ws.columns {
-            let s = ws.w1[col];
-            if s != 0.0 {
-                lanes_axpy(&mut acc, &d[col], s);
-            }
+        for (col, &s) in kept_d.iter().zip(w1) {
+            lanes_axpy(&mut acc, col, s);
         }
-        *y = acc;
         // All NY lanes are written, a copy of known length, and the padding beyond the `ny`
         // outputs cut off again.
-        ys.extend_from_slice(y.as_flattened());
+        ys.extend_from_slice(acc.as_flattened());
         ys.truncate(ys.len() - (4 * NY - ny));
         see_all(
             k + 1,
-            y,
+            &acc,
             &mut ext.peak,
             &mut ext.at,
             &mut ext.neg,
             &mut ext.pos,
         );
-        std::mem::swap(&mut ws.w0, &mut ws.w1);
     }
     ws.track.set_fixed(&ext);
+}
+
+/// The axles on the bump somewhere in the window from `k0` to `hi` into `ws.active`, their
+/// input columns (heights, then rates) that are not zero throughout into `ws.columns`, and
+/// those inputs at every sample `k0 ..= hi` into `ws.inputs`, one row of `ws.columns.len()` per
+/// sample: the first from `ws.w0`, the others as [`road_under`] gives them, each axle evaluated
+/// over its own window only. Out of line, once a window: the road's evaluation does not depend
+/// on the sizes [`window_fixed`] is compiled for.
+#[inline(never)]
+fn window_inputs(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k0: usize, hi: usize) {
+    let form = job.form;
+    let zero = |lanes: &[Lane]| lanes.as_flattened().iter().all(|&v| v == 0.0);
+    let keep =
+        |col| !(zero(form.sg0.col(col)) && zero(form.sg1.col(col)) && zero(form.d_cols.col(col)));
+    let na = job.c.plant.vehicle.n_axles();
+    // Every other column is zero throughout.
+    ws.active.clear();
+    ws.active
+        .extend((0..na).filter(|&i| ws.own[i].0 <= hi && ws.own[i].1 >= k0));
+    ws.columns.clear();
+    ws.columns.extend(ws.active.iter().copied());
+    ws.columns.extend(ws.active.iter().map(|i| na + i));
+    ws.columns.retain(|&col| keep(col));
+    if ws.columns.is_empty() {
+        // A row of one zero input, so that every row has a column to step over.
+        ws.columns.push(ws.active.first().copied().unwrap_or(0));
+    }
+    let nc = ws.columns.len();
+    ws.inputs.clear();
+    ws.inputs.extend(ws.columns.iter().map(|&col| ws.w0[col]));
+    ws.inputs.resize((hi + 1 - k0) * nc, 0.0);
+    for &i in &ws.active {
+        let at = |col| ws.columns.iter().position(|&c| c == col);
+        let (height, rate) = (at(i), at(na + i));
+        let (own, support) = (ws.own[i], ws.supports[i]);
+        let (first, last) = ((k0 + 1).max(own.0), hi.min(own.1));
+        if first > last {
+            continue;
+        }
+        let rows = ws.inputs[(first - k0) * nc..(last + 1 - k0) * nc].chunks_exact_mut(nc);
+        for (row, k) in rows.zip(first..) {
+            let (p, dp) = road_at(job, timing, (own, support), i, k);
+            if let Some(h) = height {
+                row[h] = p;
+            }
+            if let Some(r) = rate {
+                row[r] = dp;
+            }
+        }
+    }
 }
 
 /// One step from sample `k` to `k + 1` inside a window, storing the outputs of `k + 1` in
@@ -399,6 +431,20 @@ fn road_under(
     k: usize,
     w: &mut [f64],
 ) {
+    let (p, dp) = road_at(job, timing, (own, support), i, k);
+    w[i] = p;
+    w[job.c.plant.vehicle.n_axles() + i] = dp;
+}
+
+/// The road's height and rate under axle `i` at sample `k`, as [`road_under`] stores them.
+#[inline(always)]
+fn road_at(
+    job: Job<'_>,
+    timing: &Timing,
+    (own, support): ((usize, usize), (f64, f64)),
+    i: usize,
+    k: usize,
+) -> (f64, f64) {
     let c = job.c;
     let t = timing.time(k);
     let s = c.speed * t - timing.axle_x[i];
@@ -407,8 +453,7 @@ fn road_under(
     } else {
         (0.0, 0.0)
     };
-    w[i] = p;
-    w[c.plant.vehicle.n_axles() + i] = c.speed * dp;
+    (p, c.speed * dp)
 }
 
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
