@@ -566,10 +566,13 @@ impl Tables {
         if self.writers.is_none() {
             let schema = df.schema().as_ref().clone();
             let [p, c] = self.files.clone();
+            // Both encode on the calling thread. Handed to polars' own pool, the writing would
+            // wait on it inside ours, and a thread of ours that waits takes up the charts' jobs
+            // meanwhile: the tables, written beside the charts, would end only after them.
             let pw = p
-                .map(|w| ParquetWriter::new(w).batched(&schema))
+                .map(|w| ParquetWriter::new(w).set_parallel(false).batched(&schema))
                 .transpose()?;
-            let cw = c.map(|w| CsvWriter::new(w).batched(&schema));
+            let cw = c.map(|w| CsvWriter::new(w).n_threads(1).batched(&schema));
             self.writers = Some((pw, cw.transpose()?, schema));
         }
         let (pw, cw, schema) = self.writers.as_mut().expect("made above");

@@ -187,11 +187,14 @@ impl Record {
     ) -> Option<(usize, usize)> {
         for s in 0..self.segments.len() {
             let found = match self.segments[s] {
-                Segment::Stored(seg) => (seg.first..=seg.last).find_map(|k| {
-                    (0..w.len())
-                        .find(|&i| w[i] + self.stored(seg, k, rows[i]) < 0.0)
-                        .map(|i| (k, i))
-                }),
+                Segment::Stored(seg) => {
+                    let ny = self.ny;
+                    let ys = &self.ys[seg.offset..][..(seg.last + 1 - seg.first) * ny];
+                    ys.chunks_exact(ny).zip(seg.first..).find_map(|(y, k)| {
+                        let below = |(&wi, &r): (&f64, &usize)| wi + y[r] < 0.0;
+                        w.iter().zip(rows).position(below).map(|i| (k, i))
+                    })
+                }
                 Segment::Free(seg) => self.free_lift_off(modal(form), w, rows, seg),
             };
             if found.is_some() {
