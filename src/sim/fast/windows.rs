@@ -304,6 +304,7 @@ fn window_fixed<const NS: usize, const NY: usize>(
     let z: &mut [Lane; NS] = (&mut ws.zeta[..]).try_into().expect("NS lanes");
     let mut ext = ws.track.fixed::<NY>();
     let ny = c.plant.n_outputs();
+    let y: &mut [Lane; NY] = (&mut ws.y[..]).try_into().expect("NY lanes");
     // `step` has reserved every window's outputs and the padding of one sample.
     let ys = &mut ws.record.ys;
     let rows = ws.inputs.chunks_exact(nc);
@@ -328,13 +329,14 @@ fn window_fixed<const NS: usize, const NY: usize>(
         for (col, &s) in kept_d.iter().zip(w1) {
             lanes_axpy(&mut acc, col, s);
         }
+        *y = acc;
         // All NY lanes are written, a copy of known length, and the padding beyond the `ny`
         // outputs cut off again.
-        ys.extend_from_slice(acc.as_flattened());
+        ys.extend_from_slice(y.as_flattened());
         ys.truncate(ys.len() - (4 * NY - ny));
         see_all(
             k + 1,
-            &acc,
+            y,
             &mut ext.peak,
             &mut ext.at,
             &mut ext.neg,
