@@ -81,6 +81,9 @@ pub struct ModalForm {
     /// `S·Γ0` and `S·Γ1`: the first-order hold's input matrices in modal coordinates.
     pub(crate) sg0: Cols,
     pub(crate) sg1: Cols,
+    /// Whether input column `c` is zero in `S·Γ0`, `S·Γ1` and `Dy` alike, so that its input
+    /// moves nothing (an undamped tyre's rate).
+    pub(crate) silent: Vec<bool>,
     /// `G` and `Dy` in lanes, for all outputs at once.
     pub(crate) g_cols: Cols,
     pub(crate) d_cols: Cols,
@@ -142,15 +145,22 @@ impl ModalForm {
                 (0..n).map(|k| s[(r, k)] * gamma[k * nw + c]).sum()
             })
         };
+        let (sg0, sg1) = (in_modal(disc.gamma0()), in_modal(disc.gamma1()));
+        let d_cols = Cols::from_fn(ny, nw, |r, c| dy[(r, c)]);
+        let zero = |m: &Cols, c: usize| m.col(c).as_flattened().iter().all(|&v| v == 0.0);
+        let silent = (0..nw)
+            .map(|c| zero(&sg0, c) && zero(&sg1, c) && zero(&d_cols, c))
+            .collect();
         let form = Self {
             n,
             gain: gains(&parts, g.as_ref()),
             curvature: curvatures(&parts, dt),
             parts,
-            sg0: in_modal(disc.gamma0()),
-            sg1: in_modal(disc.gamma1()),
+            sg0,
+            sg1,
+            silent,
             g_cols: Cols::from_fn(ny, n, |r, c| g[(r, c)]),
-            d_cols: Cols::from_fn(ny, nw, |r, c| dy[(r, c)]),
+            d_cols,
             s: row_major(s.as_ref()),
             t: row_major(t.as_ref()),
             g: g_pad,

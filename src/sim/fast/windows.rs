@@ -354,19 +354,16 @@ fn window_fixed<const NS: usize, const NY: usize>(
 /// on the sizes [`window_fixed`] is compiled for.
 #[inline(never)]
 fn window_inputs(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k0: usize, hi: usize) {
-    let form = job.form;
-    let zero = |lanes: &[Lane]| lanes.as_flattened().iter().all(|&v| v == 0.0);
-    let keep =
-        |col| !(zero(form.sg0.col(col)) && zero(form.sg1.col(col)) && zero(form.d_cols.col(col)));
+    let silent = &job.form.silent;
     let na = job.c.plant.vehicle.n_axles();
-    // Every other column is zero throughout.
+    // The other axles' inputs are zero throughout the window.
     ws.active.clear();
     ws.active
         .extend((0..na).filter(|&i| ws.own[i].0 <= hi && ws.own[i].1 >= k0));
     ws.columns.clear();
     ws.columns.extend(ws.active.iter().copied());
     ws.columns.extend(ws.active.iter().map(|i| na + i));
-    ws.columns.retain(|&col| keep(col));
+    ws.columns.retain(|&col| !silent[col]);
     if ws.columns.is_empty() {
         // A row of one zero input, so that every row has a column to step over.
         ws.columns.push(ws.active.first().copied().unwrap_or(0));
