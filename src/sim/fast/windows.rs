@@ -122,14 +122,16 @@ fn see_all(
 /// largest negative and positive excursions `n` and `q`.
 #[inline(always)]
 fn see_lane(kf: f64, y: &Lane, p: &mut Lane, a: &mut Lane, n: &mut Lane, q: &mut Lane) {
-    for l in 0..4 {
-        let v = y[l].abs();
-        let up = v > p[l];
-        p[l] = if up { v } else { p[l] };
-        a[l] = if up { kf } else { a[l] };
-        n[l] = if -y[l] > n[l] { -y[l] } else { n[l] };
-        q[l] = if y[l] > q[l] { y[l] } else { q[l] };
-    }
+    // Whole lanes in, whole lanes out: written number by number, the compiler keeps the
+    // lanes of a window with more than three lanes of outputs in memory and compares them one
+    // number at a time, with a branch each.
+    let (y, pl, al, nl, ql) = (*y, *p, *a, *n, *q);
+    let v: Lane = std::array::from_fn(|l| y[l].abs());
+    let up: [bool; 4] = std::array::from_fn(|l| v[l] > pl[l]);
+    *p = std::array::from_fn(|l| if up[l] { v[l] } else { pl[l] });
+    *a = std::array::from_fn(|l| if up[l] { kf } else { al[l] });
+    *n = std::array::from_fn(|l| if -y[l] > nl[l] { -y[l] } else { nl[l] });
+    *q = std::array::from_fn(|l| if y[l] > ql[l] { y[l] } else { ql[l] });
 }
 
 /// The windows of samples `(first, last)` with some axle on the bump, merged across short
