@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 use faer::Mat;
 
 use super::discretize::Discretized;
-use super::kernel::row_major;
+use super::kernel::{RowBlocks, row_major};
 use crate::model::comfort::{FILTER_STATES, append_seat};
 use crate::model::{Matrices, OutputMap, StateSpace, StaticLoads, Vehicle};
 
@@ -44,6 +44,9 @@ pub(crate) struct ContactSets {
     sets: Vec<OnceLock<ContactModel>>,
     /// Per tyre: `kt·δ` and `F` as `(row over x, row over w)`, row-major.
     pub events: Vec<[(Vec<f64>, Vec<f64>); 2]>,
+    /// The rows of `events` in blocks of four tyres ([`RowBlocks`]), `(over x, over w)`: the
+    /// compressions, then the forces in contact.
+    pub event_blocks: [(RowBlocks, RowBlocks); 2],
 }
 
 /// One set of tyres in contact.
@@ -57,9 +60,21 @@ pub(crate) struct ContactModel {
     /// `A` and `B` row-major, for `ẋ = A·x + B·w`.
     pub a_rm: Vec<f64>,
     pub b_rm: Vec<f64>,
-    /// The outputs `y = Cy·x + Dy·w`, row-major, in the plant's order.
+    /// The outputs `y = Cy·x + Dy·w`: `Cy` row-major (the number of outputs is its length over
+    /// the states), both in `blocks`, in the plant's order.
     pub c_rm: Vec<f64>,
-    pub d_rm: Vec<f64>,
+    /// `A`, `B`, `Cy`, `Dy` in blocks of four rows, for the products of every step.
+    pub blocks: ModelBlocks,
+}
+
+/// A contact model's matrices in blocks of four rows ([`RowBlocks`]): their products have the
+/// bits of the row-by-row dot products.
+#[derive(Debug, Clone)]
+pub(crate) struct ModelBlocks {
+    pub a: RowBlocks,
+    pub b: RowBlocks,
+    pub c: RowBlocks,
+    pub d: RowBlocks,
 }
 
 /// Most axles a vehicle may have for the unilateral tyre law (one bit of a [`Mask`] each).
@@ -82,7 +97,7 @@ impl ContactSets {
         } else {
             0
         };
-        let events = vehicle
+        let events: Vec<[(Vec<f64>, Vec<f64>); 2]> = vehicle
             .axles
             .iter()
             .zip(&static_loads.tyre_force)
@@ -106,6 +121,7 @@ impl ContactSets {
             dt,
             seat_lever,
             sets: (0..1usize << n).map(|_| OnceLock::new()).collect(),
+            event_blocks: [0, 1].map(|f| event_rows(&events, f, 2 * nd + n_filter, nw)),
             events,
         }
     }
@@ -166,17 +182,40 @@ impl ContactSets {
         };
         let disc = Discretized::new(a.as_ref(), b.as_ref(), self.dt);
         let half = Discretized::new(a.as_ref(), b.as_ref(), 0.5 * self.dt);
+        let (a_rm, b_rm) = (row_major(a.as_ref()), row_major(b.as_ref()));
+        let (c_rm, d_rm) = (row_major(c.as_ref()), row_major(d.as_ref()));
+        let blocks = ModelBlocks {
+            a: RowBlocks::new(&a_rm, a.nrows(), a.ncols()),
+            b: RowBlocks::new(&b_rm, b.nrows(), b.ncols()),
+            c: RowBlocks::new(&c_rm, c.nrows(), c.ncols()),
+            d: RowBlocks::new(&d_rm, d.nrows(), d.ncols()),
+        };
         ContactModel {
-            a_rm: row_major(a.as_ref()),
-            b_rm: row_major(b.as_ref()),
-            c_rm: row_major(c.as_ref()),
-            d_rm: row_major(d.as_ref()),
+            a_rm,
+            b_rm,
+            c_rm,
+            blocks,
             a,
             b,
             disc,
             half,
         }
     }
+}
+
+/// Contact function `f` of every tyre in `events` in blocks of four rows: `(over x, over w)`.
+fn event_rows(
+    events: &[[(Vec<f64>, Vec<f64>); 2]],
+    f: usize,
+    nx: usize,
+    nw: usize,
+) -> (RowBlocks, RowBlocks) {
+    let cx: Vec<f64> = events.iter().flat_map(|e| e[f].0.iter().copied()).collect();
+    let dw: Vec<f64> = events.iter().flat_map(|e| e[f].1.iter().copied()).collect();
+    (
+        RowBlocks::new(&cx, events.len(), nx),
+        RowBlocks::new(&dw, events.len(), nw),
+    )
 }
 
 impl ContactModel {

@@ -12,7 +12,7 @@
 use faer::{Mat, MatRef};
 
 use super::expm::expm;
-use super::kernel::row_major;
+use super::kernel::{RowBlocks, block_dot, row_major, store_rows};
 
 /// `Φ`, `Γ0`, `Γ1` for one model and time step, stored row-major for the stepping loop.
 #[derive(Debug, Clone)]
@@ -24,6 +24,8 @@ pub struct Discretized {
     phi: Vec<f64>,
     gamma0: Vec<f64>,
     gamma1: Vec<f64>,
+    /// The same in blocks of four rows, for the steps.
+    blocks: [RowBlocks; 3],
 }
 
 impl Discretized {
@@ -49,13 +51,20 @@ impl Discretized {
         let e12 = e.as_ref().submatrix(0, n, n, m);
         let e13 = e.as_ref().submatrix(0, n + m, n, m);
         let gamma0 = Mat::<f64>::from_fn(n, m, |r, c| e12[(r, c)] - e13[(r, c)]);
+        let (phi, gamma0, gamma1) = (row_major(phi), row_major(gamma0.as_ref()), row_major(e13));
+        let blocks = [
+            RowBlocks::new(&phi, n, n),
+            RowBlocks::new(&gamma0, n, m),
+            RowBlocks::new(&gamma1, n, m),
+        ];
         Self {
             dt,
             n,
             m,
-            phi: row_major(phi),
-            gamma0: row_major(gamma0.as_ref()),
-            gamma1: row_major(e13),
+            phi,
+            gamma0,
+            gamma1,
+            blocks,
         }
     }
 
@@ -85,24 +94,24 @@ impl Discretized {
     }
 
     /// One step: `next = Φ·x + Γ0·w0 + Γ1·w1`. No allocation.
+    ///
+    /// Each row is `dot(Φ_r, x) + dot(Γ0_r, w0) + dot(Γ1_r, w1)` ([`dot`]), four rows at a time
+    /// ([`RowBlocks`]): the same bits as row by row.
     #[inline(always)]
     pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        for (r, out) in next[..n].iter_mut().enumerate() {
-            let phi = &self.phi[r * n..(r + 1) * n];
-            let g0 = &self.gamma0[r * m..(r + 1) * m];
-            let g1 = &self.gamma1[r * m..(r + 1) * m];
-            *out = dot(phi, x) + dot(g0, w0) + dot(g1, w1);
+        let [phi, g0, g1] = &self.blocks;
+        for b in 0..phi.n_blocks() {
+            let p = block_dot(phi.block(b), x);
+            let (a, c) = (block_dot(g0.block(b), w0), block_dot(g1.block(b), w1));
+            let v: [f64; 4] = std::array::from_fn(|l| p[l] + a[l] + c[l]);
+            store_rows(&v, b, next, self.n);
         }
     }
 
-    /// One input-free step: `next = Φ·x`.
+    /// One input-free step: `next = Φ·x`, as [`Self::step`] takes its first term.
     #[inline]
     pub fn step_free(&self, x: &[f64], next: &mut [f64]) {
-        let n = self.n;
-        for (out, phi) in next[..n].iter_mut().zip(self.phi.chunks_exact(n)) {
-            *out = dot(phi, x);
-        }
+        self.blocks[0].mul(x, next);
     }
 }
 

@@ -14,6 +14,89 @@ pub(crate) fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
 /// Four consecutive rows of one column.
 pub(crate) type Lane = [f64; 4];
 
+/// A row-major matrix also kept in blocks of four rows, column by column, so that the dot
+/// products of four rows with one vector run side by side in the lanes of one vector.
+///
+/// Lane `l` of a block does for its row exactly what [`super::discretize::dot`] does: the same
+/// four partial sums over whole chunks of four columns, the same tail, added in the same
+/// order. So every product `M·x` taken this way has the bits of the row-by-row dot products,
+/// at a fraction of their instructions for the small matrices of a truck (a few dozen rows and
+/// columns, where a dot product's loop overhead outweighs its arithmetic).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RowBlocks {
+    rows: usize,
+    cols: usize,
+    /// Block `b`, column `j` at `b·cols + j`: rows `4b .. 4b + 4` (zeros past the last row).
+    data: Vec<Lane>,
+}
+
+impl RowBlocks {
+    /// From the `rows × cols` row-major entries `rm`.
+    pub fn new(rm: &[f64], rows: usize, cols: usize) -> Self {
+        debug_assert_eq!(rm.len(), rows * cols);
+        let mut data = vec![[0.0; 4]; rows.div_ceil(4) * cols];
+        for r in 0..rows {
+            for j in 0..cols {
+                data[(r / 4) * cols + j][r % 4] = rm[r * cols + j];
+            }
+        }
+        Self { rows, cols, data }
+    }
+
+    /// Number of blocks of four rows.
+    #[inline(always)]
+    pub fn n_blocks(&self) -> usize {
+        self.rows.div_ceil(4)
+    }
+
+    /// Block `b` of four rows, as its columns.
+    #[inline(always)]
+    pub fn block(&self, b: usize) -> &[Lane] {
+        &self.data[b * self.cols..(b + 1) * self.cols]
+    }
+
+    /// `out[r] = dot(row r, x)` for every row, as the row-by-row dot products give them.
+    #[inline(always)]
+    pub fn mul(&self, x: &[f64], out: &mut [f64]) {
+        for b in 0..self.n_blocks() {
+            let v = block_dot(self.block(b), x);
+            store_rows(&v, b, out, self.rows);
+        }
+    }
+}
+
+/// The dot products of a block's four rows (given as its columns) with `x`, lane by lane as
+/// [`super::discretize::dot`] takes each: over the first `min(columns, x.len())` entries.
+#[inline(always)]
+pub(crate) fn block_dot(cols: &[Lane], x: &[f64]) -> Lane {
+    let n = cols.len().min(x.len());
+    let (cols, x) = (&cols[..n], &x[..n]);
+    let (whole, tail_cols) = cols.as_chunks::<4>();
+    let (xs, tail_x) = x.as_chunks::<4>();
+    let mut acc = [[0.0f64; 4]; 4];
+    for (c, s) in whole.iter().zip(xs) {
+        for l in 0..4 {
+            for r in 0..4 {
+                acc[l][r] += c[l][r] * s[l];
+            }
+        }
+    }
+    let mut tail = [0.0f64; 4];
+    for (c, &s) in tail_cols.iter().zip(tail_x) {
+        for r in 0..4 {
+            tail[r] += c[r] * s;
+        }
+    }
+    std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]) + tail[r])
+}
+
+/// Lanes `v` of block `b` into `out`, up to row `rows`.
+#[inline(always)]
+pub(crate) fn store_rows(v: &Lane, b: usize, out: &mut [f64], rows: usize) {
+    let end = (4 * b + 4).min(rows);
+    out[4 * b..end].copy_from_slice(&v[..end - 4 * b]);
+}
+
 /// Runs `$fixed` with the lane count `$nb` as the constant `$NB` (1 to 8 lanes, matrices of up
 /// to 32 rows), `$other` for more.
 macro_rules! by_lanes {

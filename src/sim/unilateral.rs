@@ -31,6 +31,7 @@ use super::bound::ModalBound;
 use super::contact::{ContactModel, ContactSets, Mask};
 use super::decay_bound::{DecayBound, Term, Unsettled};
 use super::discretize::{Discretized, dot};
+use super::kernel::{block_dot, store_rows};
 use super::modal::ModalForm;
 use super::record::{Extremes, Free, Record, Segment, Stored};
 use super::scan::{ScanBuffers, scan};
@@ -61,6 +62,9 @@ struct Scratch {
     db: Vec<f64>,
     /// `ẋ` on the way to `ẍ`.
     xdot: Vec<f64>,
+    /// Each contact function (compression, force in contact) of every tyre at the step's
+    /// start and end and the larger `|f''|` there: `[start.., end.., curvature..]`.
+    contact: [Vec<f64>; 2],
     /// What the last quiet step worked out at its end, which is the next step's start.
     carry: Carry,
 }
@@ -121,26 +125,27 @@ fn derivatives(
     xddot: &mut Vec<f64>,
 ) {
     // Plain loops rather than iterator adaptors, so that nothing is left to a call that would
-    // not be compiled for the caller's target features.
-    let (nx, nw) = (x.len(), w.len());
+    // not be compiled for the caller's target features; four rows at a time, with the bits of
+    // the row-by-row dot products (`RowBlocks`).
+    let nx = x.len();
+    let (a, b) = (&model.blocks.a, &model.blocks.b);
     xdot.resize(nx, 0.0);
-    for (r, v) in xdot.iter_mut().enumerate() {
-        *v = dot(&model.a_rm[r * nx..(r + 1) * nx], x) + dot(&model.b_rm[r * nw..(r + 1) * nw], w);
+    for k in 0..a.n_blocks() {
+        let (p, q) = (block_dot(a.block(k), x), block_dot(b.block(k), w));
+        store_rows(&std::array::from_fn(|l| p[l] + q[l]), k, xdot, nx);
     }
     a_xdot.resize(nx, 0.0);
-    for (r, v) in a_xdot.iter_mut().enumerate() {
-        *v = dot(&model.a_rm[r * nx..(r + 1) * nx], xdot);
-    }
+    a.mul(xdot, a_xdot);
     second_derivative(model, a_xdot, wdot, xddot);
 }
 
 /// `ẍ = A·ẋ + B·ẇ` from `A·ẋ`, into `xddot`.
 #[inline(always)]
 fn second_derivative(model: &ContactModel, a_xdot: &[f64], wdot: &[f64], xddot: &mut Vec<f64>) {
-    let nw = wdot.len();
     xddot.resize(a_xdot.len(), 0.0);
-    for (r, (out, ax)) in xddot.iter_mut().zip(a_xdot).enumerate() {
-        *out = ax + dot(&model.b_rm[r * nw..(r + 1) * nw], wdot);
+    model.blocks.b.mul(wdot, xddot);
+    for (out, ax) in xddot.iter_mut().zip(a_xdot) {
+        *out += ax;
     }
 }
 
@@ -443,10 +448,12 @@ fn free_phase(
 /// `y = Cy·x + Dy·w` of the set's model, appended to `ys`.
 #[inline(always)]
 fn push_outputs(m: &ContactModel, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
-    let (nx, nw) = (x.len(), w.len());
-    let ny = m.c_rm.len() / nx;
-    for r in 0..ny {
-        ys.push(dot(&m.c_rm[r * nx..(r + 1) * nx], x) + dot(&m.d_rm[r * nw..(r + 1) * nw], w));
+    let (c, d) = (&m.blocks.c, &m.blocks.d);
+    let ny = m.c_rm.len() / x.len();
+    for k in 0..c.n_blocks() {
+        let (p, q) = (block_dot(c.block(k), x), block_dot(d.block(k), w));
+        let v: [f64; 4] = std::array::from_fn(|l| p[l] + q[l]);
+        ys.extend_from_slice(&v[..(ny - 4 * k).min(4)]);
     }
 }
 
@@ -569,11 +576,16 @@ impl Step<'_> {
             &mut carry.a_xdot,
             &mut scratch.db,
         );
-        let quiet = (0..tyres.since.len()).all(|i| {
+        let na = tyres.since.len();
+        self.contact_values(scratch, x, 1);
+        if (0..na).any(|i| !tyres.on_road(i)) {
+            self.contact_values(scratch, x, 0);
+        }
+        let quiet = (0..na).all(|i| {
             if tyres.on_road(i) {
-                self.stays(scratch, x, (i, 1), true)
+                self.stays(scratch, (i, 1), true)
             } else {
-                self.stays(scratch, x, (i, 0), false) || self.stays(scratch, x, (i, 1), false)
+                self.stays(scratch, (i, 0), false) || self.stays(scratch, (i, 1), false)
             }
         });
         if quiet {
@@ -584,15 +596,42 @@ impl Step<'_> {
         quiet
     }
 
-    /// Whether contact function `f` of tyre `i` keeps its sign (positive or negative) over the
-    /// step by the bound of [`Step::quiet`], from state `x` at the start to `scratch.end`.
+    /// Contact function `f` of every tyre, from state `x` at the step's start to
+    /// `scratch.end`, into `scratch.contact[f]`: its values at both ends and the larger
+    /// `|f''|` there (from `scratch.da`, `scratch.db`), four tyres at a time, with the bits of
+    /// the tyre-by-tyre dot products.
     #[inline(always)]
-    fn stays(&self, scratch: &Scratch, x: &[f64], (i, f): (usize, usize), positive: bool) -> bool {
+    fn contact_values(&self, scratch: &mut Scratch, x: &[f64], f: usize) {
+        let (cx, dw) = &self.sets.event_blocks[f];
+        let na = self.sets.events.len();
+        let out = &mut scratch.contact[f];
+        out.resize(3 * na, 0.0);
+        let (start, rest) = out.split_at_mut(na);
+        let (end, curv) = rest.split_at_mut(na);
+        for k in 0..cx.n_blocks() {
+            let (c, d) = (cx.block(k), dw.block(k));
+            let (p, q) = (block_dot(c, x), block_dot(d, self.w0));
+            store_rows(&std::array::from_fn(|l| p[l] + q[l]), k, start, na);
+            let (p, q) = (block_dot(c, &scratch.end), block_dot(d, self.w1));
+            store_rows(&std::array::from_fn(|l| p[l] + q[l]), k, end, na);
+            let (a, b) = (block_dot(c, &scratch.da), block_dot(c, &scratch.db));
+            store_rows(
+                &std::array::from_fn(|l| a[l].abs().max(b[l].abs())),
+                k,
+                curv,
+                na,
+            );
+        }
+    }
+
+    /// Whether contact function `f` of tyre `i` keeps its sign (positive or negative) over the
+    /// step by the bound of [`Step::quiet`], from its values in `scratch.contact[f]`.
+    #[inline(always)]
+    fn stays(&self, scratch: &Scratch, (i, f): (usize, usize), positive: bool) -> bool {
         let reach = CURVATURE_SAFETY * self.dt * self.dt / 8.0;
-        let (cx, dw) = &self.sets.events[i][f];
-        let fa = dot(cx, x) + dot(dw, self.w0);
-        let fb = dot(cx, &scratch.end) + dot(dw, self.w1);
-        let curv = dot(cx, &scratch.da).abs().max(dot(cx, &scratch.db).abs());
+        let v = &scratch.contact[f];
+        let na = v.len() / 3;
+        let (fa, fb, curv) = (v[i], v[na + i], v[2 * na + i]);
         if positive {
             fa.min(fb) - reach * curv > 0.0
         } else {
