@@ -330,6 +330,10 @@ pub(super) fn exit_time(paths: &[RoadPath], axle_x: &[f64], speed: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// Samples kept either side of an axle's time on its path ([`Timing::own_window`]), so that
+/// every sample outside its window has an input of exactly zero.
+pub(super) const EDGE: f64 = 2.0;
+
 /// One traversal: a plant at a speed over the paths its axles follow.
 #[derive(Clone, Copy)]
 pub(super) struct Traversal<'a> {
@@ -392,6 +396,19 @@ impl Timing {
     #[inline]
     pub(super) fn road_input(&self, paths: &[RoadPath], speed: f64, k: usize, w: &mut [f64]) {
         inputs_before(paths, &self.axle_x, speed, self.time(k), self.t_exit, w);
+    }
+
+    /// The samples `(first, last)` of axle `i` on its path (support `(s0, s1)`), with
+    /// [`EDGE`] samples either side, within `0 ..= k_forced`: outside them the axle's input is
+    /// exactly zero.
+    pub(super) fn own_window(&self, i: usize, (s0, s1): (f64, f64), speed: f64) -> (usize, usize) {
+        let x = self.axle_x[i];
+        let lo = (((x + s0) / speed - self.t_start) / self.dt).floor() - EDGE;
+        let hi = (((x + s1) / speed - self.t_start) / self.dt).ceil() + EDGE;
+        (
+            lo.max(0.0) as usize,
+            (hi.max(0.0) as usize).min(self.k_forced),
+        )
     }
 
     /// Time of sample `k`, s.

@@ -266,14 +266,31 @@ fn run_any(c: Traversal<'_>, form: Option<&ModalForm>, ws: &mut UnilateralWorksp
     push_outputs(sets.model(tyres.mask), &ws.x, &ws.w0, &mut ws.record.ys);
     see_last(&ws.record, 0, &mut ext);
     let limit = timing.k_forced + (c.settings.max_horizon / timing.dt).ceil() as usize;
+    let owns: Vec<(usize, usize)> = (c.paths.iter().enumerate())
+        .map(|(i, p)| timing.own_window(i, p.support(), c.speed))
+        .collect();
+    // The stored segment being written: its first sample and where its outputs begin.
+    let mut stored = (0, 0);
     let mut k = 0;
     let free = loop {
-        if k >= timing.k_forced
-            && tyres.mask == sets.all()
-            && k % CHECK_EVERY == 0
-            && stays_on_road(&plant.bound, plant, &ws.x, &mut ws.terms)
-        {
+        let checked = tyres.mask == sets.all() && k % CHECK_EVERY == 0;
+        let on_road =
+            |ws: &mut UnilateralWorkspace| stays_on_road(&plant.bound, plant, &ws.x, &mut ws.terms);
+        if checked && k >= timing.k_forced && on_road(ws) {
             break true;
+        }
+        // An input-free gap ahead with every tyre on the road for good: jumped in modal form.
+        let gap = if checked && k < timing.k_forced {
+            form.zip(gap_end(&owns, k, timing.k_forced))
+        } else {
+            None
+        };
+        if let Some((form, to)) = gap
+            && on_road(ws)
+        {
+            stored = jump_gap(c, &timing, form, (k, to), stored, &mut ext, ws);
+            k = to;
+            continue;
         }
         if k >= limit {
             break false;
@@ -294,9 +311,9 @@ fn run_any(c: Traversal<'_>, form: Option<&ModalForm>, ws: &mut UnilateralWorksp
     };
     tyres.close(timing.time(k));
     ws.record.segments.push(Segment::Stored(Stored {
-        first: 0,
+        first: stored.0,
         last: k,
-        offset: 0,
+        offset: stored.1,
     }));
     let base = ws.x.clone();
     let mut readings = finish(c, &timing, form, ws, &mut ext, k, free, (k, &base));
@@ -304,6 +321,74 @@ fn run_any(c: Traversal<'_>, form: Option<&ModalForm>, ws: &mut UnilateralWorksp
     readings.airborne = tyres.airborne;
     readings.switches = tyres.switches;
     (timing, readings)
+}
+
+/// Input-free gaps shorter than this many samples are stepped.
+const MIN_JUMP: usize = 16;
+
+/// The sample `to` that ends an input-free gap after sample `k`, if the gap is worth a jump:
+/// no axle's own window ([`Timing::own_window`]) holds any of the samples `k + 1 .. to`, and
+/// `to` is the next window's first sample (or the last forced one).
+fn gap_end(owns: &[(usize, usize)], k: usize, k_forced: usize) -> Option<usize> {
+    if owns.iter().any(|&(lo, hi)| lo <= k + 1 && k + 1 <= hi) {
+        return None;
+    }
+    let to = owns
+        .iter()
+        .map(|&(lo, _)| lo)
+        .filter(|&lo| lo > k + 1)
+        .fold(k_forced, usize::min);
+    (to >= k + MIN_JUMP).then_some(to)
+}
+
+/// Jumps the input-free gap from sample `k` to `to` in modal form, as the fast path does
+/// between its windows: every tyre is on the road and, by [`stays_on_road`], stays there
+/// with no input, so the motion in the gap is the linear plant's free response. Closes the
+/// stored segment begun at `stored = (first sample, offset of its outputs)`, records the gap as
+/// a free segment scanned for extremes, and stores sample `to`; returns the stored segment that
+/// begins there.
+#[inline(always)]
+fn jump_gap(
+    c: Traversal<'_>,
+    timing: &Timing,
+    form: &ModalForm,
+    (k, to): (usize, usize),
+    stored: (usize, usize),
+    ext: &mut Extremes,
+    ws: &mut UnilateralWorkspace,
+) -> (usize, usize) {
+    let plant = c.plant;
+    let ny = plant.n_outputs();
+    ws.record.segments.push(Segment::Stored(Stored {
+        first: stored.0,
+        last: k,
+        offset: stored.1,
+    }));
+    let mut zeta = vec![0.0; form.n_pad];
+    form.to_modal(&ws.x, &mut zeta);
+    let stretch = ws.record.push_stretch(form, &zeta);
+    ws.record.segments.push(Segment::Free(Free {
+        first: k + 1,
+        last: to - 1,
+        stretch,
+    }));
+    let last = ws.record.segments.len() - 1;
+    let tyre_rows = plant.outputs.tyre_rows();
+    scan(form, &mut ws.record, last, ext, &tyre_rows, &mut ws.scan);
+    form.advance(&mut zeta, to - k);
+    form.to_state(&zeta, &mut ws.x);
+    ws.step.carry.forget();
+    input(c, timing, to, &mut ws.w0);
+    let offset = ws.record.ys.len();
+    push_outputs(
+        plant.contacts.model(plant.contacts.all()),
+        &ws.x,
+        &ws.w0,
+        &mut ws.record.ys,
+    );
+    see_last(&ws.record, to, ext);
+    debug_assert_eq!(ws.record.ys.len(), offset + ny);
+    (to, offset)
 }
 
 /// The road inputs `w = [u; u̇; 1]` at sample `k`: zero before the first sample and after the
@@ -1189,6 +1274,76 @@ mod tests {
     use crate::G;
     use crate::model::{Axle, Body, Mount, PayloadBay, Suspension, Vehicle};
     use crate::sim::Plant;
+
+    /// The empty 6x4 over a 61 x 390 mm arc at 7 km/h under envelope contact: its front tyre
+    /// leaves the road, and then every tyre is on the road for good long before the tandem
+    /// reaches the bump. With the modal form the gap is jumped, without it stepped sample by
+    /// sample: the same crossing, to round-off in the modal transformation.
+    #[test]
+    fn a_gap_jumped_in_modal_form_is_the_gap_stepped() {
+        use crate::road::{Contact, Profile, RoadPath};
+        use crate::samples::sx3255dr434c;
+        use crate::sim::traversal::assemble;
+        let plant = Plant::new(sx3255dr434c(), 1e-3).unwrap();
+        let arc = Profile::Arc {
+            height: 0.061,
+            width: 0.39,
+        };
+        let paths: Vec<RoadPath> = (plant.vehicle.axles.iter())
+            .map(|a| {
+                let cam = a.cam.expect("the preset's tyres have cams");
+                RoadPath::new(arc.clone(), Contact::Envelope { cam }).unwrap()
+            })
+            .collect();
+        let settings = crate::sim::Settings {
+            tyre: crate::sim::TyreLaw::Unilateral,
+            ..Default::default()
+        };
+        let c = Traversal {
+            plant: &plant,
+            paths: &paths,
+            speed: 7.0 / 3.6,
+            settings: &settings,
+        };
+        let form = plant.modal.as_ref().expect("an accurate modal form");
+        let mut ws = UnilateralWorkspace::default();
+        let (timing, readings) = run(c, Some(form), &mut ws);
+        let segments = &ws.record.segments;
+        let jumped = (segments.windows(2))
+            .any(|s| matches!((s[0], s[1]), (Segment::Free(_), Segment::Stored(_))));
+        assert!(jumped, "a gap was jumped: {segments:?}");
+        let fast = assemble(c, &timing, readings);
+        let (timing, readings) = run(c, None, &mut UnilateralWorkspace::default());
+        let plain = assemble(c, &timing, readings);
+        assert!(fast.switches >= 2 && fast.switches == plain.switches);
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()),
+                "{what}: {a} vs {b}"
+            );
+        };
+        for (f, p) in fast.signals.iter().zip(&plain.signals) {
+            close(f.peak, p.peak, "peak");
+            assert_eq!(f.peak_time, p.peak_time);
+            match (&f.decay, &p.decay) {
+                (Ok(a), Ok(b)) => close(*a, *b, "decay"),
+                (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
+            }
+        }
+        for i in 0..3 {
+            close(
+                fast.min_tyre_force[i],
+                plain.min_tyre_force[i],
+                "least tyre force",
+            );
+            close(fast.airborne[i], plain.airborne[i], "time off the road");
+        }
+        close(
+            fast.required_distance.unwrap(),
+            plain.required_distance.unwrap(),
+            "distance",
+        );
+    }
 
     /// Two axles 4 m apart; the body's centre of gravity over the front axle, so that the rear
     /// axle carries its own weight alone, `W_2 = m_2·g`, on a suspension of 1 N/m without

@@ -1,9 +1,9 @@
 //! The forced part of a fast crossing: the windows of samples in which some axle is on the bump,
 //! stepped in modal coordinates, and the input-free gaps between them jumped.
 //!
-//! A window spans an axle's time on the bump plus [`EDGE`] samples either side, so that every
-//! sample outside the windows has an input of exactly zero; windows closer than [`MIN_GAP`]
-//! samples are merged. Inside a window each step is `ζ ← R(1)·ζ + S·Γ0·w_k + S·Γ1·w_{k+1}` with
+//! A window spans an axle's time on the bump plus two samples either side
+//! ([`Timing::own_window`]), so that every sample outside the windows has an input of exactly
+//! zero; windows closer than [`MIN_GAP`] samples are merged. Inside a window each step is `ζ ← R(1)·ζ + S·Γ0·w_k + S·Γ1·w_{k+1}` with
 //! the road evaluated only under the axles whose own window holds the sample; across a gap the
 //! state jumps with the powers `R(2^k)`, and the gap becomes a free segment of the record.
 //!
@@ -18,9 +18,6 @@ use crate::sim::traversal::{Timing, on_path};
 
 /// Input-free gaps shorter than this many samples are stepped with the windows around them.
 const MIN_GAP: usize = 16;
-/// Samples kept either side of an axle's time on the bump, so that every sample outside the
-/// windows has an input of exactly zero.
-const EDGE: f64 = 2.0;
 
 /// Peaks, the samples they first occur at and largest negative and positive excursions of the stepped
 /// windows, kept in lanes as the samples are made (in time order, so a strict comparison keeps
@@ -138,16 +135,13 @@ fn see_lane(kf: f64, y: &Lane, p: &mut Lane, a: &mut Lane, n: &mut Lane, q: &mut
 /// gaps, into `ws.windows`; each axle's own window into `ws.own`.
 #[inline(always)]
 pub(super) fn plan(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace) {
-    let (t_start, dt, k_f) = (timing.t_start, timing.dt, timing.k_forced);
+    let k_f = timing.k_forced;
     ws.own.clear();
     ws.supports.clear();
-    for (x, p) in timing.axle_x.iter().zip(job.c.paths) {
-        let (s0, s1) = p.support();
-        let lo = (((x + s0) / job.c.speed - t_start) / dt).floor() - EDGE;
-        let hi = (((x + s1) / job.c.speed - t_start) / dt).ceil() + EDGE;
-        ws.own
-            .push((lo.max(0.0) as usize, (hi.max(0.0) as usize).min(k_f)));
-        ws.supports.push((s0, s1));
+    for (i, p) in job.c.paths.iter().enumerate() {
+        let support = p.support();
+        ws.own.push(timing.own_window(i, support, job.c.speed));
+        ws.supports.push(support);
     }
     let mut sorted = ws.own.clone();
     sorted.sort_unstable();
