@@ -330,7 +330,7 @@ const MIN_JUMP: usize = 16;
 /// no axle's own window ([`Timing::own_window`]) holds any of the samples `k + 1 .. to`, and
 /// `to` is the next window's first sample (or the last forced one).
 fn gap_end(owns: &[(usize, usize)], k: usize, k_forced: usize) -> Option<usize> {
-    if owns.iter().any(|&(lo, hi)| lo <= k + 1 && k + 1 <= hi) {
+    if owns.iter().any(|&(lo, hi)| (lo..=hi).contains(&(k + 1))) {
         return None;
     }
     let to = owns
