@@ -95,8 +95,8 @@ impl Discretized {
 
     /// One step: `next = Φ·x + Γ0·w0 + Γ1·w1`. No allocation.
     ///
-    /// Each row is `dot(Φ_r, x) + dot(Γ0_r, w0) + dot(Γ1_r, w1)` ([`dot`]), four rows at a time
-    /// ([`RowBlocks`]): the same bits as row by row.
+    /// Each row is `dot(Φ_r, x) + dot(Γ0_r, w0) + dot(Γ1_r, w1)` (the crate's `dot`), four rows at
+    /// a time (its `RowBlocks`): the same bits as row by row.
     #[inline(always)]
     pub fn step(&self, x: &[f64], w0: &[f64], w1: &[f64], next: &mut [f64]) {
         let [phi, g0, g1] = &self.blocks;
