@@ -245,11 +245,25 @@ pub(crate) fn lanes_axpy<const NB: usize>(acc: &mut [Lane; NB], col: &[Lane; NB]
 #[inline(always)]
 fn mul_fixed<const NB: usize>(m: &Cols, x: &[f64], out: &mut [Lane]) {
     let mut acc = [[0.0f64; 4]; NB];
-    let cols: &[[Lane; NB]] = as_columns(&m.data);
-    for (col, &s) in cols.iter().zip(&x[..m.cols]) {
-        lanes_axpy(&mut acc, col, s);
-    }
+    sum_columns(&mut acc, as_columns(&m.data), &x[..m.cols]);
     out[..NB].copy_from_slice(&acc);
+}
+
+/// `acc += Σ_c cols[c]·x[c]` over the first `min(cols.len(), x.len())` columns, one
+/// [`lanes_axpy`] after another in column order, two columns a turn of the loop: with one,
+/// the loop's own instructions are a third of the sum's for five lanes.
+#[inline(always)]
+pub(crate) fn sum_columns<const NB: usize>(acc: &mut [Lane; NB], cols: &[[Lane; NB]], x: &[f64]) {
+    let n = cols.len().min(x.len());
+    let (pairs, odd) = cols[..n].as_chunks::<2>();
+    let (xs, x_odd) = x[..n].as_chunks::<2>();
+    for (c, s) in pairs.iter().zip(xs) {
+        lanes_axpy(acc, &c[0], s[0]);
+        lanes_axpy(acc, &c[1], s[1]);
+    }
+    if let (Some(c), Some(&s)) = (odd.first(), x_odd.first()) {
+        lanes_axpy(acc, c, s);
+    }
 }
 
 fn as_columns<const NB: usize>(data: &[Lane]) -> &[[Lane; NB]] {

@@ -11,7 +11,7 @@
 
 use super::FastWorkspace;
 use super::Job;
-use crate::sim::kernel::{Lane, lanes_axpy};
+use crate::sim::kernel::{Lane, lanes_axpy, sum_columns};
 use crate::sim::modal::{ModalForm, turn_lane};
 use crate::sim::record::{Free, Segment, Stored};
 use crate::sim::traversal::{Timing, on_path};
@@ -319,9 +319,7 @@ fn window_fixed<const NS: usize, const NY: usize>(
         // The sums in a local, stored whole: with the outputs themselves held as a local the
         // compiler may take them apart into single numbers.
         let mut acc = [[0.0f64; 4]; NY];
-        for (col, &s) in g.iter().zip(z.as_flattened()) {
-            lanes_axpy(&mut acc, col, s);
-        }
+        sum_columns(&mut acc, g, z.as_flattened());
         for (col, &s) in kept_d.iter().zip(w1) {
             lanes_axpy(&mut acc, col, s);
         }
