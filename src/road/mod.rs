@@ -77,6 +77,13 @@ enum Follower {
     Effective(std::sync::Arc<EffectiveRoad>),
 }
 
+/// Work along a path that takes the path's evaluation `s ↦ (p(s), p'(s))` as a parameter
+/// ([`RoadPath::with_eval`]).
+pub trait AlongPath {
+    type Output;
+    fn run<F: Fn(f64) -> (f64, f64)>(self, eval: F) -> Self::Output;
+}
+
 impl RoadPath {
     /// Validates `profile` and `contact` (a rolling radius must be finite and > 0, m) and
     /// prepares the path.
@@ -140,6 +147,17 @@ impl RoadPath {
             Follower::SurfaceArc(arc) => arc.h_dh(s),
             Follower::Effective(road) => road.eval(s),
             _ => self.eval_other(s),
+        }
+    }
+
+    /// Runs `along` with this path's evaluation, [`RoadPath::eval`] as a closure of the path's
+    /// own kind: a loop over many positions then picks the kind once, not at every position.
+    #[inline(always)]
+    pub fn with_eval<L: AlongPath>(&self, along: L) -> L::Output {
+        match &self.follower {
+            Follower::SurfaceArc(arc) => along.run(|s| arc.h_dh(s)),
+            Follower::Effective(road) => along.run(|s| road.eval(s)),
+            _ => along.run(|s| self.eval_other(s)),
         }
     }
 

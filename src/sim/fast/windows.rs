@@ -11,6 +11,7 @@
 
 use super::FastWorkspace;
 use super::Job;
+use crate::road::AlongPath;
 use crate::sim::kernel::{Lane, lanes_axpy, sum_columns};
 use crate::sim::modal::{ModalForm, turn_lane};
 use crate::sim::record::{Free, Segment, Stored};
@@ -375,13 +376,50 @@ fn window_inputs(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k0: usiz
             continue;
         }
         let rows = ws.inputs[(first - k0) * nc..(last + 1 - k0) * nc].chunks_exact_mut(nc);
-        for (row, k) in rows.zip(first..) {
-            let (p, dp) = road_at(job, timing, (own, support), i, k);
-            if let Some(h) = height {
+        job.c.paths[i].with_eval(AxleRows {
+            rows,
+            first,
+            columns: (height, rate),
+            timing,
+            speed: job.c.speed,
+            x: timing.axle_x[i],
+            support,
+        });
+    }
+}
+
+/// One axle's inputs in the rows of a window's samples `first ..` (all within its own
+/// window), at its columns `(height, rate)`, as [`road_at`] gives them; run by
+/// [`crate::road::RoadPath::with_eval`], so that the path's kind is picked once for the run.
+struct AxleRows<'a> {
+    rows: std::slice::ChunksExactMut<'a, f64>,
+    first: usize,
+    columns: (Option<usize>, Option<usize>),
+    timing: &'a Timing,
+    speed: f64,
+    x: f64,
+    support: (f64, f64),
+}
+
+impl AlongPath for AxleRows<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<F: Fn(f64) -> (f64, f64)>(self, eval: F) {
+        let (timing, speed) = (self.timing, self.speed);
+        for (row, k) in self.rows.zip(self.first..) {
+            let t = timing.time(k);
+            let s = speed * t - self.x;
+            let (p, dp) = if on_path(s, self.support, t, timing.t_exit) {
+                eval(s)
+            } else {
+                (0.0, 0.0)
+            };
+            if let Some(h) = self.columns.0 {
                 row[h] = p;
             }
-            if let Some(r) = rate {
-                row[r] = dp;
+            if let Some(r) = self.columns.1 {
+                row[r] = speed * dp;
             }
         }
     }
