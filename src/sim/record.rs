@@ -273,10 +273,16 @@ impl Record {
     ) -> Option<(usize, f64)> {
         for s in (0..self.segments.len()).rev() {
             let found = match self.segments[s] {
-                Segment::Stored(seg) => (seg.first..=seg.last).rev().find_map(|k| {
-                    let v = self.stored(seg, k, row).abs();
-                    (v > threshold).then_some((k, v))
-                }),
+                Segment::Stored(seg) => {
+                    // The segment's samples read back whole, the row taken from each.
+                    let n = seg.last + 1 - seg.first;
+                    let samples =
+                        self.ys[seg.offset..seg.offset + n * self.ny].chunks_exact(self.ny);
+                    samples.rev().enumerate().find_map(|(j, y)| {
+                        let v = y[row].abs();
+                        (v > threshold).then_some((seg.last - j, v))
+                    })
+                }
                 Segment::Free(seg) => self.free_exceedance(modal(form), row, threshold, dt, seg),
             };
             if found.is_some() {
