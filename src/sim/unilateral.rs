@@ -19,8 +19,9 @@
 //! the envelope of the free response (docs/physics.md section 6) proves that no dynamic tyre
 //! force can reach its static load again: from there the motion is linear, and its free phase
 //! is bounded, scanned and searched as on the other paths (in modal form where the plant has
-//! one). A case still switching `settings.max_horizon` after the last tyre left the bump ends
-//! there and does not settle.
+//! one). The same proof in an input-free gap between axles lets the gap be jumped in modal form
+//! as the fast path jumps it (`jump_gap`). A case still switching `settings.max_horizon` after
+//! the last tyre left the bump ends there and does not settle.
 //!
 //! References: docs/physics.md section 10; L. F. Shampine, S. Thompson, "Event location for
 //! ordinary differential equations", Computers & Mathematics with Applications 39, 2000
