@@ -157,10 +157,15 @@ impl EffectiveRoad {
                     (0..count).map(|j| z(at(j) - half)).collect(),
                 )
             }
-            None => (
-                sampled_lift(profile, cam, step, x0 + half, count),
-                sampled_lift(profile, cam, step, x0 - half, count),
-            ),
+            None => {
+                // The cam's heights at whole steps from its centre, the same for both centres.
+                let reach = (cam.a_e / step).floor() as usize;
+                let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
+                (
+                    sampled_lift(profile, cam, &zc, step, x0 + half, count),
+                    sampled_lift(profile, cam, &zc, step, x0 - half, count),
+                )
+            }
         };
         let w: Vec<f64> = front
             .iter()
@@ -301,26 +306,49 @@ fn enveloped_any(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam)
 
 /// `Z` at the `count` cam positions `x0 + k·step` over a curved profile sampled at the points
 /// `x0 + i·step` that lie on the bump (so that every cam offset is a whole number of steps).
-fn sampled_lift(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
+///
+/// `zc` holds the cam's heights at offsets `0 ..= ⌊a_e/step⌋` steps from its centre.
+fn sampled_lift(
+    profile: &Profile,
+    cam: Cam,
+    zc: &[f64],
+    step: f64,
+    x0: f64,
+    count: usize,
+) -> Vec<f64> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has the one feature `sampled_lift_avx2` is compiled for.
-            return unsafe { sampled_lift_avx2(profile, cam, step, x0, count) };
+            return unsafe { sampled_lift_avx2(profile, cam, zc, step, x0, count) };
         }
     }
-    sampled_lift_any(profile, cam, step, x0, count)
+    sampled_lift_any(profile, cam, zc, step, x0, count)
 }
 
 /// [`sampled_lift`] compiled for AVX2, as [`enveloped_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn sampled_lift_avx2(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
-    sampled_lift_any(profile, cam, step, x0, count)
+fn sampled_lift_avx2(
+    profile: &Profile,
+    cam: Cam,
+    zc: &[f64],
+    step: f64,
+    x0: f64,
+    count: usize,
+) -> Vec<f64> {
+    sampled_lift_any(profile, cam, zc, step, x0, count)
 }
 
 #[inline(always)]
-fn sampled_lift_any(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usize) -> Vec<f64> {
+fn sampled_lift_any(
+    profile: &Profile,
+    cam: Cam,
+    zc: &[f64],
+    step: f64,
+    x0: f64,
+    count: usize,
+) -> Vec<f64> {
     let width = profile.width();
     // Road samples i_lo..=i_hi: the points x0 + i·step with 0 <= x <= width.
     let i_lo = (-x0 / step).ceil().max(0.0) as usize;
@@ -328,9 +356,8 @@ fn sampled_lift_any(profile: &Profile, cam: Cam, step: f64, x0: f64, count: usiz
     let h: Vec<f64> = (i_lo..=i_hi)
         .map(|i| profile.h(x0 + i as f64 * step))
         .collect();
-    let reach = (cam.a_e / step).floor() as usize;
-    let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
-    let surface = Surface::new(&h, &zc);
+    let reach = zc.len() - 1;
+    let surface = Surface::new(&h, zc);
     // A plain loop rather than an iterator chain, as in `enveloped_any`.
     let mut out = Vec::with_capacity(count);
     for k in 0..count {
