@@ -60,10 +60,8 @@ pub(crate) struct ContactModel {
     /// `A` and `B` row-major, for `ẋ = A·x + B·w`.
     pub a_rm: Vec<f64>,
     pub b_rm: Vec<f64>,
-    /// The outputs `y = Cy·x + Dy·w`: `Cy` row-major (the number of outputs is its length over
-    /// the states), both in `blocks`, in the plant's order.
-    pub c_rm: Vec<f64>,
-    /// `A`, `B`, `Cy`, `Dy` in blocks of four rows, for the products of every step.
+    /// `A`, `B` and the outputs' `y = Cy·x + Dy·w` (in the plant's order) in blocks of four
+    /// rows, for the products of every step.
     pub blocks: ModelBlocks,
 }
 
@@ -193,7 +191,6 @@ impl ContactSets {
         ContactModel {
             a_rm,
             b_rm,
-            c_rm,
             blocks,
             a,
             b,

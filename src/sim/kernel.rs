@@ -43,6 +43,12 @@ impl RowBlocks {
         Self { rows, cols, data }
     }
 
+    /// Number of rows.
+    #[inline(always)]
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
     /// Number of blocks of four rows.
     #[inline(always)]
     pub fn n_blocks(&self) -> usize {

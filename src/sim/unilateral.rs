@@ -535,7 +535,7 @@ fn free_phase(
 #[inline(always)]
 fn push_outputs(m: &ContactModel, x: &[f64], w: &[f64], ys: &mut Vec<f64>) {
     let (c, d) = (&m.blocks.c, &m.blocks.d);
-    let ny = m.c_rm.len() / x.len();
+    let ny = c.rows();
     for k in 0..c.n_blocks() {
         let (p, q) = (block_dot(c.block(k), x), block_dot(d.block(k), w));
         let v: [f64; 4] = std::array::from_fn(|l| p[l] + q[l]);

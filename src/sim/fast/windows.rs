@@ -389,7 +389,7 @@ fn window_inputs(job: Job<'_>, timing: &Timing, ws: &mut FastWorkspace, k0: usiz
 }
 
 /// One axle's inputs in the rows of a window's samples `first ..` (all within its own
-/// window), at its columns `(height, rate)`, as [`road_at`] gives them; run by
+/// window), at its columns `(height, rate)`, as [`input_at`] gives them; run by
 /// [`crate::road::RoadPath::with_eval`], so that the path's kind is picked once for the run.
 struct AxleRows<'a> {
     rows: std::slice::ChunksExactMut<'a, f64>,
@@ -406,20 +406,13 @@ impl AlongPath for AxleRows<'_> {
 
     #[inline(always)]
     fn run<F: Fn(f64) -> (f64, f64)>(self, eval: F) {
-        let (timing, speed) = (self.timing, self.speed);
         for (row, k) in self.rows.zip(self.first..) {
-            let t = timing.time(k);
-            let s = speed * t - self.x;
-            let (p, dp) = if on_path(s, self.support, t, timing.t_exit) {
-                eval(s)
-            } else {
-                (0.0, 0.0)
-            };
+            let (p, dp) = input_at(self.timing, self.speed, (self.x, self.support), k, &eval);
             if let Some(h) = self.columns.0 {
                 row[h] = p;
             }
             if let Some(r) = self.columns.1 {
-                row[r] = speed * dp;
+                row[r] = dp;
             }
         }
     }
@@ -477,14 +470,32 @@ fn road_at(
     k: usize,
 ) -> (f64, f64) {
     let c = job.c;
+    if (own.0..=own.1).contains(&k) {
+        let at = (timing.axle_x[i], support);
+        input_at(timing, c.speed, at, k, |s| c.paths[i].eval(s))
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// The road's height and rate at sample `k` under an axle `x` m behind the front one, on a
+/// path of support `support` evaluated by `eval` (`s ↦ (p, p')`): zero off the path.
+#[inline(always)]
+fn input_at(
+    timing: &Timing,
+    speed: f64,
+    (x, support): (f64, (f64, f64)),
+    k: usize,
+    eval: impl Fn(f64) -> (f64, f64),
+) -> (f64, f64) {
     let t = timing.time(k);
-    let s = c.speed * t - timing.axle_x[i];
-    let (p, dp) = if (own.0..=own.1).contains(&k) && on_path(s, support, t, timing.t_exit) {
-        c.paths[i].eval(s)
+    let s = speed * t - x;
+    let (p, dp) = if on_path(s, support, t, timing.t_exit) {
+        eval(s)
     } else {
         (0.0, 0.0)
     };
-    (p, c.speed * dp)
+    (p, speed * dp)
 }
 
 /// `y = G·ζ + Dy·w` in lanes, skipping zero inputs.
