@@ -376,11 +376,6 @@ fn analyse_group(study: &Study, c: &Case, group: &Group<'_>) -> GroupResult {
 
 /// An output's quantiles and their convergence over the first 2^k runs.
 fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
-    let all = sorted(values.iter().copied());
-    let quantiles = probabilities
-        .iter()
-        .filter_map(|&p| quantile(&all, p, CONFIDENCE))
-        .collect();
     let mut sizes = Vec::new();
     let mut n = 16;
     while n < values.len() {
@@ -388,28 +383,53 @@ fn output(name: &'static str, values: &[f64], probabilities: &[f64]) -> Output {
         n *= 2;
     }
     sizes.push(values.len());
-    // Each prefix sorted once, every probability read off it.
-    let prefixes: Vec<(usize, Vec<f64>)> = sizes
+    // Every prefix's quantiles read off it before the next is made from it, the last prefix
+    // being every run: one sorted prefix held at a time, not all of them and a sorted copy of
+    // the whole besides (some 24 MB at a million runs, for each output in turn).
+    let mut convergence: Vec<(f64, Vec<(f64, f64)>)> =
+        probabilities.iter().map(|&p| (p, Vec::new())).collect();
+    let mut prefix = Vec::with_capacity(values.len());
+    for &n in &sizes {
+        let have = prefix.len();
+        extend_sorted(&mut prefix, &values[have..n]);
+        for (p, points) in &mut convergence {
+            if let Some(q) = quantile(&prefix, *p, CONFIDENCE)
+                && q.value.is_finite()
+            {
+                points.push((n as f64, q.value));
+            }
+        }
+    }
+    let quantiles = probabilities
         .iter()
-        .map(|&n| (n, sorted(values[..n].iter().copied())))
-        .collect();
-    let convergence = probabilities
-        .iter()
-        .map(|&p| {
-            let points = prefixes
-                .iter()
-                .filter_map(|(n, prefix)| {
-                    let q = quantile(prefix, p, CONFIDENCE)?;
-                    q.value.is_finite().then_some((*n as f64, q.value))
-                })
-                .collect();
-            (p, points)
-        })
+        .filter_map(|&p| quantile(&prefix, p, CONFIDENCE))
         .collect();
     Output {
         name,
         quantiles,
         convergence,
+    }
+}
+
+/// `sorted` (in `f64::total_cmp`'s order) with `more` merged in, in that order. The order is
+/// total, so the result is the whole sorted anew, bit for bit: the runs added sorted on their
+/// own and merged from the back into the room after `sorted`.
+fn extend_sorted(sorted: &mut Vec<f64>, more: &[f64]) {
+    let more = self::sorted(more.iter().copied());
+    let mut i = sorted.len();
+    sorted.resize(i + more.len(), 0.0);
+    let mut j = more.len();
+    for out in (0..sorted.len()).rev() {
+        if j == 0 {
+            break;
+        }
+        if i > 0 && sorted[i - 1].total_cmp(&more[j - 1]).is_gt() {
+            i -= 1;
+            sorted[out] = sorted[i];
+        } else {
+            j -= 1;
+            sorted[out] = more[j];
+        }
     }
 }
 
@@ -506,6 +526,35 @@ mod tests {
 
     /// The Wilson interval of 50 of 100 at z = 1.96: 0.5 ± 0.0962 (Wilson 1927; Agresti and
     /// Coull 1998, table 1's form), and its ends stay in [0, 1].
+    /// Prefixes grown by merging are the prefixes sorted whole, bit for bit: ties, signed
+    /// zeros and infinities (the cases without a figure) included, and an empty run added.
+    #[test]
+    fn a_prefix_grown_by_merging_is_the_prefix_sorted() {
+        let mut state = 99u64;
+        let values: Vec<f64> = (0..700)
+            .map(|k| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                match k % 11 {
+                    0 => f64::INFINITY,
+                    1 => -0.0,
+                    2 => 0.0,
+                    3 => 2.5,
+                    _ => ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.3) * 40.0,
+                }
+            })
+            .collect();
+        let mut grown = Vec::new();
+        for n in [0, 16, 32, 33, 64, 128, 256, 512, 700, 700] {
+            let have = grown.len();
+            extend_sorted(&mut grown, &values[have..n]);
+            let whole = sorted(values[..n].iter().copied());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&grown), bits(&whole), "first {n}");
+        }
+    }
+
     #[test]
     fn wilson_interval_matches_the_closed_form() {
         let (lo, hi) = wilson(0.5, 100, 1.96);
