@@ -530,19 +530,14 @@ mod tests {
     /// zeros and infinities (the cases without a figure) included, and an empty run added.
     #[test]
     fn a_prefix_grown_by_merging_is_the_prefix_sorted() {
-        let mut state = 99u64;
+        // A scrambled order (7919 is prime to 700), with ties, both zeros and infinities.
         let values: Vec<f64> = (0..700)
-            .map(|k| {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                match k % 11 {
-                    0 => f64::INFINITY,
-                    1 => -0.0,
-                    2 => 0.0,
-                    3 => 2.5,
-                    _ => ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.3) * 40.0,
-                }
+            .map(|k| match k % 11 {
+                0 => f64::INFINITY,
+                1 => -0.0,
+                2 => 0.0,
+                3 => 2.5,
+                _ => ((k * 7919) % 700) as f64 / 17.0 - 12.0,
             })
             .collect();
         let mut grown = Vec::new();
