@@ -157,15 +157,7 @@ impl EffectiveRoad {
                     (0..count).map(|j| z(at(j) - half)).collect(),
                 )
             }
-            None => {
-                // The cam's heights at whole steps from its centre, the same for both centres.
-                let reach = (cam.a_e / step).floor() as usize;
-                let zc: Vec<f64> = (0..=reach).map(|m| cam.height(m as f64 * step)).collect();
-                (
-                    sampled_lift(profile, cam, &zc, step, x0 + half, count),
-                    sampled_lift(profile, cam, &zc, step, x0 - half, count),
-                )
-            }
+            None => sampled_lifts(profile, cam, Nodes { x0, step, count }),
         };
         let w: Vec<f64> = front
             .iter()
@@ -304,51 +296,52 @@ fn enveloped_any(h: &dyn Fn(f64) -> f64, x0: f64, step: f64, n: usize, cam: Cam)
         .collect()
 }
 
-/// `Z` at the `count` cam positions `x0 + k·step` over a curved profile sampled at the points
-/// `x0 + i·step` that lie on the bump (so that every cam offset is a whole number of steps).
-///
-/// `zc` holds the cam's heights at offsets `0 ..= ⌊a_e/step⌋` steps from its centre.
-fn sampled_lift(
-    profile: &Profile,
-    cam: Cam,
-    zc: &[f64],
-    step: f64,
+/// The cam positions `x0 + k·step`, `k = 0 .. count`.
+#[derive(Debug, Clone, Copy)]
+struct Nodes {
     x0: f64,
+    step: f64,
     count: usize,
-) -> Vec<f64> {
+}
+
+/// `Z` at both cam centres `X ± l_s/2` of every node `X` over a curved profile, `(front,
+/// rear)`, with the cam's heights at whole steps from its centre tabulated once for both.
+fn sampled_lifts(profile: &Profile, cam: Cam, nodes: Nodes) -> (Vec<f64>, Vec<f64>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has the one feature `sampled_lift_avx2` is compiled for.
-            return unsafe { sampled_lift_avx2(profile, cam, zc, step, x0, count) };
+            // SAFETY: the processor has the one feature `sampled_lifts_avx2` is compiled for.
+            return unsafe { sampled_lifts_avx2(profile, cam, nodes) };
         }
     }
-    sampled_lift_any(profile, cam, zc, step, x0, count)
+    sampled_lifts_any(profile, cam, nodes)
 }
 
-/// [`sampled_lift`] compiled for AVX2, as [`enveloped_avx2`].
+/// [`sampled_lifts`] compiled for AVX2, as [`enveloped_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn sampled_lift_avx2(
-    profile: &Profile,
-    cam: Cam,
-    zc: &[f64],
-    step: f64,
-    x0: f64,
-    count: usize,
-) -> Vec<f64> {
-    sampled_lift_any(profile, cam, zc, step, x0, count)
+fn sampled_lifts_avx2(profile: &Profile, cam: Cam, nodes: Nodes) -> (Vec<f64>, Vec<f64>) {
+    sampled_lifts_any(profile, cam, nodes)
 }
 
 #[inline(always)]
-fn sampled_lift_any(
-    profile: &Profile,
-    cam: Cam,
-    zc: &[f64],
-    step: f64,
-    x0: f64,
-    count: usize,
-) -> Vec<f64> {
+fn sampled_lifts_any(profile: &Profile, cam: Cam, nodes: Nodes) -> (Vec<f64>, Vec<f64>) {
+    let reach = (cam.a_e / nodes.step).floor() as usize;
+    let zc: Vec<f64> = (0..=reach)
+        .map(|m| cam.height(m as f64 * nodes.step))
+        .collect();
+    let half = 0.5 * cam.l_s;
+    let centre = |x0: f64| sampled_lift(profile, cam, &zc, Nodes { x0, ..nodes });
+    (centre(nodes.x0 + half), centre(nodes.x0 - half))
+}
+
+/// `Z` at the cam positions `nodes` over a curved profile sampled at the points
+/// `x0 + i·step` that lie on the bump (so that every cam offset is a whole number of steps).
+///
+/// `zc` holds the cam's heights at offsets `0 ..= ⌊a_e/step⌋` steps from its centre.
+#[inline(always)]
+fn sampled_lift(profile: &Profile, cam: Cam, zc: &[f64], nodes: Nodes) -> Vec<f64> {
+    let Nodes { x0, step, count } = nodes;
     let width = profile.width();
     // Road samples i_lo..=i_hi: the points x0 + i·step with 0 <= x <= width.
     let i_lo = (-x0 / step).ceil().max(0.0) as usize;
