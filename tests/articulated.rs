@@ -1016,6 +1016,70 @@ fn a_body_whose_pitch_nothing_holds_is_refused_by_name() {
     assert!(message.contains("`semitrailer`"), "{message}");
 }
 
+/// A semitrailer whose one axle stands under its pin (the other two moved to the tractor, the
+/// pin moved to the remaining axle's x): two supports at one point leave its pitch free, the
+/// stiffness matrix singular. Refused at the body's table, naming the motion nothing holds and
+/// what would hold it.
+#[test]
+fn a_body_held_at_one_point_is_refused_naming_its_free_motion() {
+    let text = common::shipped("vehicles/tractor_semitrailer.toml");
+    let text = on_axles(&text, &["trailer2", "trailer3"], "tractor");
+    let text = edit(
+        &text,
+        "x = 3.00                 # m behind the steer axle, x_k",
+        "x = 10.60",
+    );
+    let text = edit(
+        &text,
+        "[[body]]\nname = \"semitrailer\"",
+        &format!("[[body]]{HERE}\nname = \"semitrailer\""),
+    );
+    let message = assert_refused_at_the_mark("held at one point", &text, "body[1]");
+    for words in [
+        "cannot stand",
+        "theta_semitrailer",
+        "away from its pin at x = 10.6 m",
+    ] {
+        assert!(message.contains(words), "`{words}` not in: {message}");
+    }
+}
+
+/// A fifth wheel behind the tractor's drive axle tips the tractor backwards: by the moment
+/// balance of the tractor about its drive axle, the laden steer axle would carry
+/// `(m_t·g·(x_d - a_t) - F_k·(x_k - x_d))/x_d + m_s·g`, which is negative for the preset's
+/// kingpin load at `x_k = 6.5 m`. A vehicle whose axle would have to pull on the road cannot
+/// stand: refused at that axle, with the valid range; the same pin swept in a study is that
+/// case's outcome (`invalid`), beside the shipped position's valid case.
+#[test]
+fn a_vehicle_that_would_tip_is_refused_and_a_swept_one_is_an_invalid_case() {
+    let text = common::shipped("vehicles/tractor_semitrailer.toml");
+    let tipped = edit(
+        &text,
+        "x = 3.00                 # m behind the steer axle, x_k",
+        "x = 6.50",
+    );
+    let tipped = edit(
+        &tipped,
+        "[[axle]]\nname = \"steer\"",
+        &format!("[[axle]]{HERE}\nname = \"steer\""),
+    );
+    let message = assert_refused_at_the_mark("tipped", &tipped, "axle[0]");
+    assert!(
+        message.contains("the static load of axle `steer` must be > 0 kg"),
+        "{message}"
+    );
+    let dir = study_dir(&text);
+    let sweep = format!("{ARTICULATED_STUDY}[overrides]\nfifth_wheel.x = [3.0, 6.5]\n");
+    std::fs::write(dir.path().join("studies/articulated.toml"), sweep).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml", "-q"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let csv = std::fs::read_to_string(dir.path().join("results/articulated/summary.csv")).unwrap();
+    let tipped_rows = csv.lines().filter(|l| l.contains("must be > 0 kg")).count();
+    let rows = csv.lines().count() - 1;
+    assert!(rows >= 2 && tipped_rows * 2 == rows, "{csv}");
+}
+
 /// The default time step under the default model (envelope contact, unilateral damped tyres)
 /// on both tractor-semitrailers of the library, empty and laden, at 3, 5 and 7 km/h, against
 /// `dt/4`. The distance and every decay time are within 0.1 % (measured: 7e-5 at worst); body

@@ -56,9 +56,12 @@ fn tyre_forces_under(m: &Matrices, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
 }
 
 impl Vehicle {
-    /// Whether the springs hold the vehicle up: `K·q = f_g` has a solution that balances its
-    /// weight (to 1e-9 of it). A body whose pitch nothing holds (a semitrailer on its pin alone,
-    /// with no axle behind it) leaves `K` singular, and the vehicle cannot stand.
+    /// Whether the vehicle stands on its tyres: `K·q = f_g` has a solution that balances its
+    /// weight (to 1e-9 of it), and every axle's static load is positive. A body whose pitch
+    /// nothing holds (a semitrailer whose pin and axles are at one `x`) leaves `K` singular; a
+    /// body whose weight lies beyond its supports (a fifth wheel behind the drive axle) tips
+    /// the vehicle, and some axle would have to pull on the road. The error names the body whose
+    /// motion nothing holds, or the axle that would pull.
     pub fn check_statically_stable(&self) -> Result<(), ModelError> {
         let m = Matrices::new(self);
         let (w, q) = tyre_forces_under(&m, &m.gravity);
@@ -73,18 +76,73 @@ impl Vehicle {
         let holds = q.iter().all(|x| x.is_finite())
             && (total - weight).abs() <= 1e-9 * weight
             && residual <= 1e-9 * weight;
-        if holds {
-            Ok(())
-        } else {
-            Err(ModelError::Invalid {
-                key: KeyPath::root().key("body"),
-                reason: format!(
-                    "vehicle `{}` is statically unstable: its stiffness matrix is singular, so \
-                     its springs cannot hold its weight (a body whose pitch neither a pin nor \
-                     an axle holds?)",
-                    self.name
+        if !holds {
+            return Err(self.unheld(&m));
+        }
+        match w.iter().position(|f| !(*f > 0.0)) {
+            None => Ok(()),
+            Some(i) => Err(ModelError::OutOfRange {
+                key: KeyPath::root().key("axle").index(i),
+                value: w[i] / G,
+                range: format!(
+                    "the static load of axle `{}` must be > 0 kg, and with {} kg of payload \
+                     the vehicle tips over its other axles (move the bodies' or the payload's \
+                     CoG, or a pin, between the axles that carry them)",
+                    self.axles[i].name, self.payload
                 ),
+            }),
+        }
+    }
+
+    /// The error of a vehicle whose springs cannot hold its weight: the coordinate the
+    /// stiffness matrix's null direction moves most (its eigenvector of the smallest
+    /// eigenvalue), and the body or axle it belongs to.
+    fn unheld(&self, m: &Matrices) -> ModelError {
+        let names = self.dof_names();
+        let weakest = m
+            .stiffness
+            .self_adjoint_eigen(faer::Side::Lower)
+            .ok()
+            .and_then(|evd| {
+                let s = evd.S();
+                let n = names.len();
+                let j = (0..n).min_by(|&a, &b| s[a].abs().total_cmp(&s[b].abs()))?;
+                let u = evd.U();
+                (0..n).max_by(|&a, &b| u[(a, j)].abs().total_cmp(&u[(b, j)].abs()))
             })
+            .unwrap_or(0);
+        let nb = self.bodies.len();
+        let (key, what) = if weakest < 1 + nb {
+            let k = weakest.saturating_sub(1);
+            let body = &self.bodies[k];
+            let held_by = match &body.pin {
+                Some(pin) => format!(
+                    "a body on a pin needs an axle of its own, or a body hung on it, away from \
+                     its pin at x = {} m",
+                    pin.x
+                ),
+                None => "the first body needs axles at two different x, or a body hung on \
+                         it that stands on axles of its own"
+                    .to_string(),
+            };
+            (
+                self.body_key(k),
+                format!("body `{}` ({held_by})", body.name),
+            )
+        } else {
+            let i = weakest - 1 - nb;
+            (
+                KeyPath::root().key("axle").index(i),
+                format!("axle `{}`", self.axles[i].name),
+            )
+        };
+        ModelError::Invalid {
+            key,
+            reason: format!(
+                "vehicle `{}` cannot stand: its springs do not hold the motion `{}` of {what}, \
+                 so its stiffness matrix is singular",
+                self.name, names[weakest]
+            ),
         }
     }
 }

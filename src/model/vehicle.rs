@@ -333,7 +333,7 @@ impl Vehicle {
 
     /// The key of body `k` in its file: `body` for a rigid vehicle's one table, `body[k]` for
     /// several.
-    fn body_key(&self, k: usize) -> KeyPath {
+    pub(super) fn body_key(&self, k: usize) -> KeyPath {
         let body = KeyPath::root().key("body");
         if self.is_articulated() {
             body.index(k)
@@ -348,7 +348,6 @@ impl Vehicle {
             let key = self.body_key(k);
             positive(key.key("mass"), b.mass)?;
             positive(key.key("pitch_inertia"), b.pitch_inertia)?;
-            within(key.key("cog_x"), b.cog_x, 0.0, wb, "within the wheelbase")?;
             positive(key.key("cog_height"), b.cog_height)?;
             match (&b.pin, k) {
                 (None, 0) => {}
@@ -406,6 +405,12 @@ impl Vehicle {
                     ),
                 });
             }
+        }
+        // After the structure: a body left with no axle of its own is named as such, not by
+        // a CoG beyond the axles that remain.
+        for (k, b) in self.bodies.iter().enumerate() {
+            let key = self.body_key(k).key("cog_x");
+            within(key, b.cog_x, 0.0, wb, "within the wheelbase")?;
         }
         Ok(())
     }

@@ -40,7 +40,8 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// Validates the vehicle and builds its model at time step `dt` (s).
+    /// Validates the vehicle, checks that it stands on its tyres (every static axle load
+    /// positive, `Vehicle::check_statically_stable`) and builds its model at time step `dt` (s).
     pub fn new(vehicle: Vehicle, dt: f64) -> Result<Self, ModelError> {
         Self::build(vehicle, dt, false)
     }
@@ -55,6 +56,7 @@ impl Plant {
 
     fn build(vehicle: Vehicle, dt: f64, comfort: bool) -> Result<Self, ModelError> {
         vehicle.validate()?;
+        vehicle.check_statically_stable()?;
         let lever = if comfort {
             Some(seat_lever(&vehicle)?)
         } else {

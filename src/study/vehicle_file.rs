@@ -4,8 +4,9 @@
 //! first is the root, a tractor), `[[pin]]` tables hanging each further body on another, and
 //! names the body of every axle and of the payload (docs/physics.md section 13). Every name is
 //! checked here, with the file's line: a pin or an axle naming no body, a body on two pins or on
-//! none, pins in a cycle; then the vehicle is validated, and a vehicle whose stiffness cannot
-//! hold it (a body whose pitch nothing holds) is refused.
+//! none, pins in a cycle; then the vehicle is validated, and a vehicle that cannot stand on its
+//! tyres, empty or laden to its rating (a body whose pitch nothing holds, an axle that would
+//! have to pull on the road), is refused.
 
 use std::path::Path;
 
@@ -33,6 +34,15 @@ pub fn vehicle_from_source(src: &Source) -> Result<Vehicle, InputError> {
     };
     vehicle.validate().map_err(located)?;
     vehicle.check_statically_stable().map_err(located)?;
+    // Laden to its rating too: a payload whose weight lies beyond the axles that carry it tips
+    // the vehicle only when it is aboard.
+    let rated = vehicle.payload_bay.rated;
+    if rated > vehicle.payload {
+        vehicle
+            .with_payload(rated)
+            .check_statically_stable()
+            .map_err(located)?;
+    }
     Ok(vehicle)
 }
 
