@@ -106,7 +106,8 @@ pub enum Command {
     },
     /// Write one case's A, B, output map, dt, input samples and the engine's accelerations to a
     /// JSON file, with the engine's time per case, for comparison with other tools
-    /// (benches/peer/compare.py).
+    /// (benches/peer/compare.py). A drawn case is exported with its run's values; a case on a
+    /// study's rough road (`[road]`) is refused, since its road is not exported yet.
     Export {
         /// The study file.
         file: PathBuf,

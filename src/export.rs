@@ -24,13 +24,20 @@ use crate::sim::road_input;
 use crate::sim::{Settings, TyreLaw, Workspace, run_case};
 use crate::study::{Case, Study};
 
-/// Why a case cannot be exported: each is the input's fault (exit code 2).
+/// Why a case cannot be exported: each is the input's fault (exit code 2), a case on a rough
+/// road included (what export cannot write yet is refused, never written as something else).
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     #[error("case {case} is out of range: the study has {cases} cases")]
     CaseOutOfRange { case: usize, cases: usize },
     #[error(transparent)]
     Setup(#[from] SetupError),
+    #[error(
+        "case {case} crosses the rough road of `[road]`, and export writes a crossing of the \
+         bump on a level road only (the road's profile under each axle is not exported yet): \
+         export a case of the study without its `[road]`"
+    )]
+    RoughRoad { case: usize },
 }
 
 impl ExportError {
@@ -98,6 +105,9 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         case: index,
         cases: cases.len(),
     })?;
+    if study.road.is_some() {
+        return Err(ExportError::RoughRoad { case: index });
+    }
     let setup = case_setup(study, &case)?;
     let bump = &study.bumps[case.bump];
     let plant = &setup.plant;

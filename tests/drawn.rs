@@ -567,6 +567,45 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             "random[3].dist",
             "uniformly on [0, 1)",
         ),
+        // A drawn payload or roughness keeps the range of its listed form: the ends of its
+        // law, or a truncation where the law has none.
+        (
+            base.replace(
+                "path = \"payload_kg\"\ndist = \"uniform\"\nmin = 0.0\nmax = 12500.0",
+                "path = \"payload_fraction\"\ndist = \"uniform\"\nmin = 0.0\nmax = 3.0",
+            ),
+            "random[1].max",
+            "0 <= payload_fraction <= 2",
+        ),
+        (
+            base.replace("min = 0.0\nmax = 12500.0", "min = -100.0\nmax = 12500.0"),
+            "random[1].min",
+            "payload >= 0 kg",
+        ),
+        (
+            format!(
+                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
+                 dist = \"discrete\"\nvalues = [0.0, 64e-6]\n"
+            ),
+            "random[3].values",
+            "gd_n0 > 0 m³",
+        ),
+        (
+            format!(
+                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
+                 dist = \"normal\"\nmean = 16e-6\nsd = 16e-6\n"
+            ),
+            "random[3].min",
+            "give `min` to truncate",
+        ),
+        (
+            format!(
+                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
+                 dist = \"discrete\"\nvalues = [nan, 64e-6]\n"
+            ),
+            "random[3].values",
+            "finite number",
+        ),
     ];
     for (study, key, words) in cases {
         let err = refused(&study);
@@ -580,4 +619,87 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
         );
         assert!(err.contains(words), "{key}: `{words}` not in: {err}");
     }
+}
+
+/// `speedbump export` of a drawn case is the case as its run drew it: the payload and the
+/// tandem damping of its row (the static loads add up to the curb vehicle and that payload, and
+/// the engine's body acceleration peaks where the summary says). A case on a rough road is
+/// refused: export writes the bump on a level road only.
+#[test]
+fn export_of_a_drawn_case_is_the_case_its_run_drew() {
+    let dir = common::workdir();
+    std::fs::write(dir.path().join("studies/d.toml"), text("")).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/d.toml", "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = dir.path().join("results/d/summary.csv");
+    let payloads = column(&summary, "payload_kg");
+    let peaks = column(&summary, "peak_acc_body_ms2");
+    let file = dir.path().join("studies/vehicles/sx3255dr434c.toml");
+    let curb = speedbump::study::load_vehicle(&file).unwrap().total_mass();
+    for case in [3usize, 17] {
+        let json = dir.path().join(format!("case{case}.json"));
+        let out = common::run_in(
+            dir.path(),
+            [
+                "export",
+                "studies/d.toml",
+                "--case",
+                &case.to_string(),
+                "--out",
+                json.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let e: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        let weight: f64 = e["static_load"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_f64().unwrap())
+            .sum();
+        let want = curb + payloads[case];
+        assert!(payloads[case] > 0.0, "case {case} draws no payload");
+        assert!(
+            (weight / speedbump::G - want).abs() < 1e-6 * want,
+            "case {case}: {} kg against {want} kg",
+            weight / speedbump::G
+        );
+        let peak = e["y"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|row| row[0].as_f64().unwrap().abs())
+            .fold(0.0, f64::max);
+        assert!(
+            (peak - peaks[case]).abs() < 1e-3 * peaks[case],
+            "case {case}: peak {peak} against the summary's {}",
+            peaks[case]
+        );
+    }
+    let rough = text("[road]\niso8608 = \"B\"\n");
+    std::fs::write(dir.path().join("studies/r.toml"), rough).unwrap();
+    let json = dir.path().join("rough.json");
+    let out = common::run_in(
+        dir.path(),
+        [
+            "export",
+            "studies/r.toml",
+            "--case",
+            "0",
+            "--out",
+            json.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("rough road"), "{err}");
+    assert!(!json.exists());
 }

@@ -204,11 +204,25 @@ impl CaseSetup {
     }
 }
 
-/// Case `case` of `study` set up as the study's runner simulates it.
+/// Case `case` of `study` set up as the study's runner simulates it: in a drawn study with
+/// its run's values (payload, vehicle parameters, the cams' road tables they shape). The road
+/// before the bump is not part of the setup: a study with a `[road]` crosses it on top
+/// (`run::rough`).
 pub fn case_setup(study: &Study, case: &Case) -> Result<CaseSetup, SetupError> {
-    let vehicle = VehicleSetup::of(study, case.vehicle, case.load, case.model);
+    let (vehicle, change) = match (&study.drawn, case.draw) {
+        (Some(d), Some(run)) => VehicleSetup::drawn(study, case, &d.values(run))?,
+        _ => (
+            VehicleSetup::of(study, case.vehicle, case.load, case.model),
+            DrawnChange::default(),
+        ),
+    };
     let plant = vehicle.plant()?;
-    let paths = road_paths(study, case.vehicle, case.model, case.bump)?;
+    let paths = if change.paths {
+        let b = &study.bumps[case.bump];
+        b.paths_under(study.models[case.model].contact_on(b), &vehicle.unladen())?
+    } else {
+        road_paths(study, case.vehicle, case.model, case.bump)?
+    };
     Ok(CaseSetup {
         case: *case,
         vehicle,

@@ -174,6 +174,11 @@ impl Range {
         self
     }
 
+    /// Whether the range has a lower and an upper end.
+    pub fn ends(&self) -> (bool, bool) {
+        (self.lo.is_some(), self.hi.is_some())
+    }
+
     /// Whether `x` is a finite number inside the range.
     pub fn contains(&self, x: f64) -> bool {
         let lo_ok = match self.lo {

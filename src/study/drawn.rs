@@ -209,6 +209,9 @@ pub fn resolve(
             "draw the payload once: as `payload_kg` or as `payload_fraction`, not both",
         ));
     }
+    for (i, input) in inputs.iter().enumerate() {
+        check_listed_range(src, &root.key("random").index(i), input)?;
+    }
     let d = inputs.len();
     let points = if sobol {
         Points::Saltelli(Saltelli::new(method, n, d, seed).map_err(|e| src.error(key.key("n"), e))?)
@@ -223,6 +226,68 @@ pub fn resolve(
         inputs,
         points,
     }))
+}
+
+/// A drawn payload or roughness can take only the values its listed form may (`payload_kg
+/// >= 0`, `0 <= payload_fraction <= 2`, `road.gd_n0 > 0`): its law's or truncation's ends must
+/// lie in that range, and a law unbounded towards an end of the range needs `min` or `max`
+/// there. A lognormal law is positive by itself. (A drawn speed's ends are checked with the
+/// speeds; a drawn vehicle parameter's values are checked case by case, an out-of-range value
+/// being that case's outcome.)
+fn check_listed_range(src: &Source, k: &KeyPath, input: &RandomInput) -> Result<(), InputError> {
+    let (range, name, path) = match input.target {
+        Target::PayloadKg => (Range::at_least(0.0).unit("kg"), "payload", "payload_kg"),
+        Target::PayloadFraction => (
+            Range::closed(0.0, super::check::MAX_PAYLOAD_FRACTION),
+            "payload_fraction",
+            "payload_fraction",
+        ),
+        Target::RoadGd => (Range::above(0.0).unit("m³"), "gd_n0", "road.gd_n0"),
+        _ => return Ok(()),
+    };
+    let d = &input.dist;
+    let discrete = matches!(d.law, Law::Discrete { .. });
+    let positive_law = matches!(d.law, Law::LogNormal { .. }) && d.lo.is_none();
+    let (needs_lo, needs_hi) = range.ends();
+    let ends = [
+        (lower(d), "min", needs_lo && !positive_law),
+        (upper(d), "max", needs_hi),
+    ];
+    for (end, key, needed) in ends {
+        match end {
+            Some(v) if !(positive_law && key == "min") => {
+                let at = if discrete && d.lo.is_none() && d.hi.is_none() {
+                    "values"
+                } else {
+                    key
+                };
+                range.clone().named(name).check(src, k.key(at), v)?;
+            }
+            None if needed => {
+                return Err(src.error(
+                    k.key(key),
+                    format!(
+                        "a drawn `{path}` must stay within {}: give `{key}` to truncate the \
+                         `{}` law",
+                        range.describe(name),
+                        law_name(&d.law)
+                    ),
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The name a study file gives `law`.
+fn law_name(law: &Law) -> &'static str {
+    match law {
+        Law::Uniform { .. } => "uniform",
+        Law::Normal { .. } => "normal",
+        Law::LogNormal { .. } => "lognormal",
+        Law::Discrete { .. } => "discrete",
+    }
 }
 
 /// `[sampling]`'s method, `n`, seed and `p`.
@@ -299,6 +364,8 @@ fn key_of(message: &str, r: &RawRandom) -> &'static str {
     let first = match message.split([' ', ',', ':']).next().unwrap_or("") {
         // "share 2 of 5 must be >= 0": one of the `shares`.
         "share" => "shares",
+        // "value 1 of 2 must be a finite number": one of the `values`.
+        "value" => "values",
         word => word,
     };
     let named = [
