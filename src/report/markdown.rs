@@ -445,7 +445,7 @@ fn summary_row(s: &mut String, study: &Study, r: &CaseRow) {
         study.vehicles[r.case.vehicle].name,
         study.loads[r.case.load].name,
         b.label(),
-        r.case.speed_kmh,
+        kmh(r.case.speed_kmh),
         fmt_opt(res.map(|c| c.critical_speed * 3.6), 2),
         fmt_opt(peak(Signal::BodyAcc), 3),
         fmt_opt(peak(Signal::PitchAcc), 3),
@@ -606,13 +606,25 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, d: 
     cheating(s, study);
 }
 
+/// A crossing speed as the tables print it: as listed (`1.8`, `7`), or a drawn speed's many
+/// digits rounded to two decimals.
+fn kmh(v: f64) -> String {
+    if ((v * 1000.0).round() / 1000.0 - v).abs() == 0.0 {
+        format!("{v}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
 /// The weighing table's header and alignment lines: a `d_class` column per OIML class.
 fn weighing_header(s: &mut String, study: &Study) {
     use crate::sim::weigh::OIML_CLASSES;
     let models = study.compares_models();
+    let vehicles = study.vehicles.len() > 1;
     let _ = write!(
         s,
-        "| case | load |{} bump | km/h | v·t_s (m) |",
+        "| case |{} load |{} bump | km/h | v·t_s (m) |",
+        if vehicles { " vehicle |" } else { "" },
         if models { " model |" } else { "" }
     );
     for (c, _) in OIML_CLASSES {
@@ -621,7 +633,8 @@ fn weighing_header(s: &mut String, study: &Study) {
     let _ = writeln!(s, " vehicle error at planned d (%) | DLC front |");
     let _ = writeln!(
         s,
-        "|---:|---|{}---|---:|---:|{}---:|---:|",
+        "|---:|{}---|{}---|---:|---:|{}---:|---:|",
+        if vehicles { "---|" } else { "" },
         if models { "---|" } else { "" },
         "---:|".repeat(OIML_CLASSES.len())
     );
@@ -636,13 +649,18 @@ fn weighing_row(s: &mut String, study: &Study, r: &CaseRow) {
     } else {
         String::new()
     };
+    let vehicle = if study.vehicles.len() > 1 {
+        format!(" {} |", study.vehicles[r.case.vehicle].name)
+    } else {
+        String::new()
+    };
     let _ = write!(
         s,
-        "| {} | {} |{model} {} | {} | {} |",
+        "| {} |{vehicle} {} |{model} {} | {} | {} |",
         r.case.index,
         study.loads[r.case.load].name,
         study.bumps[r.case.bump].name,
-        r.case.speed_kmh,
+        kmh(r.case.speed_kmh),
         fmt_opt(c.required_distance.clone().ok(), 2)
     );
     for d in &w.d_class_all {
@@ -668,7 +686,12 @@ fn cheating(s: &mut String, study: &Study) {
         "**Cheating, shown.** A steady longitudinal acceleration a_x on the platform moves load \
          between the axles (docs/physics.md section 1; the paper's eqs. 1-8). Axle columns: each axle \
          weighed under a_x. Vehicle: the front axle weighed accelerating at a_x, the rest braking \
-         at -a_x.\n"
+         at -a_x.{}\n",
+        match study.vehicles.first() {
+            Some(v) if study.vehicles.len() > 1 =>
+                format!(" Shown for the study's first vehicle, `{}`.", v.name),
+            _ => String::new(),
+        }
     );
     for v in study.vehicles.iter().take(1) {
         for l in &study.loads {

@@ -143,7 +143,7 @@ pub fn traffic_section(study: &Study, needs: &[TrafficNeed]) -> String {
          weighed within the class at the distance each vehicle alone would need. Shares are \
          the study's (`traffic_shares`, `[[load]] share`).\n\n",
     );
-    s.push_str(LENGTH_NOTE);
+    s.push_str(&length_note(study));
     if study.settings.scale.is_none() {
         s.push_str(NO_SCALE_NOTE);
     }
@@ -205,16 +205,33 @@ fn write_speed_rows(s: &mut String, study: &Study, n: &TrafficNeed) {
     );
 }
 
-/// How the two distances relate for a long vehicle, said once in the section.
-const LENGTH_NOTE: &str = "`v·t_s` is measured from the instant the front tyre meets the bump, \
-so it includes the time the vehicle takes to drive its own length over it: a 13.2 m \
-tractor-semitrailer's last axle meets the bump 13.2 m after its first, and its `v·t_s` can never \
-be shorter than that, while a scale placed closer weighs its front axles long before its rear \
-axles have crossed the bump. `d_class` is the distance from the bump's leading edge to the \
-scale's near edge from which the whole vehicle is weighed within the class (and, where the \
-study's `[scale]` sets their limits, every axle and every axle group, each vehicle unit among \
-them), each axle as it crosses the platform (docs/physics.md sections 9 and 13): it is the \
-distance to build to. `v·t_s` answers the paper's question for the body alone.\n";
+/// How the two distances relate for a long vehicle, said once in the section, with the
+/// study's longest vehicle (front to last axle) as the example.
+fn length_note(study: &Study) -> String {
+    let longest = study
+        .vehicles
+        .iter()
+        .max_by(|a, b| a.wheelbase().total_cmp(&b.wheelbase()));
+    let example = longest.map_or(String::new(), |v| {
+        format!(
+            ": the last axle of `{}`, the longest vehicle here, is {wb:.2} m behind its first \
+             and meets the bump {wb:.2} m after it, so that vehicle's `v·t_s` can never be \
+             shorter than {wb:.2} m",
+            v.name,
+            wb = v.wheelbase()
+        )
+    });
+    format!(
+        "`v·t_s` is measured from the instant the front tyre meets the bump, so it includes the \
+         time the vehicle takes to drive its own length over it{example}; a scale placed closer \
+         weighs a long vehicle's front axles long before its rear axles have crossed the bump. \
+         `d_class` is the distance from the bump's leading edge to the scale's near edge from \
+         which the whole vehicle is weighed within the class (and, where the study's `[scale]` \
+         sets their limits, every axle and every axle group, each vehicle unit among them), \
+         each axle as it crosses the platform (docs/physics.md sections 9 and 13): it is the \
+         distance to build to. `v·t_s` answers the paper's question for the body alone.\n"
+    )
+}
 
 /// Said in the section of a study without a scale, whose `d_class` columns are empty.
 const NO_SCALE_NOTE: &str = "\nThis study has no `[scale]`, so no crossing is weighed and \
@@ -252,4 +269,32 @@ pub fn traffic_lines(study: &Study, needs: &[TrafficNeed]) -> Vec<String> {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The note on long vehicles takes its example from the study's own vehicles: the fleet's
+    /// longest is the five-axle preset, its last axle 13.22 m behind its first (docs/physics.md
+    /// section 13); a study of rigid trucks alone names its longest rigid truck, and no
+    /// tractor-semitrailer.
+    #[test]
+    fn the_length_note_names_the_studys_longest_vehicle() {
+        let load = |f: &str| crate::study::load_study(std::path::Path::new(f)).unwrap();
+        let fleet = length_note(&load("studies/fleet.toml"));
+        assert!(
+            fleet.contains("`tractor_semitrailer`, the longest vehicle here, is 13.22 m"),
+            "{fleet}"
+        );
+        let study = load("studies/sweep.toml");
+        let v = &study.vehicles[0];
+        let rigid = length_note(&study);
+        assert!(
+            rigid.contains(&format!("`{}`", v.name))
+                && rigid.contains(&format!("{:.2} m", v.wheelbase()))
+                && !rigid.contains("semitrailer"),
+            "{rigid}"
+        );
+    }
 }
