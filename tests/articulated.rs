@@ -1080,6 +1080,32 @@ fn a_vehicle_that_would_tip_is_refused_and_a_swept_one_is_an_invalid_case() {
     assert!(rows >= 2 && tipped_rows * 2 == rows, "{csv}");
 }
 
+/// An override that leaves no valid vehicle is refused at the override, and the value at fault
+/// is named as `[overrides]` writes it, by its element's name (`fifth_wheel.x`), not by the
+/// model's place for it (`body[1].pin.x`).
+#[test]
+fn an_invalid_override_is_named_as_the_override_writes_it() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    for (line, named) in [
+        (
+            "fifth_wheel.x = [25.0]",
+            "`fifth_wheel.x` = 25 is out of range",
+        ),
+        (
+            "semitrailer.cog_x = [20.0]",
+            "`semitrailer.cog_x` = 20 is out of range",
+        ),
+    ] {
+        let study = format!("{ARTICULATED_STUDY}[overrides]\n{line}\n");
+        std::fs::write(dir.path().join("studies/articulated.toml"), study).unwrap();
+        let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+        assert!(
+            err.contains("articulated.toml:") && err.contains(named),
+            "{err}"
+        );
+    }
+}
+
 /// The default time step under the default model (envelope contact, unilateral damped tyres)
 /// on both tractor-semitrailers of the library, empty and laden, at 3, 5 and 7 km/h, against
 /// `dt/4`. The distance and every decay time are within 0.1 % (measured: 7e-5 at worst); body

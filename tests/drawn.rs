@@ -522,6 +522,11 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
         ),
         (base.replace("n = 32", "n = 1"), "sampling.n", "2"),
         (
+            base.replace("seed = 5", "seed = 4294967297"),
+            "sampling.seed",
+            "4294967295",
+        ),
+        (
             format!("{base}[road]\niso8608 = \"B\"\nband = [0.5, 0.2]\n"),
             "road.band",
             "0 < n_lo < n_hi <= 50, in cycles/m",

@@ -72,6 +72,17 @@ pub fn num(x: f64) -> String {
     }
 }
 
+/// An end of a range, or a value out of it, as [`num`] writes it, except a whole number that
+/// [`num`] would round (`4294967295`, not `4.295e9`): an end and a whole input are exact.
+fn end(x: f64) -> String {
+    let shown = num(x);
+    if x.fract() == 0.0 && x.abs() < 9.0e15 && shown.parse() != Ok(x) {
+        format!("{x}")
+    } else {
+        shown
+    }
+}
+
 /// One end of a [`Range`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum End {
@@ -212,15 +223,15 @@ impl Range {
             (None, None) => "a finite number".to_owned(),
             (Some(lo), None) => {
                 let (op, x) = sign(lo, false);
-                format!("{name} {op} {}{unit}", num(x))
+                format!("{name} {op} {}{unit}", end(x))
             }
             (None, Some(hi)) => {
                 let (op, x) = sign(hi, true);
-                format!("{name} {op} {}{unit}", num(x))
+                format!("{name} {op} {}{unit}", end(x))
             }
             (Some(lo), Some(hi)) => {
                 let ((lo_op, a), (hi_op, b)) = (sign(lo, true), sign(hi, true));
-                format!("{} {lo_op} {name} {hi_op} {}{unit}", num(a), num(b))
+                format!("{} {lo_op} {name} {hi_op} {}{unit}", end(a), end(b))
             }
         };
         match &self.note {
@@ -250,9 +261,16 @@ impl Range {
         })
     }
 
-    /// The message for `value`: `<value> is out of range: <range>`.
+    /// The message for `value`: `<value> is out of range: <range>`; the value in full where
+    /// [`num`]'s rounding would show it inside the range (`5.0000001`, not `5`, against `<= 5`).
     pub fn out_of_range(&self, value: f64, name: &str) -> String {
-        format!("{} is out of range: {}", num(value), self.describe(name))
+        let shown = end(value);
+        let shown = if shown.parse().is_ok_and(|v| self.contains(v)) {
+            format!("{value}")
+        } else {
+            shown
+        };
+        format!("{shown} is out of range: {}", self.describe(name))
     }
 }
 
@@ -294,4 +312,33 @@ pub fn non_empty(src: &Source, key: KeyPath, len: usize) -> Result<(), InputErro
 /// The key of the `j`-th value of `key`: indexed when the key holds a list or a range.
 pub fn value_key(key: &KeyPath, swept: bool, j: usize) -> KeyPath {
     if swept { key.index(j) } else { key.clone() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A value just past an end is written in full, never rounded onto the end it passes; a
+    /// whole-number end is written whole.
+    #[test]
+    fn a_value_just_out_of_range_is_not_rounded_into_it() {
+        let r = Range::closed(0.0, 5.0);
+        assert_eq!(
+            r.out_of_range(5.0000001, "x"),
+            "5.0000001 is out of range: 0 <= x <= 5"
+        );
+        assert_eq!(
+            r.out_of_range(7.25, "x"),
+            "7.25 is out of range: 0 <= x <= 5"
+        );
+        let seed = Range::closed(0.0, f64::from(u32::MAX));
+        assert_eq!(
+            seed.out_of_range(4_294_967_297.0, "seed"),
+            "4294967297 is out of range: 0 <= seed <= 4294967295"
+        );
+        assert_eq!(
+            Range::at_most(1e7).out_of_range(2e7, "n"),
+            "2e7 is out of range: n <= 1e7"
+        );
+    }
 }

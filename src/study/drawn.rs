@@ -310,10 +310,12 @@ fn sampling_keys(
         Range::closed(2.0, 1e7)
             .named("n")
             .check_whole(src, key.key("n"), s.n.unwrap_or(1024))?;
-    let seed =
-        Range::at_least(0.0)
-            .named("seed")
-            .check_whole(src, key.key("seed"), s.seed.unwrap_or(0))? as u64;
+    // The Sobol scramble takes a 32-bit seed: a larger one would fold onto a smaller one and
+    // draw the same points.
+    let seed = Range::closed(0.0, f64::from(u32::MAX))
+        .named("seed")
+        .note("the scramble's 32 bits")
+        .check_whole(src, key.key("seed"), s.seed.unwrap_or(0))? as u64;
     let p =
         Range::open_closed(0.0, 1.0)
             .named("p")

@@ -74,7 +74,10 @@ pub fn resolve(
             }
             match v.validate() {
                 Ok(()) => any_valid = true,
-                Err(e) => {
+                Err(mut e) => {
+                    if let Some(path) = by_name(&v, e.key_mut()) {
+                        *e.key_mut() = path;
+                    }
                     first_error.get_or_insert(e);
                 }
             }
@@ -90,4 +93,28 @@ pub fn resolve(
         }
     }
     Ok(out)
+}
+
+/// A model error's key in the override form of its element's name (`fifth_wheel.x` for
+/// `body[1].pin.x`, `semitrailer.cog_x` for `body[1].cog_x`, `drive.mass` for `axle[1].mass`,
+/// `tandem.damping` for `suspension[1].damping`),
+/// as the study's `[overrides]` wrote it; `None` for a key of no named element.
+fn by_name(v: &Vehicle, key: &KeyPath) -> Option<KeyPath> {
+    use crate::keypath::Seg;
+    let (name, rest) = match key.0.as_slice() {
+        [Seg::Key(b), Seg::Index(k), Seg::Key(p), rest @ ..] if b == "body" && p == "pin" => {
+            (v.bodies.get(*k)?.pin.as_ref()?.name.clone(), rest)
+        }
+        [Seg::Key(b), Seg::Index(k), rest @ ..] if b == "body" => {
+            (v.bodies.get(*k)?.name.clone(), rest)
+        }
+        [Seg::Key(a), Seg::Index(i), rest @ ..] if a == "axle" => {
+            (v.axles.get(*i)?.name.clone(), rest)
+        }
+        [Seg::Key(s), Seg::Index(j), rest @ ..] if s == "suspension" => {
+            (v.suspensions.get(*j)?.name.clone(), rest)
+        }
+        _ => return None,
+    };
+    Some(KeyPath::root().key(&name).join(&KeyPath(rest.to_vec())))
 }
