@@ -79,7 +79,7 @@ impl Vehicle {
         if !holds {
             return Err(self.unheld(&m));
         }
-        match w.iter().position(|f| !(*f > 0.0)) {
+        match w.iter().position(|f| *f <= 0.0 || f.is_nan()) {
             None => Ok(()),
             Some(i) => Err(ModelError::OutOfRange {
                 key: KeyPath::root().key("axle").index(i),

@@ -228,12 +228,12 @@ pub fn resolve(
     }))
 }
 
-/// A drawn payload or roughness can take only the values its listed form may (`payload_kg
-/// >= 0`, `0 <= payload_fraction <= 2`, `road.gd_n0 > 0`): its law's or truncation's ends must
-/// lie in that range, and a law unbounded towards an end of the range needs `min` or `max`
-/// there. A lognormal law is positive by itself. (A drawn speed's ends are checked with the
+/// A drawn payload or roughness can take only the values its listed form may: a payload of at
+/// least 0 kg, a fraction from 0 to 2, a roughness above 0 m³. Its law's or truncation's ends
+/// must lie in that range, and a law unbounded towards an end of the range needs `min` or `max`
+/// there; a lognormal law is positive by itself. A drawn speed's ends are checked with the
 /// speeds; a drawn vehicle parameter's values are checked case by case, an out-of-range value
-/// being that case's outcome.)
+/// being that case's outcome.
 fn check_listed_range(src: &Source, k: &KeyPath, input: &RandomInput) -> Result<(), InputError> {
     let (range, name, path) = match input.target {
         Target::PayloadKg => (Range::at_least(0.0).unit("kg"), "payload", "payload_kg"),
