@@ -652,12 +652,7 @@ fn export_writes_the_case_for_peer_tools() {
     assert_eq!(len("c"), 5);
     assert_eq!(len("t"), len("u"));
     assert_eq!(len("t"), len("y"));
-    let peak = e["y"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|row| row[0].as_f64().unwrap().abs())
-        .fold(0.0, f64::max);
+    let peak = common::exported_body_peak(&e);
     // Case 9 of the paper study: laden, the paper's model, 3.6 km/h; its body peak is 2.842 m/s²
     // (summary.csv).
     assert!((peak - 2.842).abs() < 1e-3, "{peak}");

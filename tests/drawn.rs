@@ -489,6 +489,8 @@ fn refused(text: &str) -> String {
 #[test]
 fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
     let base = text("");
+    // The base study on a class B road with one more drawn input, `random[3]`.
+    let on_road = |random: &str| format!("{base}[road]\niso8608 = \"B\"\n[[random]]\n{random}");
     let cases: Vec<(String, &str, &str)> = vec![
         (
             base.replace("sd = 3000.0", "sd = -1.0"),
@@ -557,18 +559,12 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             "needs `[road]`",
         ),
         (
-            format!(
-                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.realisation\"\n\
-                 dist = \"uniform\"\nmax = 0.5\n"
-            ),
+            on_road("path = \"road.realisation\"\ndist = \"uniform\"\nmax = 0.5\n"),
             "random[3].max",
             "uniformly on [0, 1)",
         ),
         (
-            format!(
-                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.realisation\"\n\
-                 dist = \"normal\"\n"
-            ),
+            on_road("path = \"road.realisation\"\ndist = \"normal\"\n"),
             "random[3].dist",
             "uniformly on [0, 1)",
         ),
@@ -588,26 +584,17 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             "payload >= 0 kg",
         ),
         (
-            format!(
-                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
-                 dist = \"discrete\"\nvalues = [0.0, 64e-6]\n"
-            ),
+            on_road("path = \"road.gd_n0\"\ndist = \"discrete\"\nvalues = [0.0, 64e-6]\n"),
             "random[3].values",
             "gd_n0 > 0 m³",
         ),
         (
-            format!(
-                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
-                 dist = \"normal\"\nmean = 16e-6\nsd = 16e-6\n"
-            ),
+            on_road("path = \"road.gd_n0\"\ndist = \"normal\"\nmean = 16e-6\nsd = 16e-6\n"),
             "random[3].min",
             "give `min` to truncate",
         ),
         (
-            format!(
-                "{base}[road]\niso8608 = \"B\"\n[[random]]\npath = \"road.gd_n0\"\n\
-                 dist = \"discrete\"\nvalues = [nan, 64e-6]\n"
-            ),
+            on_road("path = \"road.gd_n0\"\ndist = \"discrete\"\nvalues = [nan, 64e-6]\n"),
             "random[3].values",
             "finite number",
         ),
@@ -677,12 +664,7 @@ fn export_of_a_drawn_case_is_the_case_its_run_drew() {
             "case {case}: {} kg against {want} kg",
             weight / speedbump::G
         );
-        let peak = e["y"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|row| row[0].as_f64().unwrap().abs())
-            .fold(0.0, f64::max);
+        let peak = common::exported_body_peak(&e);
         assert!(
             (peak - peaks[case]).abs() < 1e-3 * peaks[case],
             "case {case}: peak {peak} against the summary's {}",

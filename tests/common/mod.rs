@@ -174,3 +174,14 @@ pub fn case_setup(
     let setup = speedbump::run::case_setup(study, case).unwrap();
     (setup.plant, setup.paths, setup.settings)
 }
+
+/// The largest body acceleration of an exported case (`speedbump export`'s `y`, whose first
+/// column is the body's), m/s².
+pub fn exported_body_peak(e: &serde_json::Value) -> f64 {
+    e["y"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|row| row[0].as_f64().unwrap().abs())
+        .fold(0.0, f64::max)
+}
