@@ -128,10 +128,21 @@ pub enum Command {
     Modes {
         /// A vehicle file (studies/vehicles/*.toml) or a study file.
         file: PathBuf,
-        /// Time step used to build the model, s (only the discretisation depends on it).
-        #[arg(long, default_value_t = 1e-3)]
+        /// Time step used to build the model, s, 0 < dt <= 0.01 (only the discretisation
+        /// depends on it).
+        #[arg(long, default_value_t = 1e-3, value_parser = parse_dt)]
         dt: f64,
     },
+}
+
+/// A time step in seconds, `0 < dt <= 0.01`, as a study's `settings.dt`.
+fn parse_dt(s: &str) -> Result<f64, String> {
+    let dt: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if dt > 0.0 && dt <= 0.01 {
+        Ok(dt)
+    } else {
+        Err(format!("{s} is out of range: 0 < dt <= 0.01 s"))
+    }
 }
 
 /// `K/N` with 0 <= K < N.
@@ -170,6 +181,7 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
             || c.is::<InputError>()
             || c.is::<ModelError>()
             || c.is::<ProfileError>()
+            || c.is::<output::NotResults>()
             || c.downcast_ref::<PipelineError>()
                 .is_some_and(PipelineError::is_input)
             || c.downcast_ref::<OptimizeError>()
@@ -245,8 +257,9 @@ fn run_export(file: &Path, case: usize, out: &Path, repeats: usize) -> anyhow::R
 fn run_calibrate(file: &Path, out: Option<PathBuf>, threads: usize) -> anyhow::Result<Outcome> {
     use optimize::calibrate;
     let c = calibrate::load_calibration(file)?;
-    let r = calibrate::run_calibration_with(&c, Par::Threads(threads))?;
     let dir = out.unwrap_or_else(|| report::default_dir(c.name()));
+    output::check_replaceable(&dir)?;
+    let r = calibrate::run_calibration_with(&c, Par::Threads(threads))?;
     report::write_calibration(&c, &r, &dir)?;
     print!("{}", report::calibration::summary(&r));
     println!("wrote {}", dir.display());
@@ -279,6 +292,9 @@ fn run_study(
 ) -> anyhow::Result<bool> {
     let study = study::load_study_with(file, force)?;
     let out_dir = out.unwrap_or_else(|| report::default_dir(&study.name));
+    if shard.is_none() {
+        output::check_replaceable(&out_dir)?;
+    }
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
     let never = std::sync::atomic::AtomicBool::new(false);

@@ -776,3 +776,48 @@ points = [
         "{err}"
     );
 }
+
+/// Regression: `--out` named a folder of the user's own (here the study's folder, holding the
+/// study and a note), and the run replaced it whole with its results, deleting them. A run now
+/// replaces only a new or empty folder or a results folder of its own: anything else, a plain
+/// file included, is refused with exit code 2 before the study runs, and nothing is touched.
+/// A results folder of its own (the second run of the same command) is still replaced.
+#[test]
+fn out_never_replaces_a_folder_that_is_not_a_results_folder() {
+    let dir = workdir();
+    std::fs::write(dir.path().join("studies/note.txt"), "keep").unwrap();
+    std::fs::write(dir.path().join("afile"), "keep").unwrap();
+    for out in ["studies", "afile"] {
+        let got = bin()
+            .current_dir(dir.path())
+            .args(["study", "studies/paper.toml", "-q", "--out", out])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&got.stderr);
+        assert_eq!(got.status.code(), Some(2), "{out}: {err}");
+        assert!(err.contains(out) && err.contains("--out"), "{out}: {err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("studies/note.txt")).unwrap(),
+        "keep"
+    );
+    assert!(dir.path().join("studies/paper.toml").is_file());
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("afile")).unwrap(),
+        "keep"
+    );
+    for _ in 0..2 {
+        let got = bin()
+            .current_dir(dir.path())
+            .args(["study", "studies/paper.toml", "-q", "--out", "mine"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            got.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&got.stderr)
+        );
+    }
+    assert!(dir.path().join("mine/summary.csv").is_file());
+}

@@ -343,6 +343,77 @@ fn merged_shards_equal_a_single_run() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
 }
 
+/// Regression: a part of another study with the same number of cases (its speeds 0.1 km/h
+/// higher) was merged without a word, giving a summary of mixed speeds; and `merge --study`
+/// with another study file was accepted. Each shard writes the study it resolved beside its
+/// part (`study-K-of-N.toml`), and the merge holds the parts, and a study given, to one: both
+/// are refused with exit code 2, naming the parts. The same study run from another folder
+/// (its `source` path differs) still merges.
+#[test]
+fn parts_of_different_studies_are_not_merged() {
+    let dir = whole_and_shards();
+    let other = write_study(
+        dir.path(),
+        "small",
+        &SMALL.replace("[1.8, 3.6, 5.4, 7.0]", "[1.9, 3.7, 5.5, 7.1]"),
+    );
+    let sub = dir.path().join("elsewhere");
+    std::fs::create_dir_all(&sub).unwrap();
+    let same = write_study(&sub, "small", SMALL);
+    run_ok(
+        dir.path(),
+        &[
+            "study",
+            same.to_str().unwrap(),
+            "-q",
+            "--out",
+            "sharded",
+            "--shard",
+            "1/3",
+        ],
+    );
+    run_ok(dir.path(), &["merge", "sharded"]);
+    run_ok(
+        dir.path(),
+        &[
+            "study",
+            other.to_str().unwrap(),
+            "-q",
+            "--out",
+            "sharded",
+            "--shard",
+            "1/3",
+        ],
+    );
+    let out = run_in(dir.path(), ["merge", "sharded"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("parts 0 and 1 were run from different studies"),
+        "{err}"
+    );
+    run_ok(
+        dir.path(),
+        &[
+            "study",
+            same.to_str().unwrap(),
+            "-q",
+            "--out",
+            "sharded",
+            "--shard",
+            "1/3",
+        ],
+    );
+    let paper = studies_dir().join("paper.toml");
+    let out = run_in(
+        dir.path(),
+        ["merge", "sharded", "--study", paper.to_str().unwrap()],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("resolves to another study"), "{err}");
+}
+
 /// `Study::case(i)` is case `i` of the expansion order (vehicle, load, model, bump, speed, the
 /// speed fastest), worked out here from each dimension's place.
 #[test]

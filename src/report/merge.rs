@@ -47,6 +47,57 @@ pub fn part_path(dir: &Path, shard: Shard) -> PathBuf {
     parts_dir(dir).join(PartFile::name(shard))
 }
 
+/// Where shard `shard` writes the study as it resolved it, `dir/parts/study-K-of-N.toml`.
+pub fn part_study_path(dir: &Path, shard: Shard) -> PathBuf {
+    parts_dir(dir).join(format!("study-{}-of-{}.toml", shard.index(), shard.count()))
+}
+
+/// A resolved study's text without what names where it was run from (the `source` path and
+/// the comment that repeats it): the same study run from another folder reads the same.
+fn run_content(resolved: &str) -> String {
+    resolved
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("source = "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Every part ran the same study (each shard's `study-K-of-N.toml`, written beside its part;
+/// parts written without one are not compared), and the study given, if any, is that one.
+fn one_study(parts_dir: &Path, n: usize, study: Option<&Study>) -> Result<(), MergeError> {
+    let ran: Vec<(usize, String)> = (0..n)
+        .filter_map(|k| {
+            let path = parts_dir.join(format!("study-{k}-of-{n}.toml"));
+            std::fs::read_to_string(path)
+                .ok()
+                .map(|t| (k, run_content(&t)))
+        })
+        .collect();
+    let Some((first, text)) = ran.first() else {
+        return Ok(());
+    };
+    if let Some((k, _)) = ran.iter().find(|(_, t)| t != text) {
+        return Err(MergeError::MixedStudies {
+            dir: parts_dir.to_owned(),
+            first: *first,
+            other: *k,
+        });
+    }
+    match study {
+        Some(s) if run_content(&crate::study::copy::resolved_toml(s)) != *text => {
+            Err(MergeError::OtherStudy {
+                dir: parts_dir.to_owned(),
+                study: s.file.clone(),
+                why: format!(
+                    "it resolves to another study than the one in study-{first}-of-{n}.toml \
+                     (compare the two)"
+                ),
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The name of a shard's part file, `part-K-of-N.parquet`, and the `K` and `N` read back from
 /// one.
 ///
@@ -120,6 +171,17 @@ pub enum MergeError {
         dir.parent().map_or_else(String::new, |d| d.display().to_string())
     )]
     NeedsStudy { dir: PathBuf },
+    /// Two parts were run from different studies.
+    #[error(
+        "{}: parts {first} and {other} were run from different studies (see study-{first}-of-N.toml \
+         and study-{other}-of-N.toml beside them): run every shard of one study into one folder",
+        dir.display()
+    )]
+    MixedStudies {
+        dir: PathBuf,
+        first: usize,
+        other: usize,
+    },
     /// The study given is not the one the parts were run from.
     #[error("{}: the parts were not run from {}: {why}", dir.display(), study.display())]
     OtherStudy {
@@ -172,6 +234,7 @@ impl MergeError {
                 | MergeError::CaseNumbers { .. }
                 | MergeError::NeedsStudy { .. }
                 | MergeError::OtherStudy { .. }
+                | MergeError::MixedStudies { .. }
         )
     }
 }
@@ -206,6 +269,7 @@ pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
 pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merged, MergeError> {
     let parts_dir = parts_dir(dir);
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
+    one_study(&parts_dir, parts.len(), study)?;
     let cases = count_cases(&parts, &parts_dir)?;
     let drawn_study = match (is_drawn(&parts[0])?, study) {
         (false, _) => None,

@@ -29,6 +29,56 @@ impl WriteError {
     }
 }
 
+/// A folder a run will not replace with its results: it holds other files, which the swap
+/// would delete (a run replaces its results folder whole).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "`{}` {reason}: a run replaces its results folder whole, deleting what it held, so it \
+     writes only to a new or empty folder or to a results folder of its own (holding \
+     `study.toml`, `calibration.toml` or a sharded run's `parts/`); give --out another folder",
+    path.display()
+)]
+pub struct NotResults {
+    pub path: PathBuf,
+    pub reason: String,
+}
+
+/// Whether the results of a run may replace `dir`: it does not exist, or it is an empty folder,
+/// or a results folder this program wrote (every one holds the copy of its input at its top,
+/// `study.toml` or `calibration.toml`, or a sharded run's `parts/`). A file, or a folder of
+/// other files (a study's own folder, say), is refused, and nothing is deleted.
+pub fn check_replaceable(dir: &Path) -> Result<(), NotResults> {
+    let refused = |reason: String| NotResults {
+        path: dir.to_owned(),
+        reason,
+    };
+    let Ok(meta) = std::fs::symlink_metadata(dir) else {
+        return Ok(());
+    };
+    if !meta.is_dir() {
+        return Err(refused("is a file, not a folder".into()));
+    }
+    if ["study.toml", "calibration.toml"]
+        .iter()
+        .any(|f| dir.join(f).is_file())
+        || dir.join("parts").is_dir()
+    {
+        return Ok(());
+    }
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| refused(format!("cannot be read ({e})")))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    names.sort();
+    match names.first() {
+        None => Ok(()),
+        Some(first) => Err(refused(format!(
+            "holds {} file(s) or folder(s) that are not a results folder's (`{first}` among them)",
+            names.len()
+        ))),
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -87,6 +137,13 @@ pub fn write_folder<E: From<WriteError>>(
     files: &[(String, Vec<u8>)],
     extra: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<Vec<PathBuf>, E> {
+    // The caller's check, repeated where the deleting is done, for callers of the library.
+    check_replaceable(dir).map_err(|e| {
+        WriteError::at(dir)(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            e.to_string(),
+        ))
+    })?;
     let parent = dir.parent().unwrap_or(Path::new("."));
     // Fixed names, so that what an interrupted run left behind is cleared by the next one.
     let staging = hidden_sibling(dir, "partial");

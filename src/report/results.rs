@@ -72,7 +72,8 @@ fn write_folder(dir: &Path, run: &Run<'_>, par: Par) -> Result<Written, ReportEr
 }
 
 /// Shard `shard`'s part file of `study` in `dir`, which `fill` writes at the temporary path it
-/// is given (moved into place once written), and the record of a drawn study's file.
+/// is given (moved into place once written), the study as that shard resolved it (which the
+/// merge holds the other shards to), and the record of a drawn study's file.
 fn part_file(
     dir: &Path,
     study: &study::Study,
@@ -81,7 +82,9 @@ fn part_file(
 ) -> Result<Written, ReportError> {
     let path = part_path(dir, shard);
     output::write_atomic_with(&path, fill)?;
-    let mut files = vec![path.clone()];
+    let ran = super::merge::part_study_path(dir, shard);
+    output::write_atomic(&ran, study::copy::resolved_toml(study).as_bytes())?;
+    let mut files = vec![path.clone(), ran];
     if let Some(record) = record_study(dir, study)? {
         files.push(record);
     }
