@@ -821,3 +821,19 @@ fn out_never_replaces_a_folder_that_is_not_a_results_folder() {
     }
     assert!(dir.path().join("mine/summary.csv").is_file());
 }
+
+/// Regression: `modes --dt` took any number (0, -1, NaN, 1e9) and printed the same modes. It is
+/// checked as a study's `settings.dt` is, `0 < dt <= 0.01` s, with exit code 2 outside.
+#[test]
+fn modes_dt_outside_its_range_is_refused() {
+    let vehicle = preset_file();
+    for dt in ["0", "-1", "NaN", "0.5"] {
+        let out = bin()
+            .args(["modes", vehicle.to_str().unwrap(), &format!("--dt={dt}")])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--dt {dt}: {err}");
+        assert!(err.contains("0 < dt <= 0.01"), "--dt {dt}: {err}");
+    }
+}
