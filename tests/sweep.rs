@@ -360,31 +360,22 @@ fn parts_of_different_studies_are_not_merged() {
     let sub = dir.path().join("elsewhere");
     std::fs::create_dir_all(&sub).unwrap();
     let same = write_study(&sub, "small", SMALL);
-    run_ok(
-        dir.path(),
-        &[
+    // Shard 1 of 3 of `study` into `sharded/`, over the one there.
+    let shard_1 = |study: &Path| {
+        let args = [
             "study",
-            same.to_str().unwrap(),
+            study.to_str().unwrap(),
             "-q",
             "--out",
             "sharded",
             "--shard",
             "1/3",
-        ],
-    );
+        ];
+        run_ok(dir.path(), &args);
+    };
+    shard_1(&same);
     run_ok(dir.path(), &["merge", "sharded"]);
-    run_ok(
-        dir.path(),
-        &[
-            "study",
-            other.to_str().unwrap(),
-            "-q",
-            "--out",
-            "sharded",
-            "--shard",
-            "1/3",
-        ],
-    );
+    shard_1(&other);
     let out = run_in(dir.path(), ["merge", "sharded"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
@@ -392,18 +383,7 @@ fn parts_of_different_studies_are_not_merged() {
         err.contains("parts 0 and 1 were run from different studies"),
         "{err}"
     );
-    run_ok(
-        dir.path(),
-        &[
-            "study",
-            same.to_str().unwrap(),
-            "-q",
-            "--out",
-            "sharded",
-            "--shard",
-            "1/3",
-        ],
-    );
+    shard_1(&same);
     let paper = studies_dir().join("paper.toml");
     let out = run_in(
         dir.path(),
