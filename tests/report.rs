@@ -680,6 +680,13 @@ fn library_pipeline_writes_what_the_command_writes() {
     assert_eq!(cases, [1, 4, 7, 10, 13]);
     let written = report::write_results(&out, &part).unwrap();
     assert_eq!(written.path, out.join("parts/part-1-of-3.parquet"));
-    assert_eq!(written.files, std::slice::from_ref(&written.path));
+    // The part, and the study as the shard resolved it, which the merge holds the other
+    // shards to.
+    let ran = out.join("parts/study-1-of-3.toml");
+    assert_eq!(written.files, [written.path.clone(), ran.clone()]);
     assert!(written.path.is_file());
+    assert_eq!(
+        std::fs::read_to_string(&ran).unwrap(),
+        std::fs::read_to_string(out.join("study.toml")).unwrap()
+    );
 }
