@@ -117,8 +117,8 @@ pub enum Command {
         /// The JSON file to write.
         #[arg(long)]
         out: PathBuf,
-        /// Runs timed for the engine's median time per case.
-        #[arg(long, default_value_t = 50)]
+        /// Runs timed for the engine's median time per case, at least 1.
+        #[arg(long, default_value_t = 50, value_parser = parse_repeats)]
         repeats: usize,
     },
     /// Print natural frequencies, damping ratios and static axle loads of each load state.
@@ -133,6 +133,14 @@ pub enum Command {
         #[arg(long, default_value_t = 1e-3, value_parser = parse_dt)]
         dt: f64,
     },
+}
+
+/// A number of timed runs, at least 1.
+fn parse_repeats(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("{s} is out of range: a whole number, repeats >= 1")),
+    }
 }
 
 /// A time step in seconds, `0 < dt <= 0.01`, as a study's `settings.dt`.

@@ -837,3 +837,38 @@ fn modes_dt_outside_its_range_is_refused() {
         assert!(err.contains("0 < dt <= 0.01"), "--dt {dt}: {err}");
     }
 }
+
+/// `modes` on a study whose payload is drawn shows its one load state as what it is, the vehicle
+/// empty (it read "drawn: payload 0 kg"); `export --repeats 0`, which quietly ran once, is
+/// refused with exit code 2.
+#[test]
+fn modes_of_a_drawn_payload_and_export_repeats_say_what_they_are() {
+    let dir = workdir();
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["modes", "studies/traffic.toml"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("· payload drawn, shown empty: payload 0 kg"),
+        "{text}"
+    );
+    assert!(!text.contains("· drawn:"), "{text}");
+    let json = dir.path().join("case.json");
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["export", "studies/paper.toml", "--repeats=0", "--out"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("repeats >= 1") && !json.exists(), "{err}");
+}

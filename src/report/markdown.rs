@@ -269,9 +269,7 @@ fn vehicle_tables(
     label: &str,
     loaded: &Vehicle,
 ) {
-    let payload_drawn = (study.drawn.as_ref())
-        .is_some_and(|d| d.draws(&Target::PayloadKg) || d.draws(&Target::PayloadFraction));
-    if payload_drawn && load == "drawn" {
+    if study.draws_payload() && load == "drawn" {
         // The load state each case replaces with its drawn payload.
         let _ = write!(
             s,

@@ -325,11 +325,17 @@ pub fn study_states(study: &Study) -> Vec<LoadedVehicle> {
         let groups = tyre_groups(study, vi);
         let named = groups.len() > 1;
         for l in &study.loads {
+            // The load state a drawn payload replaces case by case, shown empty.
+            let load = if study.draws_payload() && l.name == "drawn" {
+                "payload drawn, shown empty".to_string()
+            } else {
+                l.name.clone()
+            };
             for g in &groups {
                 let label = if named {
-                    format!("{}, tyres of model {}", l.name, g.models.join(", "))
+                    format!("{load}, tyres of model {}", g.models.join(", "))
                 } else {
-                    l.name.clone()
+                    load.clone()
                 };
                 out.push(LoadedVehicle {
                     vehicle: g.vehicle.with_payload(l.payload.kg(&g.vehicle)),

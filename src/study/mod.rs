@@ -393,6 +393,15 @@ impl Study {
         case
     }
 
+    /// Whether a drawn input sets the payload (`payload_kg` or `payload_fraction`): its one load
+    /// state, `drawn`, stands for a payload each case draws, and is shown empty.
+    pub fn draws_payload(&self) -> bool {
+        use drawn::Target;
+        self.drawn
+            .as_ref()
+            .is_some_and(|d| d.draws(&Target::PayloadKg) || d.draws(&Target::PayloadFraction))
+    }
+
     /// Whether the study runs more than one model (tables and charts then name each).
     pub fn compares_models(&self) -> bool {
         self.models.len() > 1
