@@ -872,3 +872,28 @@ fn modes_of_a_drawn_payload_and_export_repeats_say_what_they_are() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("repeats >= 1") && !json.exists(), "{err}");
 }
+
+/// A file of the wrong kind (a calibration file to `check`, a study file to `calibrate`, a
+/// vehicle file to `check`) is refused with the parser's message and what the file reads as,
+/// with the command that reads it; it read "invalid type: map, expected a sequence" alone.
+#[test]
+fn a_file_of_another_kind_is_named_as_such() {
+    let dir = workdir();
+    for (args, says) in [
+        (
+            ["check", "studies/calibrate_paper.toml"],
+            "reads as a calibration file, not a study file: `speedbump calibrate` reads it",
+        ),
+        (
+            ["calibrate", "studies/paper.toml"],
+            "reads as a study file, not a calibration file",
+        ),
+        (
+            ["check", "studies/vehicles/truck_4x2.toml"],
+            "reads as a vehicle file, not a study file: `speedbump modes` reads it",
+        ),
+    ] {
+        let err = refused(dir.path(), args);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

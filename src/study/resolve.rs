@@ -36,7 +36,7 @@ pub fn load_study_with(path: &Path, force: bool) -> Result<Study, StudyError> {
 
 /// Resolves a study from its text; `dir` is where its relative paths start.
 pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, InputError> {
-    let raw: RawStudy = src.parse()?;
+    let raw: RawStudy = src.parse_as("study")?;
     let root = KeyPath::root();
     check_name(src, &raw.name)?;
     let files = resolve_vehicles(src, dir, &raw.vehicles)?;

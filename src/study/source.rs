@@ -67,6 +67,39 @@ impl Source {
         toml::from_str(&self.text).map_err(|e| self.deserialize_error(&e))
     }
 
+    /// [`Source::parse`] of a file meant to be of kind `expected` (`"study"`, `"calibration"`):
+    /// a file that fails to parse and reads as another kind (its top-level keys say so) has
+    /// that said after the parser's message, with the command that reads it.
+    pub fn parse_as<T: DeserializeOwned>(&self, expected: &str) -> Result<T, InputError> {
+        self.parse().map_err(|mut e| {
+            let top = |key: &str| {
+                self.text.lines().any(|l| {
+                    l.strip_prefix(key)
+                        .is_some_and(|r| r.trim_start().starts_with('='))
+                })
+            };
+            let kind = if top("vehicles") {
+                Some(("study", "`speedbump study` (or `check`) reads it"))
+            } else if top("vehicle") {
+                Some(("calibration", "`speedbump calibrate` reads it"))
+            } else if self.text.lines().any(|l| l.trim() == "[[axle]]") {
+                Some((
+                    "vehicle",
+                    "`speedbump modes` reads it, and a study names it in `vehicles`",
+                ))
+            } else {
+                None
+            };
+            if let Some((kind, command)) = kind.filter(|(k, _)| *k != expected) {
+                e.message = format!(
+                    "{}; this reads as a {kind} file, not a {expected} file: {command}",
+                    e.message
+                );
+            }
+            e
+        })
+    }
+
     fn deserialize_error(&self, e: &toml::de::Error) -> InputError {
         let mut message = e.message().trim().to_owned();
         if message.contains("untagged enum RawValues") {

@@ -273,7 +273,7 @@ pub fn load_calibration(path: &Path) -> Result<Calibration, StudyError> {
 
 /// Resolves a calibration from its text; `dir` is where its relative paths start.
 pub fn resolve_calibration(src: &Source, dir: &Path) -> Result<Calibration, InputError> {
-    let raw: RawCalibration = src.parse()?;
+    let raw: RawCalibration = src.parse_as("calibration")?;
     let root = KeyPath::root();
     check_name(src, &raw.name)?;
     let (mut vehicle, vehicle_file) = read_vehicle(src, root.key("vehicle"), dir, &raw.vehicle)?;
