@@ -63,8 +63,13 @@ impl Vehicle {
     /// the vehicle, and some axle would have to pull on the road. The error names the body whose
     /// motion nothing holds, or the axle that would pull.
     pub fn check_statically_stable(&self) -> Result<(), ModelError> {
-        let m = Matrices::new(self);
-        let (w, q) = tyre_forces_under(&m, &m.gravity);
+        self.standing_loads(&Matrices::new(self)).map(|_| ())
+    }
+
+    /// The static loads of [`static_loads`] from the vehicle's matrices `m`, once
+    /// [`Vehicle::check_statically_stable`]'s conditions hold; its error otherwise.
+    pub fn standing_loads(&self, m: &Matrices) -> Result<StaticLoads, ModelError> {
+        let (w, q) = tyre_forces_under(m, &m.gravity);
         let weight = self.total_mass() * G;
         let total: f64 = w.iter().sum();
         let residual: f64 = (0..q.len())
@@ -77,10 +82,10 @@ impl Vehicle {
             && (total - weight).abs() <= 1e-9 * weight
             && residual <= 1e-9 * weight;
         if !holds {
-            return Err(self.unheld(&m));
+            return Err(self.unheld(m));
         }
         match w.iter().position(|f| *f <= 0.0 || f.is_nan()) {
-            None => Ok(()),
+            None => Ok(StaticLoads { tyre_force: w, q }),
             Some(i) => Err(ModelError::OutOfRange {
                 key: KeyPath::root().key("axle").index(i),
                 value: w[i] / G,

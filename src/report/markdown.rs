@@ -607,7 +607,7 @@ fn weighing(s: &mut String, study: &Study, scale: &crate::sim::weigh::Scale, d: 
 /// A crossing speed as the tables print it: as listed (`1.8`, `7`), or a drawn speed's many
 /// digits rounded to two decimals.
 fn kmh(v: f64) -> String {
-    if ((v * 1000.0).round() / 1000.0 - v).abs() == 0.0 {
+    if (v * 1000.0).round() / 1000.0 == v {
         format!("{v}")
     } else {
         format!("{v:.2}")

@@ -316,9 +316,7 @@ impl Shared {
                 plant = &own_plant;
             }
             if change.paths {
-                let b = &study.bumps[case.bump];
-                let kind = study.models[case.model].contact_on(b);
-                own_paths = b.paths_under(kind, &setup.unladen());
+                own_paths = super::setup::own_paths(study, case, &setup);
                 paths = &own_paths;
             }
         }

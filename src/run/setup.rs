@@ -204,6 +204,17 @@ impl CaseSetup {
     }
 }
 
+/// Case `case`'s road paths over its bump under its model's contact for `vehicle`, its own
+/// setup: where a drawn tyre radius or cam shapes them, not the shared ones.
+pub(crate) fn own_paths(
+    study: &Study,
+    case: &Case,
+    vehicle: &VehicleSetup,
+) -> Result<Vec<RoadPath>, ProfileError> {
+    let b = &study.bumps[case.bump];
+    b.paths_under(study.models[case.model].contact_on(b), &vehicle.unladen())
+}
+
 /// Case `case` of `study` set up as the study's runner simulates it: in a drawn study with
 /// its run's values (payload, vehicle parameters, the cams' road tables they shape). The road
 /// before the bump is not part of the setup: a study with a `[road]` crosses it on top
@@ -218,8 +229,7 @@ pub fn case_setup(study: &Study, case: &Case) -> Result<CaseSetup, SetupError> {
     };
     let plant = vehicle.plant()?;
     let paths = if change.paths {
-        let b = &study.bumps[case.bump];
-        b.paths_under(study.models[case.model].contact_on(b), &vehicle.unladen())?
+        own_paths(study, case, &vehicle)?
     } else {
         road_paths(study, case.vehicle, case.model, case.bump)?
     };

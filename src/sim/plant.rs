@@ -10,7 +10,6 @@ use super::modal::ModalForm;
 use crate::model::comfort::{SeatRows, append_seat};
 use crate::model::{
     Matrices, Mode, ModelError, OutputMap, Signal, StateSpace, StaticLoads, Vehicle, modes,
-    static_loads,
 };
 
 /// A vehicle in a load state, ready to simulate at a fixed `dt`.
@@ -41,7 +40,7 @@ pub struct Plant {
 
 impl Plant {
     /// Validates the vehicle, checks that it stands on its tyres (every static axle load
-    /// positive, `Vehicle::check_statically_stable`) and builds its model at time step `dt` (s).
+    /// positive, `Vehicle::standing_loads`) and builds its model at time step `dt` (s).
     pub fn new(vehicle: Vehicle, dt: f64) -> Result<Self, ModelError> {
         Self::build(vehicle, dt, false)
     }
@@ -56,16 +55,15 @@ impl Plant {
 
     fn build(vehicle: Vehicle, dt: f64, comfort: bool) -> Result<Self, ModelError> {
         vehicle.validate()?;
-        vehicle.check_statically_stable()?;
         let lever = if comfort {
             Some(seat_lever(&vehicle)?)
         } else {
             None
         };
         let matrices = Matrices::new(&vehicle);
+        let static_loads = vehicle.standing_loads(&matrices)?;
         let mechanical = StateSpace::new(&matrices);
         let outputs = OutputMap::new(&matrices, &mechanical);
-        let static_loads = static_loads(&vehicle);
         let modes = modes(&mechanical, matrices.n_dof());
         let (lambda, v) = crate::model::modes::eigen(&mechanical);
         let omega_max = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
