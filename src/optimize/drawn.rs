@@ -11,7 +11,9 @@
 //! weighed within the class at every distance to the end of the search (the exceedance curve
 //! has settled at or below `1 - p`), `+∞` if it never does. It does not decrease with `p`. It
 //! is not the `p`-quantile of `d_class`, which asks each crossing to stay within its class from
-//! `d` on and so, on a rough road whose errors never stop moving, grows with the search.
+//! `d` on and so, on a rough road whose errors never stop moving, grows with the search. Its two
+//! intervals: from each distance's Wilson bounds, and from Clopper-Pearson bounds shared over
+//! the grid's distances, which holds `d_p` with the stated confidence.
 //!
 //! References: docs/physics.md sections 9 and 14; `crate::uq` for the estimators.
 
@@ -42,7 +44,11 @@ pub struct Output {
 #[derive(Debug, Clone)]
 pub struct DesignDistance {
     pub class: &'static str,
+    /// `d_p` with its interval from the pointwise Wilson bounds.
     pub quantile: Quantile,
+    /// The interval from bounds that hold at every distance of the grid at once
+    /// ([`design_band`]): it holds `d_p` with at least [`CONFIDENCE`] under independent draws.
+    pub band: (f64, f64),
 }
 
 /// The Sobol indices of one output for one input.
@@ -444,7 +450,12 @@ fn weighing(result: &mut GroupResult, group: &Group<'_>, p: f64, scale: &Scale) 
             .map(|j| group.within(k, j))
             .collect();
         let quantile = design_distance(&result.distances, &within, n, p);
-        result.design.push(DesignDistance { class, quantile });
+        let band = design_band(&result.distances, &within, n, p);
+        result.design.push(DesignDistance {
+            class,
+            quantile,
+            band,
+        });
         let beyond = within
             .iter()
             .map(|w| (n - w) as f64 / n.max(1) as f64)
@@ -460,23 +471,61 @@ fn weighing(result: &mut GroupResult, group: &Group<'_>, p: f64, scale: &Scale) 
 /// level: `lo` where the upper bound first stays at `p`, `hi` where the lower bound does.
 fn design_distance(distances: &[f64], within: &[usize], n: usize, p: f64) -> Quantile {
     let z = crate::uq::dist::phi_inv(0.5 + 0.5 * CONFIDENCE);
-    let settled = |holds: &dyn Fn(usize) -> bool| -> f64 {
-        let mut first = f64::INFINITY;
-        for j in (0..distances.len()).rev() {
-            if !holds(within[j]) {
-                break;
-            }
-            first = distances[j];
-        }
-        first
-    };
     let frac = |w: usize| w as f64 / n.max(1) as f64;
     Quantile {
         p,
-        value: settled(&|w| frac(w) >= p),
-        lo: settled(&|w| wilson(frac(w), n, z).1 >= p),
-        hi: settled(&|w| wilson(frac(w), n, z).0 >= p),
+        value: settled(distances, within, &|w| frac(w) >= p),
+        lo: settled(distances, within, &|w| wilson(frac(w), n, z).1 >= p),
+        hi: settled(distances, within, &|w| wilson(frac(w), n, z).0 >= p),
     }
+}
+
+/// The smallest of `distances` from which `holds(within[j])` at every later one, `+∞` if it
+/// does not hold at the last.
+fn settled(distances: &[f64], within: &[usize], holds: &dyn Fn(usize) -> bool) -> f64 {
+    let mut first = f64::INFINITY;
+    for j in (0..distances.len()).rev() {
+        if !holds(within[j]) {
+            break;
+        }
+        first = distances[j];
+    }
+    first
+}
+
+/// The interval of `d_p` from bounds that hold at every distance of the grid at once: the same
+/// rule as [`design_distance`]'s with one-sided Clopper-Pearson bounds of the fraction at each
+/// of the grid's `m` distances, each at level `(1 - CONFIDENCE) / m`. It holds `d_p` with at
+/// least [`CONFIDENCE`] when the crossings are drawn independently (docs/physics.md section 14):
+/// `lo` lies beyond `d_p` only if an upper bound falls below the true fraction at a distance
+/// from `d_p` on, and `hi` before it only if a lower bound rises above the true fraction at a
+/// distance where that is below `p`; the two kinds of failure are at different distances, one
+/// side each, so that their chance is at most `m` times the level, `1 - CONFIDENCE`.
+fn design_band(distances: &[f64], within: &[usize], n: usize, p: f64) -> (f64, f64) {
+    let level = (1.0 - CONFIDENCE) / distances.len().max(1) as f64;
+    (
+        settled(distances, within, &|w| clopper_pearson(w, n, level).1 >= p),
+        settled(distances, within, &|w| clopper_pearson(w, n, level).0 >= p),
+    )
+}
+
+/// The one-sided Clopper-Pearson bounds of a proportion with `k` successes in `n` trials, each
+/// at level `a`: the lower one is the fraction `f` at which `P(X >= k) = a` for
+/// `X ~ Binomial(n, f)`, the upper one where `P(X <= k) = a`; the quantiles of the beta
+/// distributions `Beta(k, n - k + 1)` at `a` and `Beta(k + 1, n - k)` at `1 - a` (Clopper and
+/// Pearson, 1934).
+fn clopper_pearson(k: usize, n: usize, a: f64) -> (f64, f64) {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    let beta = |s: usize, f: usize, q: f64| {
+        Beta::new(s as f64, f as f64).map_or(f64::NAN, |b| b.inverse_cdf(q))
+    };
+    let lo = if k == 0 { 0.0 } else { beta(k, n - k + 1, a) };
+    let hi = if k >= n {
+        1.0
+    } else {
+        beta(k + 1, n - k, 1.0 - a)
+    };
+    (lo, hi)
 }
 
 /// The Wilson score interval of a proportion `f` of `n` at the normal quantile `z`.
@@ -559,6 +608,121 @@ mod tests {
         );
         let (lo, hi) = wilson(1.0, 20, 1.96);
         assert!(hi == 1.0 && (lo - 0.838_9).abs() < 1e-4, "{lo}");
+    }
+
+    /// `P(X >= k)` for `X ~ Binomial(n, f)`, summed term by term in logarithms: the definition
+    /// the Clopper-Pearson bounds invert, written apart from the beta quantiles.
+    fn binomial_upper_tail(k: usize, n: usize, f: f64) -> f64 {
+        let lg = statrs::function::gamma::ln_gamma;
+        let ln_choose =
+            |j: usize| lg(n as f64 + 1.0) - lg(j as f64 + 1.0) - lg((n - j) as f64 + 1.0);
+        (k..=n)
+            .map(|j| (ln_choose(j) + j as f64 * f.ln() + (n - j) as f64 * (1.0 - f).ln()).exp())
+            .sum()
+    }
+
+    /// The bounds against their closed forms at no and at every success (`1 - a^(1/n)` and
+    /// `a^(1/n)`), and elsewhere against the binomial tails they are defined by, from a few
+    /// trials to a hundred thousand and from the 95 % level to a thousandth of it.
+    #[test]
+    fn clopper_pearson_bounds_invert_the_binomial_tails() {
+        for (n, a) in [(10, 0.025), (512, 0.05 / 800.0), (100_000, 1e-5)] {
+            let (lo, hi) = clopper_pearson(0, n, a);
+            let closed = 1.0 - a.powf(1.0 / n as f64);
+            assert!(
+                lo == 0.0 && (hi - closed).abs() <= 1e-9 * closed,
+                "{n}: {hi} {closed}"
+            );
+            let (lo, hi) = clopper_pearson(n, n, a);
+            let closed = a.powf(1.0 / n as f64);
+            assert!(
+                hi == 1.0 && (lo - closed).abs() <= 1e-9,
+                "{n}: {lo} {closed}"
+            );
+        }
+        for (k, n, a) in [
+            (3, 10, 0.025),
+            (480, 512, 0.05 / 800.0),
+            (500, 512, 0.05 / 800.0),
+            (95_000, 100_000, 1e-5),
+        ] {
+            let (lo, hi) = clopper_pearson(k, n, a);
+            assert!(0.0 < lo && lo < k as f64 / n as f64 && (k as f64 / n as f64) < hi);
+            let at_lo = binomial_upper_tail(k, n, lo);
+            let at_hi = 1.0 - binomial_upper_tail(k + 1, n, hi);
+            // The level met to 0.01 % of itself: the sum above, in logarithms of factorials
+            // near 10^6, carries no more digits than that at a hundred thousand trials.
+            assert!(
+                (at_lo / a - 1.0).abs() < 1e-4,
+                "{k}/{n}: P(X >= k) = {at_lo}, not {a}"
+            );
+            assert!(
+                (at_hi / a - 1.0).abs() < 1e-4,
+                "{k}/{n}: P(X <= k) = {at_hi}, not {a}"
+            );
+        }
+        // And against SciPy's beta quantiles (`scipy.stats.beta.ppf`, SciPy 1.x).
+        for (k, n, a, lo, hi) in [
+            (
+                95_000,
+                100_000,
+                1e-5,
+                0.946_999_285_760_875,
+                0.952_888_310_959_332_2,
+            ),
+            (480, 512, 0.05 / 800.0, 0.886_496_398_153_543_9, f64::NAN),
+            (500, 512, 0.05 / 800.0, f64::NAN, 0.994_177_876_717_964_5),
+        ] {
+            let got = clopper_pearson(k, n, a);
+            for (g, w) in [(got.0, lo), (got.1, hi)] {
+                assert!(
+                    w.is_nan() || (g - w).abs() < 1e-12,
+                    "{k}/{n}: {g} against {w}"
+                );
+            }
+        }
+    }
+
+    /// The band's interval holds the true `d_p` in at least 95 % of repeated studies, here
+    /// where the pointwise interval cannot: the true fraction within the class sits at exactly
+    /// `p` over a long stretch before rising above it, so that `d_p` is the stretch's start and
+    /// the pointwise upper bounds, each below `p` with some 2.5 % chance, fall below it
+    /// somewhere in the stretch far more often than 5 % of the time. 400 studies of 200
+    /// independent crossings, drawn from a seeded generator; a crossing's verdict at distance
+    /// `d` is `u <= F(d)` for a uniform `u` of its own at each distance, so that every
+    /// distance's count is binomial and the counts move from one distance to the next as a
+    /// rough road's keep moving.
+    #[test]
+    fn the_band_holds_the_design_distance_where_the_pointwise_interval_does_not() {
+        use rand::{Rng, SeedableRng};
+        let (m, n, p) = (60, 200, 0.95);
+        let d: Vec<f64> = (0..m).map(|j| 0.5 * j as f64).collect();
+        // Below p to 5 m, at p from there to 25 m, then above it.
+        let truth = |x: f64| match x {
+            x if x < 5.0 => 0.5 + 0.08 * x,
+            x if x < 25.0 => p,
+            _ => 0.99,
+        };
+        let d_p = 5.0;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let (mut band_holds, mut pointwise_holds) = (0, 0);
+        let reps = 400;
+        for _ in 0..reps {
+            let within: Vec<usize> = (d.iter())
+                .map(|&x| (0..n).filter(|_| rng.random::<f64>() <= truth(x)).count())
+                .collect();
+            let (lo, hi) = design_band(&d, &within, n, p);
+            band_holds += usize::from(lo <= d_p && d_p <= hi);
+            let q = design_distance(&d, &within, n, p);
+            pointwise_holds += usize::from(q.lo <= d_p && d_p <= q.hi);
+        }
+        let share = |k: usize| k as f64 / reps as f64;
+        assert!(share(band_holds) >= 0.95, "band: {}", share(band_holds));
+        assert!(
+            share(pointwise_holds) < 0.9,
+            "pointwise: {}",
+            share(pointwise_holds)
+        );
     }
 
     /// `d_p` is where the fraction weighed within the class settles at or above `p` for good,

@@ -1,5 +1,6 @@
 //! What a drawn study writes beside its summary (docs/physics.md section 14): `quantiles.csv`
-//! (`group, output, p, value, lo, hi`), `design.csv` (`group, class, p, d_p_m, lo_m, hi_m`),
+//! (`group, output, p, value, lo, hi`), `design.csv` (`group, class, p, d_p_m, lo_m, hi_m,
+//! band_lo_m, band_hi_m`),
 //! with a Saltelli design `sobol.csv` (`group, output, input, first, first_lo, first_hi, total,
 //! total_lo, total_hi`); the charts of the exceedance curves, of each quantile's convergence and
 //! of the Sobol indices; the report's section and the console's lines. `+∞` (a figure that does
@@ -54,18 +55,19 @@ pub fn drawn_tables(groups: &[GroupResult]) -> Result<Vec<(&'static str, DataFra
 
 fn design_frame(groups: &[GroupResult]) -> Result<DataFrame, ReportError> {
     let (mut g_, mut c_) = (Vec::new(), Vec::new());
-    let mut cols: [Vec<f64>; 4] = Default::default();
+    let mut cols: [Vec<f64>; 6] = Default::default();
     for g in groups {
         for d in &g.design {
             g_.push(g.label.clone());
             c_.push(d.class.to_string());
             let q = &d.quantile;
-            for (col, v) in cols.iter_mut().zip([q.p, q.value, q.lo, q.hi]) {
+            let values = [q.p, q.value, q.lo, q.hi, d.band.0, d.band.1];
+            for (col, v) in cols.iter_mut().zip(values) {
                 col.push(v);
             }
         }
     }
-    let [p, d, lo, hi] = cols;
+    let [p, d, lo, hi, band_lo, band_hi] = cols;
     DataFrame::new_infer_height(vec![
         Column::new("group".into(), g_),
         Column::new("class".into(), c_),
@@ -73,6 +75,8 @@ fn design_frame(groups: &[GroupResult]) -> Result<DataFrame, ReportError> {
         Column::new("d_p_m".into(), d),
         Column::new("lo_m".into(), lo),
         Column::new("hi_m".into(), hi),
+        Column::new("band_lo_m".into(), band_lo),
+        Column::new("band_hi_m".into(), band_hi),
     ])
     .map_err(table_error("design.csv"))
 }
@@ -379,20 +383,28 @@ fn group_section(s: &mut String, p: f64, g: &GroupResult) {
         let _ = writeln!(
             s,
             "\nThe design distance d_p: from it on, at least p = {} of the crossings are weighed \
-             within each OIML R134 class at every distance (the interval from the Wilson bounds \
-             of that fraction):\n\n| class | d_p (m) | {conf:.0} % \
-             interval (m) |\n|---|---:|---|",
+             within each OIML R134 class at every distance. Its pointwise interval comes from \
+             the Wilson bounds of that fraction at each distance; the interval held at every \
+             distance at once, from Clopper-Pearson bounds shared over the search's distances \
+             (Bonferroni), holds d_p with at least {conf:.0} % confidence when the crossings are \
+             drawn independently (and is expected to under Sobol or Latin hypercube points, \
+             which spread more evenly): its upper end is a distance that serves p of the \
+             crossings with that confidence, and more crossings bring it towards d_p.\n\n| class | \
+             d_p (m) | {conf:.0} % interval, pointwise (m) | {conf:.0} % interval, at every \
+             distance at once (m) |\n|---|---:|---|---|",
             p
         );
         for x in &g.design {
             let q = &x.quantile;
             let _ = writeln!(
                 s,
-                "| {} | {} | {} – {} |",
+                "| {} | {} | {} – {} | {} – {} |",
                 x.class,
                 m(q.value),
                 m(q.lo),
-                m(q.hi)
+                m(q.hi),
+                m(x.band.0),
+                m(x.band.1)
             );
         }
         unreached(s, p, g);
@@ -445,12 +457,15 @@ pub fn drawn_lines(study: &Study, groups: &[GroupResult]) -> Vec<String> {
                 if q.value.is_finite() {
                     let _ = write!(
                         line,
-                        "; d_p at p = {} for class {}: {} m ({} – {} m)",
+                        "; d_p at p = {} for class {}: {} m ({} – {} m; {} – {} m at every \
+                         distance at once)",
                         q.p,
                         x.class,
                         m(q.value),
                         m(q.lo),
-                        m(q.hi)
+                        m(q.hi),
+                        m(x.band.0),
+                        m(x.band.1)
                     );
                 } else {
                     let _ = write!(
@@ -464,11 +479,14 @@ pub fn drawn_lines(study: &Study, groups: &[GroupResult]) -> Vec<String> {
                         let q = &y.quantile;
                         let _ = write!(
                             line,
-                            "; class {} from {} m ({} – {} m)",
+                            "; class {} from {} m ({} – {} m; {} – {} m at every distance at \
+                             once)",
                             y.class,
                             m(q.value),
                             m(q.lo),
-                            m(q.hi)
+                            m(q.hi),
+                            m(y.band.0),
+                            m(y.band.1)
                         );
                     }
                 }
@@ -504,10 +522,12 @@ mod tests {
                 DesignDistance {
                     class: "1",
                     quantile: q(f64::INFINITY),
+                    band: (f64::INFINITY, f64::INFINITY),
                 },
                 DesignDistance {
                     class: "2",
                     quantile: q(1.0),
+                    band: (1.0, 1.0),
                 },
             ],
             distances: vec![1.0, 2.0, 3.0],
