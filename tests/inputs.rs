@@ -85,6 +85,17 @@ fn inline_polyline_points_are_the_csvs_profile() {
     .unwrap_err();
     assert_eq!(e.key.to_string(), "bump[0].points", "{e}");
 
+    // A point of three numbers, or of one, is refused at its place, as a CSV row of three is.
+    for (points, at, n) in [
+        ("[[0.0, 0.0], [0.1, 0.05, 9.0], [0.2, 0.0]]", 1, "length 3"),
+        ("[[0.0, 0.0], [0.1, 0.05], [0.2]]", 2, "length 1"),
+    ] {
+        let e = inline(points, "").unwrap_err();
+        assert_eq!(e.key.to_string(), format!("bump[0].points[{at}]"), "{e}");
+        let text = e.to_string();
+        assert!(text.contains(n) && text.contains("two numbers"), "{e}");
+    }
+
     let arc = format!("{HEAD}speeds_kmh = 3.6\n{LADEN_TYPE_B}points = [[0.0, 0.0], [0.1, 0.0]]\n");
     let e = resolve_study(&Source::from_text("t.toml", arc), &studies_dir(), false).unwrap_err();
     assert_eq!(e.key.to_string(), "bump[0].points", "{e}");

@@ -126,7 +126,11 @@ fn polyline_bump(src: &Source, dir: &Path, key: &KeyPath, b: &RawBump) -> Result
         (Some(_), Some(_)) => {
             return Err(src.error(key.key("points"), "give `points` or `file`, not both"));
         }
-        (Some(points), None) => (points.clone(), None, Vec::new()),
+        (Some(points), None) => (
+            points.iter().map(|p| (p.0, p.1)).collect(),
+            None,
+            Vec::new(),
+        ),
         (None, Some(file)) => {
             let path = dir.join(file);
             let text = std::fs::read_to_string(&path).map_err(|e| {

@@ -514,7 +514,7 @@ pub struct RawBump {
     /// CSV file of a polyline (columns `s_m,h_m`), relative to the study file.
     pub file: Option<String>,
     /// A polyline's points given inline, `[[s_m, h_m], ...]`, instead of `file`.
-    pub points: Option<Vec<(f64, f64)>>,
+    pub points: Option<Vec<RawPoint>>,
     /// `point` (the seed study), `rolling` (a rigid wheel of each axle's tyre radius) or
     /// `envelope` (each axle's flexible tyre, its cam: the default).
     pub contact: Option<RawContact>,
@@ -581,5 +581,40 @@ impl RawTyre {
             RawTyre::Linear => crate::sim::TyreLaw::Linear,
             RawTyre::Unilateral => crate::sim::TyreLaw::Unilateral,
         }
+    }
+}
+
+/// A polyline's point `[s_m, h_m]`: exactly two numbers. (A tuple would take the first two of
+/// a longer array and drop the rest without a word, where a CSV row of three is refused.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawPoint(pub f64, pub f64);
+
+impl<'de> Deserialize<'de> for RawPoint {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
+        struct Pair;
+        impl<'de> Visitor<'de> for Pair {
+            type Value = RawPoint;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a point [s_m, h_m] of two numbers")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawPoint, A::Error> {
+                let s = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let h = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+                let mut n = 2;
+                while seq.next_element::<IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n > 2 {
+                    return Err(A::Error::invalid_length(n, &self));
+                }
+                Ok(RawPoint(s, h))
+            }
+        }
+        d.deserialize_seq(Pair)
     }
 }
