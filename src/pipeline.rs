@@ -24,9 +24,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::digest::Digest;
 use crate::optimize::OptimizeError;
-use crate::optimize::design::{DesignResult, optimize};
+use crate::optimize::design::{DesignResult, optimize_until};
 use crate::optimize::drawn::{GroupResult, analyse_cases};
-use crate::optimize::sensitivity::{Sensitivity, screen};
+use crate::optimize::sensitivity::{Sensitivity, screen_until};
 use crate::optimize::traffic::{Crossing, TrafficNeed, traffic_needs};
 use crate::run::{BLOCK, CaseRow, Par, RunError, Shard, run_blocks};
 use crate::study::Study;
@@ -101,9 +101,9 @@ pub fn run_with<'s>(
 }
 
 /// As [`run_with`], stopping once `stop` is set (by another thread, or by `done`): no case
-/// starts after it (`run::run_cases_until`), nor the optimisation or the screening, and the
-/// run ends with [`RunError::Stopped`]. An optimisation or a screening already under way runs
-/// to its end first. A run that is not stopped gives what [`run_with`] gives.
+/// starts after it (`run::run_cases_until`), nor a candidate of the optimisation or a factor
+/// or trajectory of the screening, and the run ends with [`RunError::Stopped`]. A run that is
+/// not stopped gives what [`run_with`] gives.
 pub fn run_until<'s>(
     study: &'s Study,
     shard: Option<Shard>,
@@ -177,14 +177,18 @@ fn finish<'s>(
     let design = match (&study.optimize, whole) {
         (Some(spec), true) => {
             stopped()?;
-            Some(optimize(study, spec, par).map_err(PipelineError::Optimize)?)
+            let design = optimize_until(study, spec, par, stop);
+            stopped()?;
+            Some(design.map_err(PipelineError::Optimize)?)
         }
         _ => None,
     };
     let sensitivity = match (&study.sensitivity, whole) {
         (Some(spec), true) => {
             stopped()?;
-            Some(screen(study, spec, par).map_err(PipelineError::Sensitivity)?)
+            let screening = screen_until(study, spec, par, stop);
+            stopped()?;
+            Some(screening.map_err(PipelineError::Sensitivity)?)
         }
         _ => None,
     };

@@ -7,9 +7,10 @@ use common::*;
 
 use proptest::prelude::*;
 use speedbump::model::Signal;
-use speedbump::optimize::design::{DesignProblem, optimize};
-use speedbump::optimize::sensitivity::screen;
-use speedbump::run::Par;
+use speedbump::optimize::OptimizeError;
+use speedbump::optimize::design::{DesignProblem, optimize, optimize_until};
+use speedbump::optimize::sensitivity::{screen, screen_until};
+use speedbump::run::{Par, RunError};
 use speedbump::sim::{Plant, Workspace, run_case};
 use speedbump::study::{Source, resolve_study};
 
@@ -621,4 +622,41 @@ fn robust_optimum_is_no_worse_over_the_band_than_the_nominal_one() {
     assert_eq!(robust.nominal_worst.params, r.best.params);
     // The nominal optimum is the better on its own terms.
     assert!(r.best.objective.unwrap() <= robust.best_nominal.objective.unwrap() + 1e-9);
+}
+
+/// A stop flag (Ctrl-C from Python) gives up an optimisation and a screening: once it is set a
+/// candidate is not simulated, and the search and the screening end with `Stopped`, not with
+/// a result made of what was skipped. Unset, the flag changes nothing.
+#[test]
+fn a_stop_flag_gives_up_the_optimisation_and_the_screening() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let s = study(&problem_text(
+        "method = \"grid_nelder_mead\"\ngrid = 3\niterations = 5",
+    ));
+    let spec = s.optimize.clone().unwrap();
+    let flag = AtomicBool::new(false);
+    let problem = DesignProblem::new(&s, &spec).with_stop(&flag);
+    let p = [0.05, 0.4];
+    let simulated = problem.evaluate(&p);
+    assert!(!simulated.crossings.is_empty() && simulated.cost < 1e9);
+    assert_eq!(simulated, DesignProblem::new(&s, &spec).evaluate(&p));
+    flag.store(true, Ordering::Relaxed);
+    let skipped = problem.evaluate(&p);
+    assert!(skipped.crossings.is_empty() && skipped.objective.is_none());
+    assert!(matches!(
+        optimize_until(&s, &spec, Par::Threads(2), &flag),
+        Err(OptimizeError::Run(RunError::Stopped))
+    ));
+    let unset = AtomicBool::new(false);
+    let a = optimize_until(&s, &spec, Par::Threads(2), &unset).unwrap();
+    assert_eq!(a.best, optimize(&s, &spec, Par::Threads(2)).unwrap().best);
+
+    let s = study(&format!(
+        "{HEAD}\nspeeds_kmh = [3.6]\n{LADEN_TYPE_B}\n[sensitivity]\ncase = 0\nstep = 0.05\n"
+    ));
+    let spec = s.sensitivity.clone().unwrap();
+    assert!(matches!(
+        screen_until(&s, &spec, Par::Threads(2), &flag),
+        Err(OptimizeError::Run(RunError::Stopped))
+    ));
 }

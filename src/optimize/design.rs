@@ -34,7 +34,7 @@
 //! References: JT/T 713-2008 (road speed humps); J. Kennedy, R. Eberhart, "Particle swarm
 //! optimization", Proc. IEEE ICNN 1995; J. A. Nelder, R. Mead, Computer Journal 7(4), 1965.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use argmin::core::observers::{Observe, ObserverMode};
@@ -55,6 +55,11 @@ use crate::study::{Bump, Study};
 /// Cost added per violated constraint, m. Far above any distance a bump needs, so every
 /// infeasible point costs more than every feasible one.
 pub const PENALTY: f64 = 1.0e3;
+
+/// The cost of a candidate not simulated because the search was stopped: finite, as every cost
+/// is, and far above any simulated point's (each violated constraint adds at most about
+/// `PENALTY · 1e3`).
+pub const STOPPED_COST: f64 = 1.0e12;
 
 /// Relative slack under which a constraint counts as active at the optimum.
 pub const ACTIVE_TOL: f64 = 0.01;
@@ -133,7 +138,12 @@ pub struct DesignProblem<'a> {
     /// The first (vehicle, load) left out, for the error when none is left.
     first_invalid: Option<Invalid>,
     evaluations: AtomicU64,
+    /// Once set, a candidate is not simulated and the solver stops ([`optimize_until`]).
+    stop: &'a AtomicBool,
 }
+
+/// A stop flag that is never set.
+static NEVER: AtomicBool = AtomicBool::new(false);
 
 /// The worst figures over the cases of a candidate so far: `None` once a case gives none.
 struct Worst {
@@ -211,7 +221,20 @@ impl<'a> DesignProblem<'a> {
             plants,
             first_invalid,
             evaluations: AtomicU64::new(0),
+            stop: &NEVER,
         }
+    }
+
+    /// The same problem, given up once `stop` is set: a candidate evaluated after that is not
+    /// simulated (its cost is [`STOPPED_COST`], and nothing of it is to be used), so that the
+    /// solver's remaining iterations cost next to nothing.
+    pub fn with_stop(mut self, stop: &'a AtomicBool) -> Self {
+        self.stop = stop;
+        self
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
     }
 
     /// The error when no (vehicle, load) can be simulated, naming the first and why.
@@ -273,6 +296,10 @@ impl<'a> DesignProblem<'a> {
             violations,
             cost: 0.0,
         };
+        if self.stopped() {
+            eval.cost = STOPPED_COST;
+            return eval;
+        }
         let mut worst = Worst::new();
         let mut ws = Workspace::default();
         for plant in &self.plants {
@@ -636,6 +663,8 @@ impl CostFunction for Borrowed<'_, '_> {
     type Output = f64;
 
     fn cost(&self, p: &Self::Param) -> Result<f64, Error> {
+        // Not an error once stopped: argmin's solvers unwrap a cost's error (a panic). Each
+        // evaluation left costs nothing, and the search's end is thrown away.
         Ok(self.problem.evaluate(p).cost)
     }
 
@@ -743,7 +772,34 @@ pub struct OptimumRows {
 /// evaluated as `par` says (the result is the same for every `par`), and then the optimum as
 /// cases of the study.
 pub fn optimize(study: &Study, spec: &DesignSpec, par: Par) -> Result<DesignResult, OptimizeError> {
-    let problem = DesignProblem::new(study, spec);
+    optimize_until(study, spec, par, &NEVER)
+}
+
+/// As [`optimize`], given up once `stop` is set (by another thread): no candidate is simulated
+/// after that, the solver's remaining iterations run through at next to no cost, and the search
+/// ends with [`RunError::Stopped`]. A search that is not stopped gives what [`optimize`] gives.
+pub fn optimize_until(
+    study: &Study,
+    spec: &DesignSpec,
+    par: Par,
+    stop: &AtomicBool,
+) -> Result<DesignResult, OptimizeError> {
+    let result = optimize_with(study, spec, par, stop);
+    // Whatever was found after the flag was set (a solver's error, a candidate not simulated)
+    // is not a result.
+    if stop.load(Ordering::Relaxed) {
+        return Err(RunError::Stopped.into());
+    }
+    result
+}
+
+fn optimize_with(
+    study: &Study,
+    spec: &DesignSpec,
+    par: Par,
+    stop: &AtomicBool,
+) -> Result<DesignResult, OptimizeError> {
+    let problem = DesignProblem::new(study, spec).with_stop(stop);
     if let Some(e) = problem.no_valid_plant() {
         return Err(e);
     }
@@ -769,7 +825,7 @@ pub fn optimize(study: &Study, spec: &DesignSpec, par: Par) -> Result<DesignResu
     };
     let without_comfort = match spec.without_comfort_limits() {
         Some(free) => {
-            let problem = DesignProblem::new(study, &free);
+            let problem = DesignProblem::new(study, &free).with_stop(stop);
             let recorder = Recorder::default();
             let param = par.install(|parallel| search(&problem, &free, &recorder, parallel))??;
             Some(problem.evaluate(&param))
@@ -799,7 +855,9 @@ fn robust_search(
     nominal_best: &Candidate,
     par: Par,
 ) -> Result<RobustResult, OptimizeError> {
-    let problem = DesignProblem::new(study, spec).with_robust(robust.clone());
+    let problem = DesignProblem::new(study, spec)
+        .with_robust(robust.clone())
+        .with_stop(nominal.stop);
     let recorder = Recorder::default();
     let (param, evaluations) = par.install(|parallel| -> Result<_, OptimizeError> {
         let best = search(&problem, spec, &recorder, parallel)?;

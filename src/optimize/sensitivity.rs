@@ -28,14 +28,15 @@
 //! References: A. Saltelli et al., *Global Sensitivity Analysis: The Primer*, Wiley 2008,
 //! ch. 3 (Morris, with the μ* of Campolongo et al. 2007); M. D. Morris, Technometrics 33(2), 1991.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use rand::{Rng, SeedableRng};
 
 use super::OptimizeError;
 use crate::model::{ParamId, Signal};
 use crate::road::Profile;
-use crate::run::Par;
-use crate::run::map_items;
 use crate::run::setup::{VehicleSetup, case_settings};
+use crate::run::{Par, RunError, map_items};
 use crate::sim::{DecayCriterion, Settings, Workspace, run_case};
 use crate::study::spec::{SMOOTHNESS_FLOOR, SensitivityMethod, SensitivitySpec};
 use crate::study::{Bump, Case, ContactKind, Study};
@@ -225,6 +226,18 @@ pub fn screen(
     spec: &SensitivitySpec,
     par: Par,
 ) -> Result<Sensitivity, OptimizeError> {
+    screen_until(study, spec, par, &AtomicBool::new(false))
+}
+
+/// As [`screen`], given up once `stop` is set (by another thread): no factor's runs nor
+/// trajectory start after that, and the screening ends with [`RunError::Stopped`]. A screening
+/// that is not stopped gives what [`screen`] gives.
+pub fn screen_until(
+    study: &Study,
+    spec: &SensitivitySpec,
+    par: Par,
+    stop: &AtomicBool,
+) -> Result<Sensitivity, OptimizeError> {
     let cases = study.cases();
     let case = *cases.get(spec.case).ok_or(OptimizeError::CaseOutOfRange {
         case: spec.case,
@@ -254,7 +267,7 @@ pub fn screen(
     let mut peak_names = vec!["body".to_string(), "pitch".to_string()];
     peak_names.extend((0..n_axles).map(|i| format!("axle{}", i + 1)));
     let (elasticities, morris, evaluations) = par.install(|parallel| {
-        let elasticities = one_at_a_time(&setup, &factors, &base, spec, parallel);
+        let elasticities = one_at_a_time(&setup, &factors, &base, spec, parallel, stop);
         let mut evaluations = 1 + 4 * factors.len();
         let morris = match spec.method {
             SensitivityMethod::OneAtATime => Vec::new(),
@@ -265,11 +278,15 @@ pub fn screen(
             } => {
                 let plan = MorrisPlan::new(factors.len(), spec.step, trajectories, levels, seed);
                 evaluations += plan.simulations();
-                plan.screen(&setup, &factors, parallel)
+                plan.screen(&setup, &factors, parallel, stop)
             }
         };
         (elasticities, morris, evaluations)
     })?;
+    // What was skipped once the flag was set is not a result.
+    if stop.load(Ordering::Relaxed) {
+        return Err(RunError::Stopped.into());
+    }
     Ok(Sensitivity {
         base,
         peak_names,
@@ -289,11 +306,15 @@ fn one_at_a_time(
     base: &Outputs,
     spec: &SensitivitySpec,
     parallel: bool,
+    stop: &AtomicBool,
 ) -> Vec<Elasticity> {
     let step = spec.step;
     let base_x: Vec<f64> = factors.iter().map(|f| f.base).collect();
     let indices: Vec<usize> = (0..factors.len()).collect();
     let perturbed: Vec<[Outputs; 4]> = map_items(parallel, &indices, |&i| {
+        if stop.load(Ordering::Relaxed) {
+            return std::array::from_fn(|_| base.clone());
+        }
         let run = |rel: f64| {
             let mut x = base_x.clone();
             x[i] *= 1.0 + rel;
@@ -423,9 +444,18 @@ impl MorrisPlan {
     }
 
     /// μ* and σ of every factor's elementary effects, ranked by distance μ*.
-    fn screen(&self, setup: &Setup, factors: &[Factor], parallel: bool) -> Vec<MorrisRow> {
+    fn screen(
+        &self,
+        setup: &Setup,
+        factors: &[Factor],
+        parallel: bool,
+        stop: &AtomicBool,
+    ) -> Vec<MorrisRow> {
         let effects: Vec<Vec<(usize, f64, f64)>> =
             map_items(parallel, &self.trajectories, |(u0, order)| {
+                if stop.load(Ordering::Relaxed) {
+                    return Vec::new();
+                }
                 self.effects(setup, factors, u0, order)
             });
         let of = |i: usize, pick: fn(&(usize, f64, f64)) -> f64| -> Vec<f64> {
