@@ -9,6 +9,7 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -26,7 +27,8 @@ use crate::study::{self, InputError, StudyError};
 /// The exit statuses, for the --help of `speedbump` and of `speedbump study`.
 const EXIT_STATUS: &str = "Exit status: 0 when the command has done its work (a study's flagged \
 cases included: they are rows of its tables), 1 when `study --strict` found a flagged case, \
-2 for input that cannot be used, 3 when the results could not be written.";
+2 for input that cannot be used, 3 when the results could not be written, 130 when Ctrl-C \
+stopped a study run (its results folder is left as it was; a second Ctrl-C ends it at once).";
 
 /// Where to put a speed bump in front of a truck scale: simulates a truck crossing the bump,
 /// measures how long its vibration takes to die down, and turns that into the minimum
@@ -56,8 +58,8 @@ pub enum Command {
         /// Results folder [default: results/<study name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads; 0 uses every core.
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, 0 to 1024; 0 uses every core.
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
         /// Print only where the results went and the short summary; no progress bar.
         #[arg(long, short)]
@@ -100,8 +102,8 @@ pub enum Command {
         /// Results folder [default: results/<calibration name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads; 0 uses every core.
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, 0 to 1024; 0 uses every core.
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
     /// Write one case's A, B, output map, dt, input samples and the engine's accelerations to a
@@ -140,6 +142,17 @@ fn parse_repeats(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err(format!("{s} is out of range: a whole number, repeats >= 1")),
+    }
+}
+
+/// A worker-thread count, 0 (one per core) to [`crate::run::MAX_THREADS`].
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let max = crate::run::MAX_THREADS;
+    match s.parse::<usize>() {
+        Ok(n) if n <= max => Ok(n),
+        _ => Err(format!(
+            "{s} is out of range: a whole number, 0 (one per core) <= threads <= {max}"
+        )),
     }
 }
 
@@ -305,10 +318,15 @@ fn run_study(
     }
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
-    let never = std::sync::atomic::AtomicBool::new(false);
     let par = Par::Threads(threads);
-    let (run, written) = report::run_into(&out_dir, &study, shard, par, &|| bar.inc(1), &never)?;
+    stop_on_interrupt();
+    let result = report::run_into(&out_dir, &study, shard, par, &|| bar.inc(1), &INTERRUPTED);
     bar.finish_and_clear();
+    // A run stopped by Ctrl-C wrote nothing: whatever it ended with, that is what happened.
+    if result.is_err() && INTERRUPTED.load(Ordering::SeqCst) {
+        return Err(Interrupted { out: out_dir }.into());
+    }
+    let (run, written) = result?;
     for line in console::decision_lines(&run) {
         println!("{line}");
     }
@@ -324,6 +342,47 @@ fn run_study(
     println!("wrote {}", written.path.display());
     println!("{}", console::Headline::new(&study, &run.digest));
     Ok(run.flagged() > 0)
+}
+
+/// Set by the first Ctrl-C (SIGINT) during a `study` run: no case starts after it, and the run
+/// ends without its results, leaving the folder as it was. A second Ctrl-C ends the process at
+/// once.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// A `study` run stopped by Ctrl-C (exit code 130, the shell's for an interrupt).
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted: no results written, {} is as it was", out.display())]
+pub struct Interrupted {
+    out: PathBuf,
+}
+
+/// From here on the first Ctrl-C sets [`INTERRUPTED`] instead of ending the process.
+fn stop_on_interrupt() {
+    #[cfg(unix)]
+    // SAFETY: the handler only swaps an atomic and, the second time, restores the default
+    // action and raises the signal again, all async-signal-safe.
+    unsafe {
+        libc::signal(
+            libc::SIGINT,
+            on_interrupt as extern "C" fn(libc::c_int) as libc::sighandler_t,
+        );
+    }
+}
+
+#[cfg(unix)]
+extern "C" fn on_interrupt(_: libc::c_int) {
+    if INTERRUPTED.swap(true, Ordering::SeqCst) {
+        // SAFETY: signal(2) and raise(3) are async-signal-safe.
+        unsafe {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            libc::raise(libc::SIGINT);
+        }
+    }
+}
+
+/// Whether `e` is a run stopped by Ctrl-C.
+pub fn is_interrupted(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.is::<Interrupted>())
 }
 
 /// Largest run whose tables are printed; beyond it they would bury the summary.

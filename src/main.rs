@@ -1,6 +1,7 @@
 //! The `speedbump` binary: parses the command line, runs it, prints errors with their cause
 //! chain and maps the outcome to the exit code: 0 done (flagged cases are results, not
-//! failures), 1 flagged cases under `study --strict`, 2 unusable input, 3 failure to write.
+//! failures), 1 flagged cases under `study --strict`, 2 unusable input, 3 failure to write,
+//! 130 a study run stopped by Ctrl-C (nothing written).
 
 use std::process::ExitCode;
 
@@ -11,7 +12,7 @@ use std::process::ExitCode;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use clap::Parser;
-use speedbump::cli::{Cli, Outcome, is_input_error, run};
+use speedbump::cli::{Cli, Outcome, is_input_error, is_interrupted, run};
 
 fn main() -> ExitCode {
     restore_sigpipe();
@@ -22,7 +23,9 @@ fn main() -> ExitCode {
         Ok(Outcome::FlaggedUnderStrict) => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e:#}");
-            if is_input_error(&e) {
+            if is_interrupted(&e) {
+                ExitCode::from(130)
+            } else if is_input_error(&e) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(3)

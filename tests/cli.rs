@@ -897,3 +897,69 @@ fn a_file_of_another_kind_is_named_as_such() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+/// Ctrl-C during a study run stops it between cases: exit 130, the message says nothing was
+/// written, the results folder is as it was and no staging folder is left behind. The signal
+/// is sent once the run's staging folder exists (the run is under way); the study takes some
+/// seconds whole, so a run that ignored the signal would end with 0 and a new folder.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_study_and_leaves_the_folder_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("traffic");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("study.toml"), "# an earlier run's\n").unwrap();
+    let staging = dir.path().join(".traffic.partial");
+    let mut child = bin()
+        .args(["study", "--quiet", "--out"])
+        .arg(&out)
+        .arg(studies_dir().join("traffic.toml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while !staging.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended first");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SAFETY: kill(2) on the child's own pid.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    let end = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&end.stderr);
+    assert_eq!(end.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("interrupted: no results written"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("study.toml")).unwrap(),
+        "# an earlier run's\n"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["traffic"], "{left:?}");
+}
+
+/// `--threads` above 1 024 is refused before anything starts (a pool of 20 000 threads took
+/// minutes to start, and could not be stopped meanwhile), naming the range.
+#[test]
+fn too_many_threads_are_refused() {
+    let dir = workdir();
+    for cmd in ["study", "calibrate"] {
+        let file = match cmd {
+            "study" => "studies/paper.toml",
+            _ => "studies/calibrate_paper.toml",
+        };
+        let out = run_in(dir.path(), [cmd, file, "--threads", "5000"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd}: {stderr}");
+        assert!(
+            stderr.contains("5000 is out of range") && stderr.contains("threads <= 1024"),
+            "{cmd}: {stderr}"
+        );
+    }
+}

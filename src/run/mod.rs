@@ -23,6 +23,10 @@ pub use shard::Shard;
 
 use rayon::prelude::*;
 
+/// The most worker threads a run may ask for: well above any one machine's cores, and few
+/// enough that starting them takes a fraction of a second (a pool of 20 000 took minutes).
+pub const MAX_THREADS: usize = 1024;
+
 /// How to run: on this thread, or on a pool of `n` threads (0: one per core).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Par {
