@@ -215,11 +215,31 @@ pub enum MergeError {
     /// The merged summary could not be encoded.
     #[error(transparent)]
     Encode(#[from] PolarsError),
+    /// The merged summary could not be written (a full disk, say).
+    #[error("writing {} and summary.csv beside it", parquet.display())]
+    WriteSummary {
+        parquet: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     /// A drawn study's tables could not be made.
     #[error(transparent)]
     Tables(#[from] ReportError),
     #[error(transparent)]
     Write(#[from] WriteError),
+}
+
+/// A file error of the summary's writers, named by the files: a polars error of the tables is
+/// its I/O error, which it would otherwise print twice (as itself and as its source) with no
+/// path.
+fn write_summary_error(parquet: &Path, e: MergeError) -> MergeError {
+    match e {
+        MergeError::Encode(PolarsError::IO { error, .. }) => MergeError::WriteSummary {
+            parquet: parquet.to_owned(),
+            source: std::io::Error::new(error.kind(), error.to_string()),
+        },
+        e => e,
+    }
 }
 
 impl MergeError {
@@ -316,7 +336,8 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
         output::write_atomic_with(&csv, |tc| {
             summary::write_tables(Some(tp), Some(tc), cases, group, &mut range)
         })
-    })?;
+    })
+    .map_err(|e| write_summary_error(&path, e))?;
     let drawn = drawn_study.and_then(|study| analyse_cases(study, &|i| study.case(i), &drawn));
     if let Some(groups) = &drawn {
         for (name, mut t) in drawn::drawn_tables(groups)? {
@@ -604,5 +625,28 @@ fn list_or_none(shards: &[usize]) -> String {
     } else {
         let words: Vec<String> = shards.iter().map(usize::to_string).collect();
         words.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A full disk under the merged summary's writers reads as the files it was writing, with
+    /// the system's reason once (it came as polars' error, printed as itself and again as its
+    /// source, with no path).
+    #[test]
+    fn a_write_error_of_the_summary_names_its_files_and_says_why_once() {
+        let full = std::io::Error::from_raw_os_error(28);
+        let why = full.to_string();
+        let e = write_summary_error(
+            Path::new("out/summary.parquet"),
+            MergeError::Encode(PolarsError::from(full)),
+        );
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert_eq!(
+            text,
+            format!("writing out/summary.parquet and summary.csv beside it: {why}")
+        );
     }
 }
