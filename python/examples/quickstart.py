@@ -1,6 +1,7 @@
 """Quick start: the seed study from Python, its answer plotted, and one crossing on its own.
 
-Run from the repository's root (the study names its files relative to it):
+Run from the repository's root (this script names the study and the vehicle file from it; the
+study names its own files relative to itself):
 
     python python/examples/quickstart.py
 

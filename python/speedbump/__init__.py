@@ -12,8 +12,10 @@ points cover what a notebook needs:
   axle loads.
 
 Every input is read by the engine's own readers, so a bad one raises :class:`InputError` (a
-``ValueError``) with the command line's ``file:line: key`` message and its valid range. Runs
-release the interpreter lock; Ctrl-C stops a study between cases with ``KeyboardInterrupt``.
+``ValueError``) with the command line's ``file:line: key`` message and its valid range. Studies,
+single crossings and modes run with the interpreter lock released, so other Python threads keep
+running. Ctrl-C stops a study with ``KeyboardInterrupt``: between cases, and in an optimisation
+or a screening between candidate evaluations.
 
 The physics, definitions and column names are in the repository's ``docs/physics.md`` and
 ``studies/README.md``.
@@ -26,17 +28,18 @@ import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Mapping, Optional, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, SupportsIndex, Union
 
 import numpy as np
 import polars as pl
 
 from . import _native
-from ._native import InputError, __version__
+from ._native import MAX_THREADS, InputError, __version__
 
 __all__ = [
     "Case",
     "InputError",
+    "MAX_THREADS",
     "Modes",
     "StudyRun",
     "__version__",
@@ -56,7 +59,7 @@ class StudyRun:
     ``ok``. Nothing is on disk until :meth:`write` is called.
     """
 
-    def __init__(self, native: Any) -> None:
+    def __init__(self, native: _native.StudyRun) -> None:
         self._native = native
         self._summary: Optional[pl.DataFrame] = None
         self._series: Optional[pl.DataFrame] = None
@@ -103,8 +106,12 @@ class StudyRun:
         """The decision tables beside the summary, by name: ``optimize_history`` and
         ``optimum`` (the optimum's summary rows) for a study with ``[optimize]``,
         ``sensitivity`` and ``morris`` for one with ``[sensitivity]``, ``traffic`` (each
-        vehicle's and the mix's distances) for one with traffic shares; empty for a plain sweep.
-        The results folder holds each as ``<name>.csv``."""
+        vehicle's and the mix's distances) for one with traffic shares, and for a drawn study
+        ``quantiles`` (P50 to P99 of each output), ``design`` (``d_p`` per class with the
+        interval from each distance's own bounds, ``lo_m`` and ``hi_m``, and the one that holds
+        at every distance at once, ``band_lo_m`` and ``band_hi_m``) and, with ``sobol = true``,
+        ``sobol`` (first-order and total indices); empty for a plain sweep. The results folder
+        holds each as ``<name>.csv``; ``studies/README.md`` gives their columns."""
         if self._tables is None:
             self._tables = {
                 name: pl.read_parquet(io.BytesIO(data))
@@ -118,6 +125,11 @@ class StudyRun:
 
         ``dir`` defaults to ``results/<name>`` below the working directory. The folder is
         replaced whole: a failed write leaves the previous complete folder or none.
+
+        Raises:
+            InputError: ``dir`` is a file, or a folder holding files that are not a results
+                folder's (the write would delete them), as the command line refuses it.
+            OSError: the folder cannot be written.
         """
         return Path(self._native.write(None if dir is None else os.fspath(dir)))
 
@@ -129,26 +141,37 @@ class StudyRun:
 
 
 def run_study(
-    path: PathLike, threads: Optional[int] = None, progress: Progress = False
+    path: PathLike,
+    threads: Optional[SupportsIndex] = None,
+    progress: Progress = False,
+    *,
+    force: bool = False,
 ) -> StudyRun:
     """Runs the study file ``path`` exactly as ``speedbump study`` does.
 
     Args:
-        path: the study file (TOML), e.g. ``"studies/paper.toml"``. Paths inside it are taken
-            from the working directory, as on the command line.
-        threads: worker threads; None or 0 uses every core. The results do not depend on it.
+        path: the study file (TOML), e.g. ``"studies/paper.toml"``, from the working
+            directory. Paths inside it (vehicle and polyline files) are taken from the study
+            file's folder, as on the command line.
+        threads: worker threads, a whole number (numpy integers too) from 0 to
+            ``MAX_THREADS`` (1024); None or 0 uses every core. The results do not depend on it.
         progress: True prints ``done/total cases`` to stderr while the study runs; a callable
             is called as ``progress(done, total)`` about 20 times a second.
+        force: run a study that expands to more cases than the limit (1 000 000), as the
+            command line's ``--force`` does.
 
     Returns:
         The run, with ``.summary``, ``.series``, ``.tables`` and ``.write()``.
 
     Raises:
-        InputError: the study (or a file it names) cannot be read or is out of range.
-        KeyboardInterrupt: Ctrl-C; the cases already running finish, nothing is written.
+        InputError: the study (or a file it names) cannot be read or is out of range, it
+            expands to more cases than the limit without ``force=True``, or ``threads`` is out
+            of range.
+        KeyboardInterrupt: Ctrl-C; the cases already running finish, an optimisation or a
+            screening stops at its next candidate evaluation, and nothing is written.
     """
-    n = _threads(threads)
-    return StudyRun(_native.run_study(os.fspath(path), n, _progress(progress)))
+    native = _native.run_study(os.fspath(path), threads, _progress(progress), force=force)
+    return StudyRun(native)
 
 
 @dataclass(frozen=True)
@@ -160,9 +183,11 @@ class Case:
             empty cell), as ``run_study(...).summary`` would hold it.
         t: sample times, s.
         signals: signal name to samples, SI units: ``road_axle{i}`` (the road input under
-            axle i, m), ``body`` (m/s²), ``pitch`` (rad/s²), ``axle{i}`` (m/s²),
-            ``tyre_force_axle{i}`` (dynamic tyre force, N), ``deflection{s}`` (m), and with
-            ``settings={"comfort": True}`` ``seat`` and ``seat_weighted`` (m/s²).
+            axle i, m), ``body`` (m/s²), ``pitch`` (rad/s²), for a vehicle of several bodies
+            (a tractor and semitrailer) ``body{k}`` and ``pitch{k}`` of each further body k
+            (``body2``, ``pitch2``), ``axle{i}`` (m/s²), ``tyre_force_axle{i}`` (dynamic tyre
+            force, N), ``deflection{s}`` (m), and with ``settings={"comfort": True}`` ``seat``
+            and ``seat_weighted`` (m/s²). The arrays are the engine's own samples, not copies.
     """
 
     summary: Dict[str, Any]
@@ -198,13 +223,17 @@ def simulate(
     engine's study reader, so defaults, checks and messages are the command line's.
 
     Args:
-        vehicle: a vehicle file, e.g. ``"studies/vehicles/sx3255dr434c.toml"``.
+        vehicle: a vehicle file, e.g. ``"studies/vehicles/sx3255dr434c.toml"``, from the
+            working directory.
         speed_kmh: crossing speed, km/h.
         bump: the bump's keys, e.g. ``{"kind": "arc", "height": 0.05, "width": 0.38}``; kinds
-            ``arc``, ``cosine``, ``trapezoid`` (with ``top``) and ``polyline`` (with ``file``, a
-            CSV of ``s_m,h_m``, or ``points``, a sequence of ``(s_m, h_m)`` pairs).
+            ``arc`` and ``cosine`` (``height``, ``width``), ``trapezoid`` (``height``,
+            ``width`` and ``ramp``, each ramp's length) and ``polyline`` (``file``, a CSV of
+            ``s_m,h_m`` from the working directory, or ``points``, a sequence of
+            ``(s_m, h_m)`` pairs); lengths in m.
         payload_kg: payload, kg.
-        contact: ``"point"`` or ``"envelope"`` (default: the study default, envelope).
+        contact: ``"point"``, ``"rolling"`` (a rigid wheel of each axle's tyre radius) or
+            ``"envelope"`` (each axle's flexible tyre; the default).
         tyre: ``"linear"`` or ``"unilateral"`` (default: unilateral).
         tyre_damping: one tyre damping for every axle, N·s/m (default: the vehicle file's).
         settings: ``[settings]`` keys, e.g. ``{"dt": 0.0005, "decay": "crossing",
@@ -216,7 +245,8 @@ def simulate(
 
     Raises:
         InputError: an argument or the vehicle file is out of range; the message names the
-            argument (``bump.height``, ``speed_kmh``) and the valid range.
+            argument (``bump.height``, ``speed_kmh``) and the valid range. Lists and dicts may
+            nest at most 64 levels in an argument, and none may hold itself.
     """
     if not isinstance(bump, Mapping):
         raise _input_error(
@@ -295,10 +325,13 @@ def modes(vehicle: PathLike, payload_kg: float = 0.0) -> Modes:
     """The natural frequencies, damping ratios, mode shapes and static axle loads of the
     vehicle file ``vehicle`` carrying ``payload_kg``, as ``speedbump modes`` prints them.
 
+    ``payload_kg`` is taken as :func:`simulate` takes it: a number (numpy scalars too), not a
+    bool or a string.
+
     Raises:
-        InputError: the vehicle file cannot be read, or ``payload_kg`` is negative.
+        InputError: the vehicle file cannot be read, or ``payload_kg`` is not a number >= 0.
     """
-    d = _native.modes(os.fspath(vehicle), float(payload_kg))
+    d = _native.modes(os.fspath(vehicle), payload_kg)
     return Modes(
         vehicle=d["vehicle"],
         payload_kg=d["payload_kg"],
@@ -317,21 +350,10 @@ def modes(vehicle: PathLike, payload_kg: float = 0.0) -> Modes:
     )
 
 
-def _array(data: bytearray) -> np.ndarray:
-    """A float64 array over the engine's bytes, without a copy."""
-    return np.frombuffer(data, dtype=np.float64)
-
-
-def _threads(threads: Optional[int]) -> int:
-    if threads is None:
-        return 0
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
-        raise _input_error(
-            "run_study()",
-            "threads",
-            f"expected a whole number >= 0 (0 or None: every core), got {threads!r}",
-        )
-    return threads
+def _array(samples: Any) -> np.ndarray:
+    """A float64 array over the engine's samples, without a copy: the array keeps ``samples``
+    (the owner of the engine's memory) alive as its base."""
+    return np.asarray(samples)
 
 
 def _progress(progress: Progress) -> Optional[Callable[[int, int], Any]]:

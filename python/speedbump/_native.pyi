@@ -1,9 +1,25 @@
 """Type hints of the extension module `speedbump._native`; `speedbump/__init__.py` is the public
 face and documents each function."""
 
-from typing import Any, Callable, Dict, List, Optional, Tuple
+import os
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, SupportsIndex, Tuple, Union, final
+
+__all__ = [
+    "InputError",
+    "MAX_THREADS",
+    "Samples",
+    "StudyRun",
+    "__version__",
+    "modes",
+    "run_study",
+    "simulate",
+]
+
+_Path = Union[str, "os.PathLike[str]"]
 
 __version__: str
+MAX_THREADS: int
 
 class InputError(ValueError):
     """An input the engine cannot use. `str(e)` is the command line's message,
@@ -13,24 +29,37 @@ class InputError(ValueError):
     line: Optional[int]
     key: Optional[str]
 
+@final
 class StudyRun:
     @property
     def name(self) -> str: ...
     @property
-    def file(self) -> str: ...
+    def file(self) -> Path: ...
     @property
     def flagged(self) -> int: ...
     def summary_parquet(self) -> bytes: ...
     def series_parquet(self) -> Optional[bytes]: ...
     def tables_parquet(self) -> List[Tuple[str, bytes]]: ...
-    def write(self, dir: Optional[str] = None) -> str: ...
+    def write(self, dir: Optional[_Path] = None) -> Path: ...
+    def __len__(self) -> int: ...
+
+@final
+class Samples:
+    """A case's samples, for `numpy.asarray` to view without a copy."""
+
+    @property
+    def __array_interface__(self) -> Dict[str, Any]: ...
     def __len__(self) -> int: ...
 
 def run_study(
-    path: str, threads: int = 0, progress: Optional[Callable[[int, int], Any]] = None
+    path: _Path,
+    threads: Optional[SupportsIndex] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+    *,
+    force: bool = False,
 ) -> StudyRun: ...
 def simulate(
-    vehicle: str,
+    vehicle: _Path,
     *,
     speed_kmh: Any,
     bump: Dict[str, Any],
@@ -40,5 +69,5 @@ def simulate(
     tyre_damping: Any = None,
     settings: Optional[Dict[str, Any]] = None,
     scale: Optional[Dict[str, Any]] = None,
-) -> Tuple[Dict[str, Any], bytearray, List[Tuple[str, bytearray]]]: ...
-def modes(vehicle: str, payload_kg: float = 0.0) -> Dict[str, Any]: ...
+) -> Tuple[Dict[str, Any], Samples, List[Tuple[str, Samples]]]: ...
+def modes(vehicle: _Path, payload_kg: Any = None) -> Dict[str, Any]: ...

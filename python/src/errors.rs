@@ -3,8 +3,9 @@
 //! The command line maps an error to an exit code (`cli::is_input_error`: 2 for an input that
 //! cannot be used, 3 for the machine's failures); here the same split picks the exception:
 //! `speedbump.InputError` (a `ValueError`) for the input's fault, carrying the command line's
-//! one-line message and its `file`, `line` and `key`; `OSError` for results that cannot be
-//! written; `RuntimeError` for everything else. Messages are the error and its causes joined by
+//! one-line message and its `file`, `line` and `key` (a results folder that would replace other
+//! files is the input's fault too); `OSError` for results that cannot be written;
+//! `RuntimeError` for everything else. Messages are the error and its causes joined by
 //! `: `, as the command line prints them.
 //!
 //! References: `src/cli.rs` (`is_input_error`) and `src/main.rs` (how errors are printed).
@@ -13,7 +14,6 @@ use std::any::Any;
 use std::error::Error;
 use std::fmt::Display;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::Path;
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -94,9 +94,10 @@ pub(crate) fn pipeline_error(py: Python<'_>, e: &PipelineError) -> PyErr {
     }
 }
 
-/// Results that could not be written into `dir`.
-pub(crate) fn report_error(dir: &Path, e: &ReportError) -> PyErr {
-    PyOSError::new_err(format!("writing {}: {}", dir.display(), chain(e)))
+/// Results that could not be written: the message names the file or folder once, as the
+/// command line prints it.
+pub(crate) fn report_error(e: &ReportError) -> PyErr {
+    PyOSError::new_err(chain(e))
 }
 
 /// A failure of the engine's own (a table that cannot be encoded, say).

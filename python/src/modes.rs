@@ -18,29 +18,33 @@ use speedbump::sim::Plant;
 use speedbump::study::check::Range;
 use speedbump::study::{self, InputError, Source};
 
+use crate::convert::to_toml;
 use crate::errors::{self, detached, guarded, input_error};
 
 /// The time step the model is built at, s: the command's default.
 const DT: f64 = 1e-3;
 
-/// The modes and static loads of the vehicle file `vehicle` carrying `payload_kg`, as a dict of
-/// lists.
+/// The name messages give the call.
+const CALL: &str = "modes()";
+
+/// The modes and static loads of the vehicle file `vehicle` carrying `payload_kg` (None: 0 kg),
+/// as a dict of lists.
 #[pyfunction]
-#[pyo3(signature = (vehicle, payload_kg=0.0))]
+#[pyo3(signature = (vehicle, payload_kg=None))]
 pub fn modes<'py>(
     py: Python<'py>,
     vehicle: PathBuf,
-    payload_kg: f64,
+    payload_kg: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    guarded(|| modes_of(py, &vehicle, payload_kg))
+    guarded(|| modes_of(py, &vehicle, payload_kg.as_ref()))
 }
 
-fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<Bound<'py, PyDict>> {
-    let call = Source::from_text("modes()", "");
-    let kg = Range::at_least(0.0)
-        .unit("kg")
-        .check(&call, KeyPath::root().key("payload_kg"), payload_kg)
-        .map_err(|e| input_error(py, &InputError { line: None, ..e }))?;
+fn modes_of<'py>(
+    py: Python<'py>,
+    vehicle: &Path,
+    payload_kg: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kg = payload(payload_kg).map_err(|e| input_error(py, &e))?;
     let v =
         detached(py, || study::load_vehicle(vehicle))?.map_err(|e| errors::study_error(py, &e))?;
     let laden = v.with_payload(kg);
@@ -94,4 +98,33 @@ fn modes_of<'py>(py: Python<'py>, vehicle: &Path, payload_kg: f64) -> PyResult<B
     out.set_item("energy_share", column(|r| r.energy_share))?;
     out.set_item("dofs", dofs)?;
     Ok(out)
+}
+
+/// The payload, kg: a number >= 0, taken as `simulate` takes its `payload_kg` (an int, a float
+/// or a numpy scalar; not a bool, a string or a list), or 0 for None.
+fn payload(value: Option<&Bound<'_, PyAny>>) -> Result<f64, InputError> {
+    let call = Source::from_text(CALL, "");
+    let key = KeyPath::root().key("payload_kg");
+    let kg = match value.map(|v| (v, to_toml(v))) {
+        None => 0.0,
+        Some((_, Ok(toml::Value::Float(x)))) => x,
+        // As the study reader reads an integer where a number belongs.
+        Some((_, Ok(toml::Value::Integer(n)))) => n as f64,
+        Some((v, _)) => {
+            let type_name = v
+                .get_type()
+                .name()
+                .map_or_else(|_| "object".into(), |n| n.to_string());
+            return Err(InputError {
+                file: CALL.into(),
+                line: None,
+                key,
+                message: format!("expected a number, payload_kg >= 0 kg, got a `{type_name}`"),
+            });
+        }
+    };
+    Range::at_least(0.0)
+        .unit("kg")
+        .check(&call, key, kg)
+        .map_err(|e| InputError { line: None, ..e })
 }

@@ -6,7 +6,8 @@
 //! while the calling thread waits with the interpreter released and wakes every
 //! [`POLL`] to check for signals (`Python::check_signals`, which raises `KeyboardInterrupt` on
 //! Ctrl-C) and to report progress. On an exception it sets the run's stop flag, waits for the
-//! cases already running, and raises: nothing was written, since only `write` writes.
+//! cases already running (an optimisation or a screening stops at its next candidate
+//! evaluation), and raises: nothing was written, since only `write` writes.
 //!
 //! References: `src/cli.rs` (`run_study`), `src/pipeline.rs` (`run_until`); the PyO3 user
 //! guide, "Signal handling".
@@ -17,13 +18,15 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBool, PyBytes};
+use speedbump::keypath::KeyPath;
 use speedbump::optimize::design::DesignResult;
 use speedbump::optimize::sensitivity::Sensitivity;
 use speedbump::pipeline::{self, PipelineError, Run};
+use speedbump::report::output::{self, NotResults};
 use speedbump::report::{self, summary};
-use speedbump::run::{CaseRow, Par};
-use speedbump::study::{self, Study};
+use speedbump::run::{CaseRow, MAX_THREADS, Par};
+use speedbump::study::{self, Study, StudyError};
 
 use crate::errors::{self, detached, guarded};
 
@@ -97,7 +100,8 @@ impl StudyRun {
 
     /// The decision tables beside the summary, as `(name, Parquet bytes)`: `optimize_history`
     /// and `optimum` for a study with `[optimize]`, `sensitivity` and `morris` for one with
-    /// `[sensitivity]`; the results folder holds each as `<name>.csv`.
+    /// `[sensitivity]`, `traffic` for one with traffic shares, `quantiles`, `design` and (with
+    /// `sobol = true`) `sobol` for a drawn study; the results folder holds each as `<name>.csv`.
     fn tables_parquet<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
         let encoded = detached(py, || -> Result<Vec<(String, Vec<u8>)>, String> {
             let tables = report::optimization::decision_tables(&self.run())
@@ -121,14 +125,20 @@ impl StudyRun {
     }
 
     /// Writes the results folder `dir` (default `results/<name>`, from the working directory)
-    /// as `speedbump study` does, replacing it whole; returns the folder.
+    /// as `speedbump study` does, replacing it whole; returns the folder. A folder that holds
+    /// other files is refused, as the command line refuses it, with an `InputError`.
     #[pyo3(signature = (dir=None))]
     fn write(&self, py: Python<'_>, dir: Option<PathBuf>) -> PyResult<PathBuf> {
-        let dir = dir.unwrap_or_else(|| Path::new("results").join(&self.study.name));
-        let written = detached(py, || report::write_results(&dir, &self.run()))?;
-        written
-            .map(|w| w.path)
-            .map_err(|e| errors::report_error(&dir, &e))
+        let dir = dir.unwrap_or_else(|| report::default_dir(&self.study.name));
+        let written = detached(py, || {
+            output::check_replaceable(&dir).map_err(Refused::Folder)?;
+            report::write_results(&dir, &self.run()).map_err(Refused::Write)
+        })?;
+        match written {
+            Ok(w) => Ok(w.path),
+            Err(Refused::Folder(e)) => Err(not_results(py, &e)),
+            Err(Refused::Write(e)) => Err(errors::report_error(&e)),
+        }
     }
 
     fn __repr__(&self) -> String {
@@ -139,6 +149,30 @@ impl StudyRun {
             pipeline::flagged(&self.rows)
         )
     }
+}
+
+/// Why `write` wrote nothing.
+enum Refused {
+    /// The folder holds other files.
+    Folder(NotResults),
+    /// The results could not be written.
+    Write(report::ReportError),
+}
+
+/// The `InputError` for a folder `write` will not replace, naming `write`'s own way out where
+/// the command line's names `--out`.
+fn not_results(py: Python<'_>, e: &NotResults) -> PyErr {
+    errors::input_error(
+        py,
+        &study::InputError {
+            file: "write()".into(),
+            line: None,
+            key: KeyPath::root().key("dir"),
+            message: e
+                .to_string()
+                .replace("give --out another folder", "give write() another folder"),
+        },
+    )
 }
 
 impl StudyRun {
@@ -158,20 +192,67 @@ impl StudyRun {
     }
 }
 
+/// `e` with the command line's way past the case limit, `--force`, named as `run_study` takes
+/// it.
+fn forced(e: StudyError) -> StudyError {
+    match e {
+        StudyError::Input(mut i) => {
+            i.message = i.message.replace("pass --force", "pass force=True");
+            StudyError::Input(i)
+        }
+        other => other,
+    }
+}
+
 /// What the worker thread hands back.
 type Outcome = (Vec<CaseRow>, Option<DesignResult>, Option<Sensitivity>);
 
-/// Runs the study file `path` on `threads` worker threads (0: one per core), calling
-/// `progress(done, total)` while it runs when given.
+/// Runs the study file `path` on `threads` worker threads (None or 0: one per core; any
+/// integer, numpy's included, up to [`MAX_THREADS`]), calling `progress(done, total)` while it
+/// runs when given. `force` runs a study larger than the case limit, as the command line's
+/// `--force` does.
 #[pyfunction]
-#[pyo3(signature = (path, threads=0, progress=None))]
+#[pyo3(signature = (path, threads=None, progress=None, *, force=false))]
 pub fn run_study(
     py: Python<'_>,
     path: PathBuf,
-    threads: usize,
+    threads: Option<Bound<'_, PyAny>>,
     progress: Option<Bound<'_, PyAny>>,
+    force: bool,
 ) -> PyResult<StudyRun> {
-    guarded(|| run_file(py, &path, threads, progress.as_ref()))
+    guarded(|| {
+        let threads = thread_count(threads.as_ref()).map_err(|e| errors::input_error(py, &e))?;
+        run_file(py, &path, threads, progress.as_ref(), force)
+    })
+}
+
+/// The worker-thread count `threads` asks for, checked as the command line checks `--threads`:
+/// a whole number (anything with `__index__`, not a bool), 0 (one per core) to [`MAX_THREADS`];
+/// None is 0.
+fn thread_count(threads: Option<&Bound<'_, PyAny>>) -> Result<usize, study::InputError> {
+    let Some(value) = threads else {
+        return Ok(0);
+    };
+    let n = if value.is_instance_of::<PyBool>() {
+        None
+    } else {
+        value.extract::<i64>().ok()
+    };
+    match n.and_then(|n| usize::try_from(n).ok()) {
+        Some(n) if n <= MAX_THREADS => Ok(n),
+        _ => Err(study::InputError {
+            file: "run_study()".into(),
+            line: None,
+            key: KeyPath::root().key("threads"),
+            message: format!(
+                "{} is out of range: a whole number, 0 (one per core) <= threads <= \
+                 {MAX_THREADS}",
+                value
+                    .repr()
+                    .map_or_else(|_| "the value".into(), |r| r.to_string())
+            ),
+        }),
+    }
 }
 
 fn run_file(
@@ -179,9 +260,10 @@ fn run_file(
     path: &Path,
     threads: usize,
     progress: Option<&Bound<'_, PyAny>>,
+    force: bool,
 ) -> PyResult<StudyRun> {
-    let study =
-        detached(py, || study::load_study(path))?.map_err(|e| errors::study_error(py, &e))?;
+    let study = detached(py, || study::load_study_with(path, force))?
+        .map_err(|e| errors::study_error(py, &forced(e)))?;
     let total = study.n_cases();
     let tick = |done: usize| -> PyResult<()> {
         match progress {

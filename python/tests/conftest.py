@@ -1,5 +1,6 @@
-"""Shared fixtures: the repository's root as the working directory (the studies name their files
-relative to it, as on the command line), and the command line's binary for comparisons."""
+"""Shared fixtures: the repository's root as the working directory (the tests name the studies,
+vehicle files and committed results from it; a study names its own files relative to the study
+file, as on the command line), and the command line's binary for comparisons."""
 
 from __future__ import annotations
 

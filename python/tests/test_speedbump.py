@@ -5,6 +5,9 @@ measurements of the interpreter lock and of Ctrl-C."""
 from __future__ import annotations
 
 import _thread
+import ast
+import functools
+import inspect
 import json
 import math
 import signal
@@ -18,6 +21,7 @@ import polars as pl
 import pytest
 
 import speedbump
+from speedbump import _native
 
 VEHICLE = "studies/vehicles/sx3255dr434c.toml"
 TYPE_B = {"name": "type-B", "kind": "arc", "height": 0.05, "width": 0.38}
@@ -73,6 +77,51 @@ def test_write_gives_the_command_lines_folder(tmp_path: Path) -> None:
     series = pl.read_parquet(out / "series.parquet")
     assert series.equals(run.series)
     assert series.equals(pl.read_parquet("results/paper/series.parquet"))
+
+
+def test_write_refuses_a_folder_of_other_files(tmp_path: Path) -> None:
+    """A folder holding files that are not a results folder's is an input error, as on the
+    command line, naming write()'s own way out; nothing in it is touched."""
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("mine")
+    run = speedbump.run_study("studies/paper.toml")
+    with pytest.raises(speedbump.InputError) as e:
+        run.write(folder)
+    assert e.value.key == "dir"
+    assert "`keep.txt`" in str(e.value)
+    assert "give write() another folder" in str(e.value) and "--out" not in str(e.value)
+    assert sorted(p.name for p in folder.iterdir()) == ["keep.txt"]
+    assert (folder / "keep.txt").read_text() == "mine"
+
+
+def test_the_command_line_refuses_the_same_folder_as_input(tmp_path: Path, cli: Path) -> None:
+    """The command line's verdict on the folder write() refuses: exit 2, an unusable input."""
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("mine")
+    cli_run = subprocess.run(
+        [cli, "study", "studies/paper.toml", "--out", folder, "--quiet"],
+        capture_output=True,
+        text=True,
+    )
+    assert cli_run.returncode == 2, cli_run.stderr
+    assert "`keep.txt`" in cli_run.stderr
+
+
+def test_write_error_names_the_folder_once(tmp_path: Path) -> None:
+    """A folder that cannot be made raises OSError naming it once, as the command line prints
+    it."""
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    target = blocker / "out"
+    run = speedbump.run_study("studies/paper.toml")
+    with pytest.raises(OSError) as e:
+        run.write(target)
+    assert not isinstance(e.value, speedbump.InputError)
+    message = str(e.value)
+    assert message.count(f"writing {target}") == 1, message
+    assert message.count("writing") == 1, message
 
 
 def test_series_are_long_and_hold_the_kept_cases() -> None:
@@ -183,6 +232,9 @@ def test_drawn_tables_are_the_folders_csv_files(tmp_path: Path) -> None:
     to the CSV files it writes."""
     run = _drawn_run(tmp_path)
     assert sorted(run.tables) == ["design", "quantiles", "sobol"]
+    # d_p with its pointwise interval and the band that holds at every distance at once.
+    design = run.tables["design"]
+    assert {"d_p_m", "lo_m", "hi_m", "band_lo_m", "band_hi_m"} <= set(design.columns)
     out = run.write(tmp_path / "out")
     for name, table in run.tables.items():
         assert_frames_identical(table, pl.read_csv(out / f"{name}.csv", infer_schema_length=None))
@@ -209,6 +261,62 @@ def test_threads_do_not_change_the_results() -> None:
     two = speedbump.run_study("studies/sweep.toml", threads=2)
     assert one.summary.height == 210
     assert one.summary.equals(two.summary)
+
+
+def test_threads_take_numpy_integers_and_are_bounded() -> None:
+    """Any integer with ``__index__`` is a thread count, as the other numeric arguments take
+    numpy scalars; a count outside 0 to MAX_THREADS is refused before a pool starts, with the
+    command line's range. (A pool of 20 000 threads took minutes to start.)"""
+    assert speedbump.MAX_THREADS == 1024
+    one = speedbump.run_study("studies/paper.toml", threads=1)
+    two = speedbump.run_study("studies/paper.toml", threads=np.int64(2))
+    assert one.summary.equals(two.summary)
+    for bad in [speedbump.MAX_THREADS + 1, 20000, -1, np.int64(-3), 2.0, "2", True]:
+        start = time.perf_counter()
+        with pytest.raises(speedbump.InputError) as e:
+            speedbump.run_study("studies/paper.toml", threads=bad)
+        assert time.perf_counter() - start < 5.0, bad
+        assert e.value.key == "threads", bad
+        assert "0 (one per core) <= threads <= 1024" in str(e.value), str(e.value)
+
+
+def test_force_runs_a_study_over_the_case_limit(tmp_path: Path) -> None:
+    """A study of more than 1 000 000 cases is refused with the way past the limit named as
+    run_study takes it, ``force=True``; with it the run starts (stopped here at the first
+    progress report by the exception the callback raises)."""
+    study = tmp_path / "big.toml"
+    study.write_text(
+        f"""name = "big"
+vehicles = ["{Path(VEHICLE).resolve()}"]
+speeds_kmh = {{ from = 3.0, to = 30.0, n = 100000 }}
+[[load]]
+name = "empty"
+payload = 0.0
+[[bump]]
+name = "type-B"
+kind = "arc"
+height = {{ from = 0.01, to = 0.1, n = 11 }}
+width = 0.38
+"""
+    )
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.run_study(study)
+    assert e.value.key == "speeds_kmh"
+    assert "1100000 cases" in str(e.value) and "pass force=True" in str(e.value)
+    assert "--force" not in str(e.value)
+
+    class Started(Exception):
+        pass
+
+    seen = []
+
+    def progress(done: int, total: int) -> None:
+        seen.append(total)
+        raise Started
+
+    with pytest.raises(Started):
+        speedbump.run_study(study, force=True, progress=progress)
+    assert seen == [1_100_000]
 
 
 def test_to_pandas_goes_through_polars() -> None:
@@ -294,6 +402,90 @@ def test_simulate_arguments_are_named_in_errors() -> None:
     with pytest.raises(speedbump.InputError) as e:
         speedbump.modes(VEHICLE, payload_kg=-1.0)
     assert e.value.key == "payload_kg"
+
+
+def test_a_self_referencing_or_deeply_nested_value_is_an_input_error() -> None:
+    """A list or dict that holds itself, or one nested deeper than 64 levels, is refused at its
+    argument (and its key in a dict argument), before the engine reads it; nested so, it would
+    exhaust the stack and crash the interpreter."""
+    looped: list = []
+    looped.append(looped)
+    held: dict = {}
+    held["x"] = held
+    deep = functools.reduce(lambda a, _: [a], range(30000), 1)
+    past_toml = functools.reduce(lambda a, _: [a], range(100), 1)
+    cases = [
+        ({"speed_kmh": 7.0, "settings": {"dt": looped}}, "settings.dt", "holds itself"),
+        ({"speed_kmh": looped}, "speed_kmh", "holds itself"),
+        ({"speed_kmh": 7.0, "settings": held}, "settings.x", "holds itself"),
+        ({"speed_kmh": 7.0, "settings": {"x": deep}}, "settings.x", "too deep"),
+        ({"speed_kmh": 7.0, "settings": {"x": past_toml}}, "settings.x", "too deep"),
+        ({"speed_kmh": 7.0, "scale": {"class": deep}}, "scale.class", "too deep"),
+    ]
+    for kwargs, key, why in cases:
+        kwargs.setdefault("bump", TYPE_B)
+        with pytest.raises(speedbump.InputError) as e:
+            speedbump.simulate(VEHICLE, **kwargs)
+        assert e.value.key == key, str(e.value)
+        assert why in str(e.value) and "at most 64 levels" in str(e.value), str(e.value)
+    # Within the limit, the value reaches the engine, which names the key it does not know.
+    shallow = functools.reduce(lambda a, _: [a], range(60), 1)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B, settings={"x": shallow})
+    assert e.value.key == "settings.x" and "unknown field" in str(e.value)
+    # A value met twice side by side is no loop.
+    shared = [0.1]
+    bump = {"kind": "trapezoid", "height": shared, "width": 0.6, "ramp": shared}
+    case = speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=bump)
+    assert case.summary["bump_height_m"] == 0.1
+
+
+def test_error_keys_are_the_calls_own(tmp_path: Path) -> None:
+    """A single value's error names the argument without an index (a list's names the item);
+    an error in a polyline file names the file, its line and the bump's `file`."""
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=float("nan"), bump=TYPE_B)
+    assert e.value.key == "speed_kmh", str(e.value)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=[float("nan")], bump=TYPE_B)
+    assert e.value.key == "speed_kmh[0]", str(e.value)
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump={**TYPE_B, "height": float("nan")})
+    assert e.value.key == "bump.height", str(e.value)
+    csv = tmp_path / "bump.csv"
+    csv.write_text("s_m,h_m\n0,0\n0.1,oops\n0.2,0\n")
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump={"kind": "polyline", "file": csv})
+    assert e.value.key == "bump.file", str(e.value)
+    assert e.value.file == str(csv) and e.value.line == 3
+    assert str(e.value).startswith(f"{csv}:3: key `bump.file`:"), str(e.value)
+    # A vehicle file's own keys stay the vehicle file's.
+    vehicle = tmp_path / "vehicle.toml"
+    vehicle.write_text(Path(VEHICLE).read_text().replace("[body]", "[body]\ncolour = 1", 1))
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(vehicle, speed_kmh=7.0, bump=TYPE_B)
+    assert e.value.file == str(vehicle) and e.value.key == "body.colour", str(e.value)
+
+
+def test_modes_takes_payload_as_simulate_does() -> None:
+    """A string or a bool is no payload, in modes as in simulate, nor is a list in modes (which
+    takes one payload): an InputError at `payload_kg`; an int, a float and numpy scalars are."""
+    for bad in ["100", True, [100.0], np.array([1.0, 2.0])]:
+        with pytest.raises(speedbump.InputError) as e:
+            speedbump.modes(VEHICLE, payload_kg=bad)
+        assert e.value.key == "payload_kg", bad
+        assert ">= 0 kg" in str(e.value), str(e.value)
+    for bad in ["100", True]:
+        with pytest.raises(speedbump.InputError) as e:
+            speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B, payload_kg=bad)
+        assert e.value.key == "payload_kg", bad
+    for good in [100, 100.0, np.float32(100.0), np.int64(100)]:
+        assert speedbump.modes(VEHICLE, payload_kg=good).payload_kg == 100.0
+    # None is no payload given, as in simulate.
+    assert speedbump.modes(VEHICLE, payload_kg=None).payload_kg == 0.0
+    assert speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B, payload_kg=None).summary[
+        "payload_kg"
+    ] == 0.0
 
 
 # --- simulate -----------------------------------------------------------------------------
@@ -404,6 +596,49 @@ def test_simulate_polyline_points() -> None:
     )
 
 
+def test_simulate_takes_the_documented_keys() -> None:
+    """The keys simulate's docstring gives: a trapezoid's `ramp` (its `top` is no key), and the
+    three contacts."""
+    trapezoid = {"kind": "trapezoid", "height": 0.05, "width": 0.6, "ramp": 0.1}
+    case = speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=trapezoid)
+    assert case.summary["bump_height_m"] == 0.05
+    with pytest.raises(speedbump.InputError) as e:
+        speedbump.simulate(VEHICLE, speed_kmh=7.0, bump={**trapezoid, "top": 0.4})
+    assert e.value.key == "bump.top"
+    distances = {
+        contact: speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B, contact=contact).summary[
+            "required_distance_m"
+        ]
+        for contact in ["point", "rolling", "envelope"]
+    }
+    assert all(d > 0 for d in distances.values()), distances
+
+
+def test_simulate_arrays_are_the_engines_samples() -> None:
+    """The arrays are views of the engine's own samples, one buffer each, not copies of a
+    copy: no array owns its data, each keeps its owner alive, and each is writable, native
+    float64 and C-contiguous; a Case still pickles with its samples."""
+    import gc
+    import pickle
+
+    case = speedbump.simulate(VEHICLE, speed_kmh=7.0, bump=TYPE_B)
+    arrays = [case.t, *case.signals.values()]
+    for a in arrays:
+        assert a.dtype == np.float64 and a.dtype.isnative and a.ndim == 1
+        assert a.flags["C_CONTIGUOUS"] and a.flags["WRITEABLE"]
+        assert not a.flags["OWNDATA"] and isinstance(a.base, _native.Samples)
+        assert len(a.base) == a.size == case.t.size
+    assert len({a.base.__array_interface__["data"][0] for a in arrays}) == len(arrays)
+    body = case["body"].copy()
+    again = pickle.loads(pickle.dumps(case))
+    np.testing.assert_array_equal(again["body"], body)
+    # The samples outlive the Case that held them.
+    view = case["body"]
+    del case, again
+    gc.collect()
+    np.testing.assert_array_equal(view, body)
+
+
 # --- modes --------------------------------------------------------------------------------
 
 
@@ -474,6 +709,22 @@ def test_the_interpreter_lock_is_released_while_a_study_runs() -> None:
     assert rate_during > 0.25 * rate_alone, (rate_during, rate_alone)
 
 
+def test_the_interpreter_lock_is_released_while_a_case_runs() -> None:
+    """As for a study, a Python thread counts at a fair share of its own rate while a long
+    single case (about 1.2 M samples) runs. The longest stall is not asserted: it depends on
+    the machine's load and on the interpreter's switch interval, where the rate over the run
+    does not."""
+    alone, alone_s = count_while(lambda: time.sleep(0.3))
+    during, run_s = count_while(
+        lambda: speedbump.simulate(
+            VEHICLE, speed_kmh=0.025, bump=TYPE_B, settings={"dt": 0.0005}
+        )
+    )
+    rate_alone, rate_during = alone / alone_s, during / run_s
+    assert run_s > 0.2, "the case must take long enough to measure"
+    assert rate_during > 0.25 * rate_alone, (rate_during, rate_alone)
+
+
 def test_interrupt_stops_a_study_between_cases(tmp_path: Path) -> None:
     """Ctrl-C (the interrupt `_thread.interrupt_main` raises) during a study: KeyboardInterrupt,
     the run stopped before its last case, and no results folder."""
@@ -497,3 +748,80 @@ def test_interrupt_stops_a_study_between_cases(tmp_path: Path) -> None:
     assert sorted(Path("results").iterdir()) == before
     # The engine is usable afterwards.
     assert len(speedbump.run_study("studies/paper.toml")) == 16
+
+
+# --- the type hints -----------------------------------------------------------------------
+
+
+def _stub() -> ast.Module:
+    return ast.parse((Path(_native.__file__).parent / "_native.pyi").read_text())
+
+
+def _parameters(node: ast.FunctionDef) -> list[tuple[str, str, object]]:
+    """A stub function's parameters as (name, kind, default), as `inspect` names them."""
+    a = node.args
+    out: list[tuple[str, str, object]] = []
+    positional = a.posonlyargs + a.args
+    defaults = [inspect.Parameter.empty] * (len(positional) - len(a.defaults)) + [
+        ast.literal_eval(d) for d in a.defaults
+    ]
+    for arg, default in zip(positional, defaults):
+        kind = "POSITIONAL_ONLY" if arg in a.posonlyargs else "POSITIONAL_OR_KEYWORD"
+        out.append((arg.arg, kind, default))
+    for arg, default in zip(a.kwonlyargs, a.kw_defaults):
+        value = inspect.Parameter.empty if default is None else ast.literal_eval(default)
+        out.append((arg.arg, "KEYWORD_ONLY", value))
+    return [p for p in out if p[0] != "self"]
+
+
+def _runtime(f: object) -> list[tuple[str, str, object]]:
+    """A function's or method's parameters as (name, kind, default), without `self`."""
+    return [
+        (p.name, p.kind.name, p.default)
+        for p in inspect.signature(f).parameters.values()
+        if p.name != "self"
+    ]
+
+
+def test_the_stub_matches_the_module(tmp_path: Path) -> None:
+    """Every function and method of `_native.pyi` has the module's parameters, kinds and
+    defaults; its names are the module's; and the getters and methods typed `Path` return one."""
+    stub = _stub()
+    names = next(
+        ast.literal_eval(n.value)
+        for n in stub.body
+        if isinstance(n, ast.Assign)
+        and isinstance(n.targets[0], ast.Name)
+        and n.targets[0].id == "__all__"
+    )
+    assert sorted(names) == sorted(_native.__all__)
+    declared = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))} | {
+        n.target.id for n in stub.body if isinstance(n, ast.AnnAssign)
+    }
+    assert declared == set(_native.__all__)
+    functions = [n for n in stub.body if isinstance(n, ast.FunctionDef)]
+    assert functions
+    for node in functions:
+        assert _parameters(node) == _runtime(getattr(_native, node.name)), node.name
+    classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}
+    for cls in ["StudyRun", "Samples"]:
+        runtime = getattr(_native, cls)
+        members = [n for n in classes[cls].body if isinstance(n, ast.FunctionDef)]
+        public = {n for n in vars(runtime) if not n.startswith("_")}
+        assert {n.name for n in members if not n.name.startswith("_")} == public, cls
+        for node in members:
+            kind = type(vars(runtime).get(node.name, getattr(runtime, node.name))).__name__
+            if any(isinstance(d, ast.Name) and d.id == "property" for d in node.decorator_list):
+                assert kind == "getset_descriptor", f"{cls}.{node.name}: {kind}"
+            elif node.name != "__len__":  # a slot wrapper, without a text signature
+                method = getattr(runtime, node.name)
+                assert _parameters(node) == _runtime(method), f"{cls}.{node.name}"
+    returns = {
+        n.name: ast.unparse(n.returns)
+        for n in classes["StudyRun"].body
+        if isinstance(n, ast.FunctionDef) and n.returns is not None
+    }
+    assert returns["file"] == "Path" and returns["write"] == "Path"
+    run = _native.run_study("studies/paper.toml")
+    assert isinstance(run.file, Path)
+    assert isinstance(run.write(str(tmp_path / "out")), Path)
