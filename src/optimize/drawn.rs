@@ -46,8 +46,9 @@ pub struct DesignDistance {
     pub class: &'static str,
     /// `d_p` with its interval from the pointwise Wilson bounds.
     pub quantile: Quantile,
-    /// The interval from bounds that hold at every distance of the grid at once
-    /// ([`design_band`]): it holds `d_p` with at least [`CONFIDENCE`] under independent draws.
+    /// The interval from one-sided Clopper-Pearson bounds at `(1 - CONFIDENCE) / m` at each of
+    /// the grid's `m` distances, which hold at every distance at once: it holds `d_p` with at
+    /// least [`CONFIDENCE`] under independent draws (docs/physics.md section 14).
     pub band: (f64, f64),
 }
 
