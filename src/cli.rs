@@ -109,7 +109,9 @@ pub enum Command {
     /// Write one case's A, B, output map, dt, input samples and the engine's accelerations to a
     /// JSON file, with the engine's time per case, for comparison with other tools
     /// (benches/peer/compare.py). A drawn case is exported with its run's values; a case on a
-    /// study's rough road (`[road]`) is refused, since its road is not exported yet.
+    /// study's rough road (`[road]`) under linear tyres as the bump's own part of each axle's
+    /// road and the bump's own response, with the road it drew; under unilateral tyres it is
+    /// refused, since road and bump do not superpose there.
     Export {
         /// The study file.
         file: PathBuf,

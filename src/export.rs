@@ -13,19 +13,28 @@
 //! and the input, plus its static load), the state's rate per newton of that tyre's force, and
 //! the engine's outputs under the case's own tyre law at its own samples (`t_model`, `u_model`,
 //! `y_model`), with its time per case.
+//!
+//! A case on a rough road (`[road]`) under linear tyres is exported as the engine judges it:
+//! its decay time, distance and peaks are the bump's own response, exactly the crossing of each
+//! axle's own part of the bump on a level road (superposition, docs/physics.md section 14), so
+//! `u` is that part and `y` that response; `road` adds the road's realisation, as the case
+//! drew it, for a peer that would cross the whole road. Under unilateral tyres road and bump do
+//! not superpose (the engine runs the crossing twice over the whole road), and such a case is
+//! refused.
 
 use std::time::Instant;
 
 use serde::Serialize;
 
 use crate::model::Signal;
-use crate::run::{SetupError, case_setup};
+use crate::run::{CaseSetup, SetupError, case_setup, rough_setup};
 use crate::sim::road_input;
 use crate::sim::{Settings, TyreLaw, Workspace, run_case};
 use crate::study::{Case, Study};
 
 /// Why a case cannot be exported: each is the input's fault (exit code 2), a case on a rough
-/// road included (what export cannot write yet is refused, never written as something else).
+/// road under unilateral tyres included (what export cannot write yet is refused, never written
+/// as something else).
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     #[error("case {case} is out of range: the study has {cases} cases")]
@@ -33,9 +42,9 @@ pub enum ExportError {
     #[error(transparent)]
     Setup(#[from] SetupError),
     #[error(
-        "case {case} crosses the rough road of `[road]`, and export writes a crossing of the \
-         bump on a level road only (the road's profile under each axle is not exported yet): \
-         export a case of the study without its `[road]`"
+        "case {case} crosses the rough road of `[road]` under unilateral tyres, where road and \
+         bump do not superpose and the engine runs the whole road twice, which export cannot \
+         write yet: export it under `tyre = \"linear\"`"
     )]
     RoughRoad { case: usize },
 }
@@ -89,6 +98,20 @@ pub struct Exported {
     pub u_model: Vec<Vec<f64>>,
     pub y_model: Vec<Vec<f64>>,
     pub engine_ms_model: f64,
+    /// On a rough road, its realisation as the case drew it; `u` and `y` are then the bump's
+    /// own part of each axle's road and the bump's own response.
+    pub road: Option<Road>,
+}
+
+/// A rough road's realisation: heights `heights[j]` at `x0 + j·dx` (m from the bump's leading
+/// edge, linear between), as drawn, before the fade-in over the first third of the `approach`
+/// (m of road before the bump, at whose start the vehicle stands at rest).
+#[derive(Debug, Serialize)]
+pub struct Road {
+    pub x0: f64,
+    pub dx: f64,
+    pub approach: f64,
+    pub heights: Vec<f64>,
 }
 
 fn rows(m: &faer::Mat<f64>, rows: &[usize]) -> Vec<Vec<f64>> {
@@ -105,10 +128,11 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         case: index,
         cases: cases.len(),
     })?;
-    if study.road.is_some() {
+    let mut setup = case_setup(study, &case)?;
+    if study.road.is_some() && setup.settings.tyre == TyreLaw::Unilateral {
         return Err(ExportError::RoughRoad { case: index });
     }
-    let setup = case_setup(study, &case)?;
+    let road = on_rough_road(study, &mut setup);
     let bump = &study.bumps[case.bump];
     let plant = &setup.plant;
     let base = Settings {
@@ -141,14 +165,19 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         study: study.name.clone(),
         case: index,
         description: format!(
-            "{}, {}, model `{}` ({} contact, {} tyres), bump `{}`, {} km/h",
+            "{}, {}, model `{}` ({} contact, {} tyres), bump `{}`, {} km/h{}",
             plant.vehicle.name,
             study.loads[case.load].name,
             study.models[case.model].name,
             study.contact(&case).name(),
             law,
             bump.name,
-            case.speed_kmh
+            case.speed_kmh,
+            if road.is_some() {
+                ", on the rough road of `[road]` (u and y: the bump's own part)"
+            } else {
+                ""
+            }
         ),
         dt: plant.disc.dt,
         a: rows(&plant.state_space.a, &all_a),
@@ -170,6 +199,31 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         u_model: model.u,
         y_model: model.y,
         engine_ms_model: model.ms,
+        road,
+    })
+}
+
+/// On a rough road, the case's road as it drew it, its paths made each axle's own part of the
+/// bump (what the bump's own response is the crossing of); `None` without a `[road]`.
+fn on_rough_road(study: &Study, setup: &mut CaseSetup) -> Option<Road> {
+    let values = match (&study.drawn, setup.case.draw) {
+        (Some(d), Some(run)) => d.values(run),
+        _ => Vec::new(),
+    };
+    let r = rough_setup(
+        study,
+        &setup.case,
+        &values,
+        &setup.plant,
+        &setup.paths,
+        &setup.settings,
+    )?;
+    setup.paths = r.own;
+    Some(Road {
+        x0: r.profile.x0,
+        dx: r.profile.dx,
+        approach: r.approach,
+        heights: r.profile.heights,
     })
 }
 

@@ -671,22 +671,95 @@ fn export_of_a_drawn_case_is_the_case_its_run_drew() {
             peaks[case]
         );
     }
-    let rough = text("[road]\niso8608 = \"B\"\n");
-    std::fs::write(dir.path().join("studies/r.toml"), rough).unwrap();
-    let json = dir.path().join("rough.json");
-    let out = common::run_in(
-        dir.path(),
-        [
-            "export",
-            "studies/r.toml",
-            "--case",
-            "0",
-            "--out",
-            json.to_str().unwrap(),
-        ],
-    );
+}
+
+/// A case on a rough road under linear tyres is exported as the engine judges it: its `u` is
+/// each axle's own part of the bump and its `y` the bump's own response, whose body peak is the
+/// summary's. Under point contact that part is the bump itself, so `u` is the level road's,
+/// sample for sample, for the same drawn case; under envelope contact the road under the cam
+/// changes it. The realisation comes with it. Under unilateral tyres, where road and bump do
+/// not superpose, the case is refused and nothing is written.
+#[test]
+fn export_of_a_rough_road_case_is_the_bumps_own_part() {
+    let dir = common::workdir();
+    let export = |study: &str, case: usize, json: &std::path::Path| {
+        common::run_in(
+            dir.path(),
+            [
+                "export",
+                study,
+                "--case",
+                &case.to_string(),
+                "--out",
+                json.to_str().unwrap(),
+            ],
+        )
+    };
+    let read = |json: &std::path::Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap()
+    };
+    let road = "[road]\niso8608 = \"B\"\n";
+    std::fs::write(dir.path().join("studies/d.toml"), text("")).unwrap();
+    for (name, contact) in [("p", "point"), ("e", "envelope")] {
+        let t = text(road)
+            .replace("name = \"d\"", &format!("name = \"{name}\""))
+            .replace("contact = \"point\"", &format!("contact = \"{contact}\""));
+        std::fs::write(dir.path().join(format!("studies/{name}.toml")), t).unwrap();
+        let out = common::run_in(dir.path(), ["study", &format!("studies/{name}.toml"), "-q"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for case in [3usize, 17] {
+        let flat = dir.path().join(format!("flat{case}.json"));
+        assert!(export("studies/d.toml", case, &flat).status.success());
+        let flat = read(&flat);
+        for name in ["p", "e"] {
+            let json = dir.path().join(format!("{name}{case}.json"));
+            let out = export(&format!("studies/{name}.toml"), case, &json);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let e = read(&json);
+            let peaks = column(
+                &dir.path().join(format!("results/{name}/summary.csv")),
+                "peak_acc_body_ms2",
+            );
+            let peak = common::exported_body_peak(&e);
+            assert!(
+                (peak - peaks[case]).abs() < 1e-3 * peaks[case],
+                "{name} case {case}: peak {peak} against the summary's {}",
+                peaks[case]
+            );
+            assert_eq!(e["u"] == flat["u"], name == "p", "{name} case {case}");
+            let heights = e["road"]["heights"].as_array().unwrap();
+            let rms = (heights
+                .iter()
+                .map(|h| h.as_f64().unwrap().powi(2))
+                .sum::<f64>()
+                / heights.len() as f64)
+                .sqrt();
+            // Class B's band holds an rms of 8 mm (docs/physics.md section 14); one realisation
+            // of some 60 m, whose longest waves are longer than the road, lies about it.
+            assert!(
+                (1e-3..3e-2).contains(&rms),
+                "{name} case {case}: rms {rms} m"
+            );
+        }
+    }
+    let unilateral = text(road).replace("tyre = \"linear\"", "tyre = \"unilateral\"");
+    std::fs::write(dir.path().join("studies/u.toml"), unilateral).unwrap();
+    let json = dir.path().join("u.json");
+    let out = export("studies/u.toml", 0, &json);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("rough road"), "{err}");
+    assert!(
+        err.contains("rough road") && err.contains("unilateral"),
+        "{err}"
+    );
     assert!(!json.exists());
 }

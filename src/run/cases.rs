@@ -19,7 +19,6 @@ use super::{Par, RunError, map_items};
 use crate::model::ModelError;
 use crate::road::{ProfileError, RoadPath};
 use crate::sim::{CaseResult, Plant, Settings, TyreLaw, Workspace, run_case};
-use crate::study::drawn::Target;
 use crate::study::{Case, Study};
 
 /// What became of a case.
@@ -322,24 +321,8 @@ impl Shared {
         }
         match (plant, paths) {
             (Ok(plant), Ok(paths)) => {
-                let r = match &study.road {
-                    Some(road) => {
-                        let mut spec = road.clone();
-                        let drawn = |t: Target| {
-                            let d = study.drawn.as_ref()?;
-                            values.get(d.index_of(&t)?).copied()
-                        };
-                        if let Some(gd) = drawn(Target::RoadGd) {
-                            spec.rough.gd_n0 = gd;
-                        }
-                        // A drawn realisation picks the road by its value's bits, so that the
-                        // runs of a Saltelli design that share it cross the same road; else
-                        // each case crosses its own.
-                        let stream =
-                            drawn(Target::RoadRealisation).map_or(case.index as u64, f64::to_bits);
-                        let road = super::rough::CaseRoad { spec, stream };
-                        super::rough::run(study, &road, case, plant, paths, settings, ws)
-                    }
+                let r = match super::rough::CaseRoad::of(study, case, &values) {
+                    Some(road) => super::rough::run(study, &road, case, plant, paths, settings, ws),
                     None => run_case(plant, paths, case.speed_kmh / 3.6, settings, ws),
                 };
                 row(*case, payload_kg, r)

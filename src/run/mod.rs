@@ -18,6 +18,7 @@ pub mod shard;
 pub use cases::{
     BLOCK, CaseOutcome, CaseRow, flagged, run_blocks, run_cases, run_cases_until, run_study,
 };
+pub use rough::{RoughSetup, rough_setup};
 pub use setup::{CaseSetup, SetupError, VehicleSetup, case_setup};
 pub use shard::Shard;
 

@@ -11,6 +11,7 @@
 use crate::road::iso8608::{DEFAULT_DX, RoughProfile};
 use crate::road::{Cam, Contact, RoadPath, enveloped};
 use crate::sim::{CaseResult, Plant, RoughCase, Settings, Workspace, run_case_on_road};
+use crate::study::drawn::Target;
 use crate::study::{Bump, Case, ContactKind, RoadSpec, Study};
 
 /// The grid of the bump's own part of an effective road, m (as the flat road's tables, adjusted
@@ -24,6 +25,71 @@ pub(super) struct CaseRoad {
     pub stream: u64,
 }
 
+impl CaseRoad {
+    /// The road of case `case` of `study`, whose drawn values (if any) are `values`; `None`
+    /// without a `[road]`.
+    pub(super) fn of(study: &Study, case: &Case, values: &[f64]) -> Option<CaseRoad> {
+        let mut spec = study.road.clone()?;
+        let drawn = |t: Target| {
+            let d = study.drawn.as_ref()?;
+            values.get(d.index_of(&t)?).copied()
+        };
+        if let Some(gd) = drawn(Target::RoadGd) {
+            spec.rough.gd_n0 = gd;
+        }
+        // A drawn realisation picks the road by its value's bits, so that the runs of a
+        // Saltelli design that share it cross the same road; else each case crosses its own.
+        let stream = drawn(Target::RoadRealisation).map_or(case.index as u64, f64::to_bits);
+        Some(CaseRoad { spec, stream })
+    }
+}
+
+/// A case's rough road as its runner sets it up, for `export`: the road's realisation and each
+/// axle's own part of the bump. Under linear tyres the bump's own response, from which the
+/// case's decay time, distance and peaks come, is exactly the crossing of `own` on a level road
+/// (docs/physics.md section 14).
+#[derive(Debug, Clone)]
+pub struct RoughSetup {
+    /// The road's realisation over the bump's coordinate (m from the bump's leading edge),
+    /// before the fade-in over the first third of the approach.
+    pub profile: RoughProfile,
+    /// Road before the bump, m.
+    pub approach: f64,
+    /// Each axle's own part of the bump: the bump itself under point contact, else the
+    /// effective road over road and bump less that over the road alone.
+    pub own: Vec<RoadPath>,
+}
+
+/// [`RoughSetup`] of case `case` of `study` (`None` without a `[road]`), with its drawn values
+/// `values`, plant, paths over a level road and settings (whose scale sets how far the road
+/// reaches, and so its realisation).
+pub fn rough_setup(
+    study: &Study,
+    case: &Case,
+    values: &[f64],
+    plant: &Plant,
+    paths: &[RoadPath],
+    settings: &Settings,
+) -> Option<RoughSetup> {
+    let road = CaseRoad::of(study, case, values)?;
+    let ready = prepare(study, &road, case, plant, paths, settings);
+    Some(RoughSetup {
+        profile: ready.profile,
+        approach: road.spec.approach,
+        own: ready.own.unwrap_or_else(|| paths.to_vec()),
+    })
+}
+
+/// What a case on a rough road is run with: the realised profile and, under envelope or
+/// rolling contact, the bump's own part of each axle's effective road and the effective road of
+/// the road alone under each distinct cam (`alone[which[i]]` for axle `i`).
+struct Prepared {
+    profile: RoughProfile,
+    own: Option<Vec<RoadPath>>,
+    alone: Vec<RoughProfile>,
+    which: Vec<usize>,
+}
+
 /// Case `case` of `study` on its `road`, with its plant, paths and settings.
 pub(super) fn run(
     study: &Study,
@@ -34,6 +100,36 @@ pub(super) fn run(
     settings: &Settings,
     ws: &mut Workspace,
 ) -> CaseResult {
+    let ready = prepare(study, road, case, plant, paths, settings);
+    let speed = case.speed_kmh / 3.6;
+    let approach = road.spec.approach;
+    match &ready.own {
+        None => {
+            let on = RoughCase {
+                roads: vec![&ready.profile; paths.len()],
+                approach,
+            };
+            run_case_on_road(plant, paths, speed, settings, ws, &on)
+        }
+        Some(own) => {
+            let on = RoughCase {
+                roads: ready.which.iter().map(|&k| &ready.alone[k]).collect(),
+                approach,
+            };
+            run_case_on_road(plant, own, speed, settings, ws, &on)
+        }
+    }
+}
+
+/// The road of case `case` realised and, under envelope or rolling contact, enveloped.
+fn prepare(
+    study: &Study,
+    road: &CaseRoad,
+    case: &Case,
+    plant: &Plant,
+    paths: &[RoadPath],
+    settings: &Settings,
+) -> Prepared {
     let rough = road.spec.rough;
     let seed = study.drawn.as_ref().map_or(0, |d| d.seed);
     let x_last = plant.vehicle.axles.iter().map(|a| a.x).fold(0.0, f64::max);
@@ -46,13 +142,13 @@ pub(super) fn run(
     let x0 = -(road.spec.approach + x_last) - 1.0;
     let length = far + x_last + 1.0 - x0;
     let profile = rough.realise(seed, road.stream, x0, length, DEFAULT_DX);
-    let speed = case.speed_kmh / 3.6;
     if study.contact(case) == ContactKind::Point {
-        let on = RoughCase {
-            roads: vec![&profile; paths.len()],
-            approach: road.spec.approach,
+        return Prepared {
+            profile,
+            own: None,
+            alone: Vec::new(),
+            which: Vec::new(),
         };
-        return run_case_on_road(plant, paths, speed, settings, ws, &on);
     }
     let bump = &study.bumps[case.bump];
     let cams: Vec<(Cam, Contact)> = paths
@@ -75,15 +171,14 @@ pub(super) fn run(
         }
     }
     let of = |cam: &Cam| distinct.iter().position(|(c, _, _)| c == cam).unwrap_or(0);
-    let own: Vec<RoadPath> = cams
-        .iter()
-        .map(|(c, _)| distinct[of(c)].2.clone())
-        .collect();
-    let on = RoughCase {
-        roads: cams.iter().map(|(c, _)| &distinct[of(c)].1).collect(),
-        approach: road.spec.approach,
-    };
-    run_case_on_road(plant, &own, speed, settings, ws, &on)
+    let which: Vec<usize> = cams.iter().map(|(c, _)| of(c)).collect();
+    let own = which.iter().map(|&k| distinct[k].2.clone()).collect();
+    Prepared {
+        profile,
+        own: Some(own),
+        alone: distinct.into_iter().map(|(_, alone, _)| alone).collect(),
+        which,
+    }
 }
 
 /// The bump's own part of the effective road of `cam` over `road`: the effective road over
