@@ -690,3 +690,57 @@ fn library_pipeline_writes_what_the_command_writes() {
         std::fs::read_to_string(out.join("study.toml")).unwrap()
     );
 }
+
+/// A stop that comes after the last case, while the results are being written, still leaves
+/// the previous folder (or part file) as it was and nothing beside it: the flag is set by the
+/// last case's own `done`, so no case can see it and only the check before the swap does.
+#[test]
+fn a_stop_after_the_last_case_leaves_the_previous_results() {
+    use speedbump::run::{Par, RunError, Shard};
+    use speedbump::{pipeline::PipelineError, report};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let dir = tempfile::tempdir().unwrap();
+    let study = speedbump::study::load_study(&studies_dir().join("paper.toml")).unwrap();
+    let out = dir.path().join("paper");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("study.toml"), "# before\n").unwrap();
+    for shard in [None, Some(Shard::new(0, 2).unwrap())] {
+        let n = shard.map_or(study.n_cases(), |s| s.cases(&study).len());
+        let (stop, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+        let last = || {
+            if done.fetch_add(1, Ordering::SeqCst) + 1 == n {
+                stop.store(true, Ordering::SeqCst);
+            }
+        };
+        let e = report::run_into(&out, &study, shard, Par::Threads(2), &last, &stop).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                report::ReportError::Run(PipelineError::Cases(RunError::Stopped))
+            ),
+            "{e:?}"
+        );
+        assert_eq!(done.load(Ordering::SeqCst), n, "every case ran");
+        let mut left: Vec<_> = walk(dir.path());
+        left.sort();
+        assert_eq!(left, [out.join("study.toml")], "{shard:?}");
+        assert_eq!(
+            std::fs::read_to_string(out.join("study.toml")).unwrap(),
+            "# before\n"
+        );
+    }
+}
+
+/// Every file under `root`, hidden ones included.
+fn walk(root: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(root).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files.extend(walk(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    files
+}

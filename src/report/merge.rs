@@ -215,12 +215,13 @@ pub enum MergeError {
     /// The merged summary could not be encoded.
     #[error(transparent)]
     Encode(#[from] PolarsError),
-    /// The merged summary could not be written (a full disk, say).
+    /// The merged summary could not be written (a full disk, say): the system's error, or the
+    /// table writer's.
     #[error("writing {} and summary.csv beside it", parquet.display())]
     WriteSummary {
         parquet: PathBuf,
         #[source]
-        source: std::io::Error,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A drawn study's tables could not be made.
     #[error(transparent)]
@@ -229,16 +230,21 @@ pub enum MergeError {
     Write(#[from] WriteError),
 }
 
-/// A file error of the summary's writers, named by the files: a polars error of the tables is
-/// its I/O error, which it would otherwise print twice (as itself and as its source) with no
-/// path.
+/// An error of the summary's writers (the only source of a polars error there), named by the
+/// files it was writing: a polars I/O error as its system error, which polars would otherwise
+/// print twice (as itself and as its source); any other (the Parquet writer's own, as a full
+/// disk can give) as it is.
 fn write_summary_error(parquet: &Path, e: MergeError) -> MergeError {
-    match e {
-        MergeError::Encode(PolarsError::IO { error, .. }) => MergeError::WriteSummary {
-            parquet: parquet.to_owned(),
-            source: std::io::Error::new(error.kind(), error.to_string()),
-        },
-        e => e,
+    let source: Box<dyn std::error::Error + Send + Sync> = match e {
+        MergeError::Encode(PolarsError::IO { error, .. }) => {
+            Box::new(std::io::Error::new(error.kind(), error.to_string()))
+        }
+        MergeError::Encode(other) => Box::new(other),
+        e => return e,
+    };
+    MergeError::WriteSummary {
+        parquet: parquet.to_owned(),
+        source,
     }
 }
 
@@ -647,6 +653,15 @@ mod tests {
         assert_eq!(
             text,
             format!("writing out/summary.parquet and summary.csv beside it: {why}")
+        );
+        // The Parquet writer's own error on a full disk names no file either.
+        let thrift = PolarsError::ComputeError("parquet: Invalid thrift: transport error".into());
+        let e = write_summary_error(Path::new("out/summary.parquet"), MergeError::Encode(thrift));
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert!(
+            text.starts_with("writing out/summary.parquet and summary.csv beside it: ")
+                && text.matches("thrift").count() == 1,
+            "{text}"
         );
     }
 }

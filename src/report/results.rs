@@ -115,7 +115,8 @@ fn results_folder(
 /// the time series, the charts, the decisions and the report. What is written is what
 /// [`write_results_on`] writes of the same run, but the run never holds more than a block of
 /// rows. The folder (or the part file) is swapped in once everything is written: a run that
-/// fails or is stopped (`stop`, `RunError::Stopped`) leaves the previous one. Returns the run,
+/// fails or is stopped (`stop`, `RunError::Stopped`), up to the swap, leaves the previous one.
+/// Returns the run,
 /// whose `rows` are empty, and what was written.
 pub fn run_into<'s>(
     dir: &Path,
@@ -167,11 +168,21 @@ pub fn run_into<'s>(
         }
         Ok::<_, ReportError>((run, tables, held))
     };
+    // A stop that comes after the last case, while the results are written, still leaves
+    // the previous ones: it is heeded up to the swap.
+    let stopped = || -> Result<(), ReportError> {
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            Err(crate::run::RunError::Stopped.into())
+        } else {
+            Ok(())
+        }
+    };
     let mut run = None;
     let written = match shard {
         Some(shard) => part_file(dir, study, shard, |tmp| {
             let (r, tables, held) = stream(tmp, None)?;
             end(tables, held)?;
+            stopped()?;
             run = Some(r);
             Ok(())
         })?,
@@ -181,6 +192,7 @@ pub fn run_into<'s>(
                 Some(&staging.join("summary.csv")),
             )?;
             write_rest(staging, dir, &r, par, || end(tables, held))?;
+            stopped()?;
             run = Some(r);
             Ok(())
         })?,
