@@ -744,3 +744,28 @@ fn walk(root: &Path) -> Vec<PathBuf> {
     }
     files
 }
+
+/// A results folder's `study.toml` records the scale, the road and the draws the run used,
+/// defaults filled in: the traffic study's search to 40 m in steps of 0.05 m (its `[scale]`
+/// leaves both to their defaults, studies/README.md), class A's `G_d(n_0)` of 16e-6 m³ (ISO
+/// 8608's geometric mean) on a 30 m approach, and its 512 Sobol runs with seed 7 and four
+/// drawn inputs.
+#[test]
+fn the_run_record_holds_the_scale_the_road_and_the_draws() {
+    let study = speedbump::study::load_study(&studies_dir().join("traffic.toml")).unwrap();
+    let text = speedbump::study::copy::resolved_toml(&study);
+    let doc: toml::Table = text.parse().unwrap();
+    let f = |section: &str, key: &str| doc[section][key].as_float().unwrap();
+    assert_eq!(
+        (f("scale", "search_to"), f("scale", "search_step")),
+        (40.0, 0.05)
+    );
+    assert_eq!(f("scale", "platform_length"), 3.0);
+    assert!((f("road", "gd_n0") - 16e-6).abs() < 1e-18);
+    assert_eq!(f("road", "approach"), 30.0);
+    let sampling = &doc["sampling"];
+    assert_eq!(sampling["method"].as_str(), Some("sobol"));
+    assert_eq!(sampling["n"].as_integer(), Some(512));
+    assert_eq!(sampling["seed"].as_integer(), Some(7));
+    assert_eq!(sampling["random"].as_array().map(Vec::len), Some(4));
+}

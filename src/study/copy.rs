@@ -172,6 +172,58 @@ fn settings_table(study: &Study) -> Value {
     ])
 }
 
+/// The scale and its search, as the run weighed: the study file's `[scale]` keys with every
+/// default filled in (the search grid is what `d_class` and a drawn study's `d_p` are on).
+fn scale_table(s: &crate::sim::weigh::Scale) -> Value {
+    let mut t = Table::new();
+    t.insert("platform_length".into(), Value::Float(s.platform));
+    if let Some(d) = s.planned {
+        t.insert("planned_distance_m".into(), Value::Float(d));
+    }
+    t.insert("search_to".into(), Value::Float(s.d_max));
+    t.insert("search_step".into(), Value::Float(s.d_step));
+    t.insert("estimator".into(), Value::String("mean".into()));
+    t.insert("class".into(), Value::String(s.class.clone()));
+    for (key, limit) in [
+        ("axle_limit_pct", s.axle_limit),
+        ("group_limit_pct", s.group_limit),
+    ] {
+        if let Some(f) = limit {
+            t.insert(key.into(), Value::Float(100.0 * f));
+        }
+    }
+    Value::Table(t)
+}
+
+/// The rough road as resolved: its `G_d(n_0)`, waviness, band and approach (a class name
+/// written as the class's `G_d(n_0)`).
+fn road_table(r: &super::RoadSpec) -> Value {
+    table(&[
+        ("gd_n0", Value::Float(r.rough.gd_n0)),
+        ("w", Value::Float(r.rough.w)),
+        ("band", floats(&[r.rough.band.0, r.rough.band.1])),
+        ("approach", Value::Float(r.approach)),
+    ])
+}
+
+/// How the runs were drawn, and each drawn input with its law as the report describes it.
+fn sampling_table(d: &super::drawn::Drawn) -> Value {
+    let inputs = d
+        .inputs
+        .iter()
+        .map(|i| Value::String(format!("{}: {}", i.target.column(), i.dist.describe())))
+        .collect();
+    table(&[
+        ("method", Value::String(d.method.name().into())),
+        ("n", Value::Integer(d.n as i64)),
+        ("runs", Value::Integer(d.n_runs() as i64)),
+        ("saltelli", Value::Boolean(d.is_saltelli())),
+        ("seed", Value::Integer(d.seed as i64)),
+        ("p", Value::Float(d.p)),
+        ("random", Value::Array(inputs)),
+    ])
+}
+
 /// The models, each with the keys it sets and its tyre law.
 fn models_array(study: &Study) -> Value {
     let models = study
@@ -212,6 +264,15 @@ pub fn resolved_toml(study: &Study) -> String {
     );
     doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
     doc.insert("settings".into(), settings_table(study));
+    if let Some(scale) = &study.settings.scale {
+        doc.insert("scale".into(), scale_table(scale));
+    }
+    if let Some(road) = &study.road {
+        doc.insert("road".into(), road_table(road));
+    }
+    if let Some(drawn) = &study.drawn {
+        doc.insert("sampling".into(), sampling_table(drawn));
+    }
     doc.insert("model".into(), models_array(study));
     let loads = study
         .loads
