@@ -168,15 +168,7 @@ pub fn run_into<'s>(
         }
         Ok::<_, ReportError>((run, tables, held))
     };
-    // A stop that comes after the last case, while the results are written, still leaves
-    // the previous ones: it is heeded up to the swap.
-    let stopped = || -> Result<(), ReportError> {
-        if stop.load(std::sync::atomic::Ordering::SeqCst) {
-            Err(crate::run::RunError::Stopped.into())
-        } else {
-            Ok(())
-        }
-    };
+    let stopped = || heeded(stop);
     let mut run = None;
     let written = match shard {
         Some(shard) => part_file(dir, study, shard, |tmp| {
@@ -198,6 +190,16 @@ pub fn run_into<'s>(
         })?,
     };
     Ok((run.expect("written"), written))
+}
+
+/// A stop that comes after the last case, while the results are written, still leaves the
+/// previous ones: it is heeded up to the swap, with this check.
+fn heeded(stop: &std::sync::atomic::AtomicBool) -> Result<(), ReportError> {
+    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+        Err(crate::run::RunError::Stopped.into())
+    } else {
+        Ok(())
+    }
 }
 
 /// Everything of a results folder but its summary tables and study copy, from the run's

@@ -224,6 +224,19 @@ fn sampling_table(d: &super::drawn::Drawn) -> Value {
     ])
 }
 
+/// The study's `[scale]`, `[road]` and `[sampling]`, those it has, into `doc`.
+fn insert_weighing_road_and_draws(doc: &mut Table, study: &Study) {
+    if let Some(scale) = &study.settings.scale {
+        doc.insert("scale".into(), scale_table(scale));
+    }
+    if let Some(road) = &study.road {
+        doc.insert("road".into(), road_table(road));
+    }
+    if let Some(drawn) = &study.drawn {
+        doc.insert("sampling".into(), sampling_table(drawn));
+    }
+}
+
 /// The models, each with the keys it sets and its tyre law.
 fn models_array(study: &Study) -> Value {
     let models = study
@@ -264,15 +277,7 @@ pub fn resolved_toml(study: &Study) -> String {
     );
     doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
     doc.insert("settings".into(), settings_table(study));
-    if let Some(scale) = &study.settings.scale {
-        doc.insert("scale".into(), scale_table(scale));
-    }
-    if let Some(road) = &study.road {
-        doc.insert("road".into(), road_table(road));
-    }
-    if let Some(drawn) = &study.drawn {
-        doc.insert("sampling".into(), sampling_table(drawn));
-    }
+    insert_weighing_road_and_draws(&mut doc, study);
     doc.insert("model".into(), models_array(study));
     let loads = study
         .loads
