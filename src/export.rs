@@ -206,18 +206,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
 /// On a rough road, the case's road as it drew it, its paths made each axle's own part of the
 /// bump (what the bump's own response is the crossing of); `None` without a `[road]`.
 fn on_rough_road(study: &Study, setup: &mut CaseSetup) -> Option<Road> {
-    let values = match (&study.drawn, setup.case.draw) {
-        (Some(d), Some(run)) => d.values(run),
-        _ => Vec::new(),
-    };
-    let r = rough_setup(
-        study,
-        &setup.case,
-        &values,
-        &setup.plant,
-        &setup.paths,
-        &setup.settings,
-    )?;
+    let r = rough_setup(study, setup)?;
     setup.paths = r.own;
     Some(Road {
         x0: r.profile.x0,

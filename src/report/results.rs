@@ -168,13 +168,12 @@ pub fn run_into<'s>(
         }
         Ok::<_, ReportError>((run, tables, held))
     };
-    let stopped = || heeded(stop);
     let mut run = None;
     let written = match shard {
         Some(shard) => part_file(dir, study, shard, |tmp| {
             let (r, tables, held) = stream(tmp, None)?;
             end(tables, held)?;
-            stopped()?;
+            heeded(stop)?;
             run = Some(r);
             Ok(())
         })?,
@@ -184,7 +183,7 @@ pub fn run_into<'s>(
                 Some(&staging.join("summary.csv")),
             )?;
             write_rest(staging, dir, &r, par, || end(tables, held))?;
-            stopped()?;
+            heeded(stop)?;
             run = Some(r);
             Ok(())
         })?,

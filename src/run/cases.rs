@@ -299,10 +299,7 @@ impl Shared {
             reason,
             result: None,
         };
-        let values = match (&study.drawn, case.draw) {
-            (Some(d), Some(run)) => d.values(run),
-            _ => Vec::new(),
-        };
+        let values = study.drawn_values(case);
         let (own_plant, own_paths);
         if case.draw.is_some() {
             let (setup, change) = match VehicleSetup::drawn(study, case, &values) {

@@ -8,6 +8,7 @@
 //! tyre's road, zero wherever the cam does not reach the bump. Rolling contact is the same with
 //! each tyre's rigid circle as its cam ([`Cam::circle`]).
 
+use super::CaseSetup;
 use crate::road::iso8608::{DEFAULT_DX, RoughProfile};
 use crate::road::{Cam, Contact, RoadPath, enveloped};
 use crate::sim::{CaseResult, Plant, RoughCase, Settings, Workspace, run_case_on_road};
@@ -60,23 +61,23 @@ pub struct RoughSetup {
     pub own: Vec<RoadPath>,
 }
 
-/// [`RoughSetup`] of case `case` of `study` (`None` without a `[road]`), with its drawn values
-/// `values`, plant, paths over a level road and settings (whose scale sets how far the road
-/// reaches, and so its realisation).
-pub fn rough_setup(
-    study: &Study,
-    case: &Case,
-    values: &[f64],
-    plant: &Plant,
-    paths: &[RoadPath],
-    settings: &Settings,
-) -> Option<RoughSetup> {
-    let road = CaseRoad::of(study, case, values)?;
-    let ready = prepare(study, &road, case, plant, paths, settings);
+/// [`RoughSetup`] of the case `setup` sets up over a level road (`None` without a `[road]`):
+/// its settings' scale sets how far the road reaches, and so its realisation.
+pub fn rough_setup(study: &Study, setup: &CaseSetup) -> Option<RoughSetup> {
+    let case = &setup.case;
+    let road = CaseRoad::of(study, case, &study.drawn_values(case))?;
+    let ready = prepare(
+        study,
+        &road,
+        case,
+        &setup.plant,
+        &setup.paths,
+        &setup.settings,
+    );
     Some(RoughSetup {
         profile: ready.profile,
         approach: road.spec.approach,
-        own: ready.own.unwrap_or_else(|| paths.to_vec()),
+        own: ready.own.unwrap_or_else(|| setup.paths.clone()),
     })
 }
 
@@ -90,6 +91,17 @@ struct Prepared {
     which: Vec<usize>,
 }
 
+impl Prepared {
+    /// The road alone under each of `n` axles: the profile itself under point contact, else
+    /// the effective road of the axle's cam.
+    fn roads(&self, n: usize) -> Vec<&RoughProfile> {
+        match self.own {
+            None => vec![&self.profile; n],
+            Some(_) => self.which.iter().map(|&k| &self.alone[k]).collect(),
+        }
+    }
+}
+
 /// Case `case` of `study` on its `road`, with its plant, paths and settings.
 pub(super) fn run(
     study: &Study,
@@ -101,24 +113,12 @@ pub(super) fn run(
     ws: &mut Workspace,
 ) -> CaseResult {
     let ready = prepare(study, road, case, plant, paths, settings);
-    let speed = case.speed_kmh / 3.6;
-    let approach = road.spec.approach;
-    match &ready.own {
-        None => {
-            let on = RoughCase {
-                roads: vec![&ready.profile; paths.len()],
-                approach,
-            };
-            run_case_on_road(plant, paths, speed, settings, ws, &on)
-        }
-        Some(own) => {
-            let on = RoughCase {
-                roads: ready.which.iter().map(|&k| &ready.alone[k]).collect(),
-                approach,
-            };
-            run_case_on_road(plant, own, speed, settings, ws, &on)
-        }
-    }
+    let on = RoughCase {
+        roads: ready.roads(paths.len()),
+        approach: road.spec.approach,
+    };
+    let own = ready.own.as_deref().unwrap_or(paths);
+    run_case_on_road(plant, own, case.speed_kmh / 3.6, settings, ws, &on)
 }
 
 /// The road of case `case` realised and, under envelope or rolling contact, enveloped.

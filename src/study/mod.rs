@@ -295,6 +295,15 @@ pub struct ReferencePoint {
 }
 
 impl Study {
+    /// The drawn value of every input of `case`'s run, in the order of the drawn inputs
+    /// ([`drawn::Drawn::values`]); empty for a listed case.
+    pub fn drawn_values(&self, case: &Case) -> Vec<f64> {
+        match (&self.drawn, case.draw) {
+            (Some(d), Some(run)) => d.values(run),
+            _ => Vec::new(),
+        }
+    }
+
     /// Most axles of any vehicle (the number of `axle{i}` columns).
     pub fn max_axles(&self) -> usize {
         self.vehicles
