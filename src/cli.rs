@@ -346,12 +346,12 @@ fn run_study(
     Ok(run.flagged() > 0)
 }
 
-/// Set by the first Ctrl-C (SIGINT) during a `study` run: no case starts after it, and the run
-/// ends without its results, leaving the folder as it was. A second Ctrl-C ends the process at
-/// once.
+/// Set by the first Ctrl-C (SIGINT) during a `study` run or a `merge`: no case (no group of a
+/// merge's cases) starts after it, and the command ends without its results, leaving the
+/// folder as it was. A second Ctrl-C ends the process at once.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// A `study` run stopped by Ctrl-C (exit code 130, the shell's for an interrupt).
+/// A `study` run or a `merge` stopped by Ctrl-C (exit code 130, the shell's for an interrupt).
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted: no results written, {} is as it was", out.display())]
 pub struct Interrupted {
@@ -403,7 +403,17 @@ fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
         Some(PathBuf::from(recorded)).filter(|f| f.is_file())
     });
     let study = file.map(|f| study::load_study_with(&f, true)).transpose()?;
-    let merged = report::merge(dir, study.as_ref())?;
+    stop_on_interrupt();
+    let group = report::summary::ROW_GROUP;
+    let merged = match report::merge::merge_by(dir, study.as_ref(), group, &INTERRUPTED) {
+        Err(report::merge::MergeError::Stopped { .. }) => {
+            return Err(Interrupted {
+                out: dir.to_owned(),
+            }
+            .into());
+        }
+        merged => merged?,
+    };
     println!(
         "merged {} parts, {} cases, into {}",
         merged.parts,

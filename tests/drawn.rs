@@ -457,11 +457,49 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
     }
     // Read a few cases at a time, in ranges across the shards, the merge analyses the same.
     let study = speedbump::study::load_study(&dir.path().join(file)).unwrap();
-    speedbump::report::merge::merge_by(&dir.path().join("sharded"), Some(&study), 5).unwrap();
+    let sharded = dir.path().join("sharded");
+    let merge_by = |stop: bool| {
+        let stop = std::sync::atomic::AtomicBool::new(stop);
+        speedbump::report::merge::merge_by(&sharded, Some(&study), 5, &stop)
+    };
+    merge_by(false).unwrap();
     for name in ["summary.csv", "quantiles.csv", "design.csv", "sobol.csv"] {
         let read = |folder: &str| std::fs::read_to_string(dir.path().join(folder).join(name));
         assert_eq!(read("sharded").unwrap(), read("whole").unwrap(), "{name}");
     }
+    // A merge that is stopped, or cannot write one of its tables, leaves every file as it was
+    // and no temporary file beside them: the summary is not put in place without the tables.
+    let listing = || {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&sharded)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_file())
+            .map(|p| {
+                (
+                    p.file_name().unwrap().to_string_lossy().into(),
+                    std::fs::read(&p).unwrap(),
+                )
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    let before = listing();
+    let err = merge_by(true).unwrap_err();
+    assert!(
+        matches!(err, speedbump::report::merge::MergeError::Stopped { .. }),
+        "{err}"
+    );
+    assert_eq!(listing(), before);
+    let summary = sharded.join("summary.csv");
+    std::fs::write(&summary, "stale").unwrap();
+    let before = listing();
+    let blocker = sharded.join(".sobol.csv.tmp");
+    std::fs::create_dir(&blocker).unwrap();
+    let err = merge_by(false).unwrap_err();
+    assert!(format!("{err:#}").contains("sobol.csv"), "{err:#}");
+    std::fs::remove_dir(&blocker).unwrap();
+    assert_eq!(listing(), before);
     // Another study's draws are not analysed as these.
     let other = "studies/other.toml";
     let text = std::fs::read_to_string(dir.path().join(file)).unwrap();

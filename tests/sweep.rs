@@ -449,7 +449,13 @@ fn tables_written_in_row_groups_are_the_whole_tables() {
 #[test]
 fn a_merge_in_ranges_is_the_whole_merge() {
     let dir = whole_and_shards();
-    let merged = speedbump::report::merge::merge_by(&dir.path().join("sharded"), None, 4).unwrap();
+    let merged = speedbump::report::merge::merge_by(
+        &dir.path().join("sharded"),
+        None,
+        4,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(merged.cases, 16);
     let csv = |p: &str| std::fs::read(dir.path().join(p)).unwrap();
     assert_eq!(csv("whole/summary.csv"), csv("sharded/summary.csv"));
@@ -462,7 +468,13 @@ fn a_merge_in_ranges_is_the_whole_merge() {
     ParquetWriter::new(std::fs::File::create(&part).unwrap())
         .finish(&mut short)
         .unwrap();
-    let err = speedbump::report::merge::merge_by(&dir.path().join("sharded"), None, 4).unwrap_err();
+    let err = speedbump::report::merge::merge_by(
+        &dir.path().join("sharded"),
+        None,
+        4,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap_err();
     assert!(err.is_input(), "{err}");
 }
 

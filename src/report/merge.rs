@@ -4,8 +4,8 @@
 //!
 //! The merge checks what the shards cannot check alone: that the parts are one set of `N` with
 //! none missing, that they have the same columns, and that their case numbers are `0..cases`
-//! exactly once. It writes each file whole (`output::write_atomic`), so a failed merge leaves
-//! the previous files.
+//! exactly once. It writes every file under a temporary name and puts them in place together
+//! (`output::Staged`), so a failed or stopped merge leaves the previous files.
 //!
 //! A drawn study's answer (docs/physics.md section 14: the quantiles, `d_p` and the Sobol
 //! indices) needs every case at once, so no shard can give it. Its part files carry, beside
@@ -18,6 +18,7 @@
 //! References: docs/physics.md sections 8 (the summary's columns) and 14.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use polars::error::PolarsError;
 use polars::prelude::{Column, DataFrame, IdxCa, IdxSize, ParquetReader, SerReader};
@@ -223,6 +224,9 @@ pub enum MergeError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// The merge was stopped (Ctrl-C) before its files were put in place.
+    #[error("stopped: {} is as it was", dir.display())]
+    Stopped { dir: PathBuf },
     /// A drawn study's tables could not be made.
     #[error(transparent)]
     Tables(#[from] ReportError),
@@ -287,12 +291,23 @@ pub struct Merged {
 /// merge holds one row group of the summary, not the whole of it: shard `K` of `N` holds cases
 /// `K, K + N, ...` in order, and each range of cases takes its consecutive rows from every part.
 pub fn merge(dir: &Path, study: Option<&Study>) -> Result<Merged, MergeError> {
-    merge_by(dir, study, summary::ROW_GROUP)
+    merge_by(dir, study, summary::ROW_GROUP, &NEVER)
 }
 
+/// A stop that is never set.
+static NEVER: AtomicBool = AtomicBool::new(false);
+
 /// [`merge`], reading and writing `group` cases at a time (`summary.csv` is the same for every
-/// `group`; `summary.parquet` has row groups of `group` cases).
-pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merged, MergeError> {
+/// `group`; `summary.parquet` has row groups of `group` cases), and ending with
+/// [`MergeError::Stopped`] at the next group once `stop` is set. Every file is written under a
+/// temporary name and put in place only when all are written ([`output::Staged`]), so a merge
+/// that fails or is stopped leaves the folder's files as they were.
+pub fn merge_by(
+    dir: &Path,
+    study: Option<&Study>,
+    group: usize,
+    stop: &AtomicBool,
+) -> Result<Merged, MergeError> {
     let parts_dir = parts_dir(dir);
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
     one_study(&parts_dir, parts.len(), study)?;
@@ -327,6 +342,11 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
     };
     let verdicts = within_names();
     let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
+        if stop.load(Ordering::SeqCst) {
+            return Err(MergeError::Stopped {
+                dir: dir.to_owned(),
+            });
+        }
         let df = read_range(&parts, r.clone())?;
         check_case_numbers(&df, r.start, &parts_dir)?;
         if let Some(study) = drawn_study {
@@ -338,19 +358,23 @@ pub fn merge_by(dir: &Path, study: Option<&Study>, group: usize) -> Result<Merge
     };
     let path = dir.join("summary.parquet");
     let csv = dir.join("summary.csv");
-    output::write_atomic_with(&path, |tp| {
-        output::write_atomic_with(&csv, |tc| {
-            summary::write_tables(Some(tp), Some(tc), cases, group, &mut range)
-        })
-    })
-    .map_err(|e| write_summary_error(&path, e))?;
+    let mut staged = output::Staged::default();
+    let (tp, tc) = (staged.file_for(&path), staged.file_for(&csv));
+    summary::write_tables(Some(&tp), Some(&tc), cases, group, &mut range)
+        .map_err(|e| write_summary_error(&path, e))?;
     let drawn = drawn_study.and_then(|study| analyse_cases(study, &|i| study.case(i), &drawn));
     if let Some(groups) = &drawn {
         for (name, mut t) in drawn::drawn_tables(groups)? {
             let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
-            output::write_atomic(&dir.join(format!("{name}.csv")), &bytes)?;
+            staged.write(&dir.join(format!("{name}.csv")), &bytes)?;
         }
     }
+    if stop.load(Ordering::SeqCst) {
+        return Err(MergeError::Stopped {
+            dir: dir.to_owned(),
+        });
+    }
+    staged.commit()?;
     Ok(Merged {
         parts: parts.len(),
         cases,

@@ -118,6 +118,55 @@ pub fn write_atomic_with<E: From<WriteError>>(
     result
 }
 
+/// Files written beside their places under temporary names and put in place together by
+/// [`Staged::commit`], so that an error while any of them is written (a full disk, a stop)
+/// leaves every one of them as it was. Dropped without a commit, it removes what it wrote.
+///
+/// The renames of the commit are not one atomic step: a kill between two of them would leave
+/// the files before it new and the others old. Each rename is within one folder, so none of
+/// them fails short of the folder itself failing.
+#[derive(Debug, Default)]
+pub struct Staged {
+    /// (temporary file, final path) in the order they were written.
+    files: Vec<(PathBuf, PathBuf)>,
+}
+
+impl Staged {
+    /// The temporary file to write for `path`, removed on drop unless committed.
+    pub fn file_for(&mut self, path: &Path) -> PathBuf {
+        let tmp = hidden_sibling(path, "tmp");
+        self.files.push((tmp.clone(), path.to_owned()));
+        tmp
+    }
+
+    /// Writes `bytes` as `path`'s temporary file, synced.
+    pub fn write(&mut self, path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+        let tmp = self.file_for(path);
+        write_synced(&tmp, bytes).map_err(WriteError::at(path))
+    }
+
+    /// Puts every file written in place, in the order written.
+    pub fn commit(mut self) -> Result<(), WriteError> {
+        while !self.files.is_empty() {
+            let (tmp, path) = self.files.remove(0);
+            if let Err(e) = std::fs::rename(&tmp, &path) {
+                // The files not yet renamed are removed on drop.
+                let _ = std::fs::remove_file(&tmp);
+                return Err(WriteError::at(&path)(e));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        for (tmp, _) in &self.files {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+}
+
 /// `.{name}.{tag}` next to `path`.
 fn hidden_sibling(path: &Path, tag: &str) -> PathBuf {
     let name = path
