@@ -769,3 +769,65 @@ fn the_run_record_holds_the_scale_the_road_and_the_draws() {
     assert_eq!(sampling["seed"].as_integer(), Some(7));
     assert_eq!(sampling["random"].as_array().map(Vec::len), Some(4));
 }
+
+/// The run record's `[optimize]` and `[sensitivity]`, put back into their study files in place
+/// of the sections written, resolve to the same optimisation and screening: the record holds
+/// every setting the run used, defaults included. The traffic's shares are the products of the
+/// vehicle files' and the load states' shares (studies/fleet.toml).
+#[test]
+fn the_run_record_holds_the_optimisation_the_screening_and_the_traffic() {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, section) in [
+        ("optimize.toml", "optimize"),
+        ("sensitivity.toml", "sensitivity"),
+    ] {
+        let path = studies_dir().join(file);
+        let study = speedbump::study::load_study(&path).unwrap();
+        let record: toml::Table = speedbump::study::copy::resolved_toml(&study)
+            .parse()
+            .unwrap();
+        let mut input: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+        let vehicles = input["vehicles"].as_array().unwrap().iter();
+        let absolute: Vec<toml::Value> = vehicles
+            .map(|v| {
+                let p = studies_dir().join(v.as_str().unwrap());
+                toml::Value::String(p.display().to_string())
+            })
+            .collect();
+        input.insert("vehicles".into(), toml::Value::Array(absolute));
+        input.insert(section.into(), record[section].clone());
+        let again = dir.path().join(file);
+        std::fs::write(&again, toml::to_string(&input).unwrap()).unwrap();
+        let again = speedbump::study::load_study(&again).unwrap();
+        assert_eq!(again.optimize, study.optimize, "{file}");
+        assert_eq!(again.sensitivity, study.sensitivity, "{file}");
+        assert!(
+            study.optimize.is_some() || study.sensitivity.is_some(),
+            "{file}"
+        );
+    }
+    let study = speedbump::study::load_study(&studies_dir().join("fleet.toml")).unwrap();
+    let record: toml::Table = speedbump::study::copy::resolved_toml(&study)
+        .parse()
+        .unwrap();
+    let share: Vec<Vec<f64>> = record["traffic"]["share"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_float().unwrap())
+                .collect()
+        })
+        .collect();
+    let vehicles = [0.40, 0.15, 0.20, 0.10, 0.15];
+    let loads = [0.4, 0.6];
+    assert_eq!(share.len(), vehicles.len());
+    for (row, v) in share.iter().zip(vehicles) {
+        for (s, l) in row.iter().zip(loads) {
+            assert!((s - v * l).abs() < 1e-15, "{s} against {}", v * l);
+        }
+    }
+}

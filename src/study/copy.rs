@@ -237,6 +237,146 @@ fn insert_weighing_road_and_draws(doc: &mut Table, study: &Study) {
     }
 }
 
+/// The `[optimize]` section as the optimiser ran it, every default filled in, under the input's
+/// keys: the bounds of each dimension, the crossing speeds (or the critical speed's margin),
+/// the constraints, the solver and its budget, the objective, the decay criterion and the
+/// robust band.
+fn optimize_table(o: &super::spec::DesignSpec) -> Value {
+    use super::spec::{DesignMethod, DesignSpeeds, Objective};
+    let mut t = Table::new();
+    t.insert("kind".into(), Value::String(o.kind.name().into()));
+    t.insert("contact".into(), Value::String(o.contact.name().into()));
+    for (name, (lo, hi)) in o.kind.dimensions().iter().zip(&o.bounds) {
+        let b = table(&[("min", Value::Float(*lo)), ("max", Value::Float(*hi))]);
+        t.insert((*name).into(), b);
+    }
+    match &o.speeds {
+        DesignSpeeds::Speeds(v) => t.insert("speeds_kmh".into(), floats(v)),
+        DesignSpeeds::Critical { margin } => {
+            t.insert("critical_margin".into(), Value::Float(*margin));
+            t.insert("speeds_kmh".into(), Value::String("critical".into()))
+        }
+    };
+    let objective = match o.objective {
+        Objective::Distance => "distance",
+        Objective::DClass => "d_class",
+        Objective::Vdv => "vdv",
+    };
+    t.insert("objective".into(), Value::String(objective.into()));
+    t.insert("decay".into(), Value::String(o.decay.name().into()));
+    t.insert("constraints".into(), constraints_table(o));
+    let solver = match &o.method {
+        DesignMethod::ParticleSwarm {
+            particles,
+            iterations,
+            seed,
+        } => table(&[
+            ("method", Value::String("particle_swarm".into())),
+            ("particles", Value::Integer(*particles as i64)),
+            ("iterations", Value::Integer(*iterations as i64)),
+            ("seed", Value::Integer(*seed as i64)),
+        ]),
+        DesignMethod::GridNelderMead { grid, iterations } => table(&[
+            ("method", Value::String("grid_nelder_mead".into())),
+            ("grid", Value::Integer(*grid as i64)),
+            ("iterations", Value::Integer(*iterations as i64)),
+        ]),
+    };
+    t.insert("solver".into(), solver);
+    if let Some(r) = &o.robust {
+        let mut rt = Table::new();
+        rt.insert("speed_band".into(), Value::Float(r.speed_band));
+        rt.insert("speed_points".into(), Value::Integer(r.speed_points as i64));
+        for (name, tol) in o.kind.dimensions().iter().zip(&r.tolerances) {
+            rt.insert(format!("{name}_tolerance"), Value::Float(*tol));
+        }
+        t.insert("robust".into(), Value::Table(rt));
+    }
+    Value::Table(t)
+}
+
+/// `[optimize.constraints]` under the input's keys: each switch as it ran, and each limit it
+/// set.
+fn constraints_table(o: &super::spec::DesignSpec) -> Value {
+    let c = &o.constraints;
+    let mut t = Table::new();
+    t.insert("no_jump".into(), Value::Boolean(c.no_jump));
+    t.insert(
+        "enforcement".into(),
+        Value::Boolean(c.enforcement_kmh.is_some()),
+    );
+    t.insert("comfort".into(), Value::Boolean(c.comfort_ms2.is_some()));
+    t.insert("no_lift_off".into(), Value::Boolean(c.no_lift_off));
+    for (key, limit) in [
+        ("scale_speed_kmh", c.enforcement_kmh),
+        ("max_body_acc_ms2", c.comfort_ms2),
+        ("max_airborne_s", c.max_airborne_s),
+        ("max_vdv_ms175", c.max_vdv_ms175),
+        ("max_mtvv_ms2", c.max_mtvv_ms2),
+        ("max_seat_aw_peak_ms2", c.max_seat_aw_peak_ms2),
+        ("max_distance_m", c.max_distance_m),
+        ("max_d_class_m", o.max_d_class_m),
+    ] {
+        if let Some(x) = limit {
+            t.insert(key.into(), Value::Float(x));
+        }
+    }
+    Value::Table(t)
+}
+
+/// The `[sensitivity]` section as the screening ran it, every default filled in.
+fn sensitivity_table(s: &super::spec::SensitivitySpec) -> Value {
+    use super::spec::SensitivityMethod;
+    let mut t = Table::new();
+    t.insert("case".into(), Value::Integer(s.case as i64));
+    t.insert("step".into(), Value::Float(s.step));
+    t.insert("decay".into(), Value::String(s.decay.name().into()));
+    t.insert(
+        "smoothness_tolerance".into(),
+        Value::Float(s.smoothness_tolerance),
+    );
+    match &s.method {
+        SensitivityMethod::OneAtATime => {
+            t.insert("method".into(), Value::String("one_at_a_time".into()));
+        }
+        SensitivityMethod::Morris {
+            trajectories,
+            levels,
+            seed,
+        } => {
+            t.insert("method".into(), Value::String("morris".into()));
+            t.insert("trajectories".into(), Value::Integer(*trajectories as i64));
+            t.insert("levels".into(), Value::Integer(*levels as i64));
+            t.insert("seed".into(), Value::Integer(*seed as i64));
+        }
+    }
+    Value::Table(t)
+}
+
+/// The traffic's shares as the analysis weighed the cases: each vehicle variant's share in
+/// each load state, normalised to 1 (a file's share split over its variants, docs/physics.md
+/// section 13).
+fn traffic_table(t: &super::Traffic) -> Value {
+    let rows = t.share.iter().map(|r| floats(r)).collect();
+    table(&[
+        ("order", Value::String("vehicle variant, then load".into())),
+        ("share", Value::Array(rows)),
+    ])
+}
+
+/// The study's `[optimize]`, `[sensitivity]` and traffic shares, those it has, into `doc`.
+fn insert_analyses(doc: &mut Table, study: &Study) {
+    if let Some(o) = &study.optimize {
+        doc.insert("optimize".into(), optimize_table(o));
+    }
+    if let Some(s) = &study.sensitivity {
+        doc.insert("sensitivity".into(), sensitivity_table(s));
+    }
+    if let Some(t) = &study.traffic {
+        doc.insert("traffic".into(), traffic_table(t));
+    }
+}
+
 /// The models, each with the keys it sets and its tyre law.
 fn models_array(study: &Study) -> Value {
     let models = study
@@ -278,6 +418,7 @@ pub fn resolved_toml(study: &Study) -> String {
     doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
     doc.insert("settings".into(), settings_table(study));
     insert_weighing_road_and_draws(&mut doc, study);
+    insert_analyses(&mut doc, study);
     doc.insert("model".into(), models_array(study));
     let loads = study
         .loads
