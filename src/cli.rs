@@ -315,9 +315,10 @@ fn run_study(
 ) -> anyhow::Result<bool> {
     let study = study::load_study_with(file, force)?;
     let out_dir = out.unwrap_or_else(|| report::default_dir(&study.name));
-    if shard.is_none() {
-        output::check_replaceable(&out_dir)?;
-    }
+    // A shard writes only `parts/` and leaves the rest, but the run after it would take the
+    // folder for a results folder and replace it whole: a shard too writes only to a new or
+    // empty folder or to a results folder.
+    output::check_replaceable(&out_dir)?;
     let n = shard.map_or_else(|| study.n_cases(), |s| s.cases(&study).len());
     let bar = progress_bar(n, quiet);
     let par = Par::Threads(threads);

@@ -961,6 +961,33 @@ fn bad_vehicles() -> Vec<(&'static str, String, &'static str)> {
             ),
             "payload.body",
         ),
+        (
+            "a walking beam across the fifth wheel",
+            edit(
+                &edit(
+                    &text,
+                    "name = \"drive_suspension\"\nkind = \"plain\"\naxles = [\"drive\"]",
+                    &format!(
+                        "name = \"beam\"\nkind = \"walking_beam\"\n\
+                         axles = [\"drive\", \"trailer1\"]{HERE}"
+                    ),
+                ),
+                "[[suspension]]\nname = \"trailer1_suspension\"\nkind = \"plain\"\n\
+                 axles = [\"trailer1\"]\nstiffness = 400e3\ndamping = 20e3\n\n",
+                "",
+            ),
+            "suspension[1].axles",
+        ),
+        (
+            "a seat behind the tractor's last axle",
+            edit(
+                &text,
+                "x = 0.2                  # m behind the steer axle, on the tractor (an assumption, as on \
+                 the 6x4)",
+                &format!("x = 5.0{HERE}"),
+            ),
+            "seat.x",
+        ),
     ]
 }
 
@@ -1305,4 +1332,71 @@ fn bad_traffic_shares_are_refused_at_their_key() {
         );
         assert!(err.contains(words), "{key}: `{words}` not in {err}");
     }
+}
+
+/// `export` of a tractor-semitrailer's case writes the semitrailer's bounce and pitch beside
+/// the tractor's and the axles', and their peaks under the case's own tyre law are the
+/// summary's (case 11 of the fleet study: the 40 t combination laden at 7.0 km/h,
+/// results/fleet/summary.csv).
+#[test]
+fn export_of_a_semitrailer_case_holds_every_bodys_signals() {
+    let study = speedbump::study::load_study(&common::studies_dir().join("fleet.toml")).unwrap();
+    let e = speedbump::export::export(&study, 11, 1).unwrap();
+    let names = [
+        "body", "pitch", "axle1", "axle2", "axle3", "axle4", "axle5", "body2",
+    ];
+    assert_eq!(e.outputs[..8], names);
+    assert_eq!(e.outputs.len(), 9);
+    assert_eq!(e.outputs[8], "pitch2");
+    assert_eq!(e.c.len(), 9);
+    let peak = |row: usize| e.y_model.iter().map(|y| y[row].abs()).fold(0.0, f64::max);
+    let summary =
+        std::fs::read_to_string(common::studies_dir().join("../results/fleet/summary.csv"))
+            .unwrap();
+    let mut lines = summary.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.nth(11).unwrap().split(',').collect();
+    let column = |name: &str| -> f64 {
+        row[head.iter().position(|h| *h == name).unwrap()]
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(column("case"), 11.0);
+    for (i, name) in [
+        (7, "peak_acc_body2_ms2"),
+        (8, "peak_acc_pitch2_rads2"),
+        (0, "peak_acc_body_ms2"),
+    ] {
+        let want = column(name);
+        assert!(
+            (peak(i) - want).abs() <= 1e-9 * want,
+            "{name}: {} against {want}",
+            peak(i)
+        );
+    }
+}
+
+/// The root body answers to its own name and to `body`: an override, a drawn input or a
+/// calibration parameter that gives both for one field would set one field twice, the second
+/// silently winning. Each is refused at the second path. And a criterion's number is written
+/// as a number is: `body02` is not `body2`.
+#[test]
+fn one_field_under_two_names_and_a_padded_criterion_are_refused() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let sections = [
+        "[overrides]\ntractor.mass = [7000.0, 9000.0]\nbody.mass = [8000.0]\n",
+        "[sampling]\nn = 8\n\n[[random]]\npath = \"tractor.mass\"\ndist = \"uniform\"\n\
+         min = 7000.0\nmax = 9000.0\n\n[[random]]\npath = \"body.mass\"\ndist = \"uniform\"\n\
+         min = 7000.0\nmax = 9000.0\n",
+    ];
+    for section in sections {
+        let study = format!("{ARTICULATED_STUDY}{section}");
+        std::fs::write(dir.path().join("studies/articulated.toml"), &study).unwrap();
+        let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+        assert!(err.contains("name the same parameter"), "{section}: {err}");
+    }
+    let study = format!("{ARTICULATED_STUDY}[settings]\ncriterion = \"body02\"\n");
+    std::fs::write(dir.path().join("studies/articulated.toml"), &study).unwrap();
+    let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+    assert!(err.contains("settings.criterion"), "{err}");
 }

@@ -431,12 +431,32 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
     ok(&["study", file, "--out", "whole", "--quiet"]);
-    for k in 0..3 {
-        let shard = format!("{k}/3");
-        ok(&[
-            "study", file, "--out", "sharded", "--shard", &shard, "--quiet",
-        ]);
+    // The shards run at once, as a job array runs them: each records the study file, and none
+    // may trip over another's writing of it.
+    let shards: Vec<_> = (0..3)
+        .map(|k| {
+            let shard = format!("{k}/3");
+            common::bin()
+                .current_dir(dir.path())
+                .args(["study", file, "--out", "sharded", "--shard", &shard, "--quiet"])
+                .args(["--threads", "1"])
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for shard in shards {
+        let out = shard.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
     }
+    // A shard, like a run, does not write into a folder of other files (the run after it
+    // would take the folder for its own and replace it whole).
+    std::fs::create_dir(dir.path().join("mine")).unwrap();
+    std::fs::write(dir.path().join("mine/notes.txt"), "mine").unwrap();
+    let out = common::run_in(dir.path(), ["study", file, "--out", "mine", "--shard", "0/3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!dir.path().join("mine/parts").exists());
     // The recorded study file is used when none is given; a moved one must be named.
     let record = dir.path().join("sharded/parts/study-file.txt");
     let recorded = std::fs::read_to_string(&record).unwrap();
@@ -494,7 +514,7 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
     let summary = sharded.join("summary.csv");
     std::fs::write(&summary, "stale").unwrap();
     let before = listing();
-    let blocker = sharded.join(".sobol.csv.tmp");
+    let blocker = sharded.join(format!(".sobol.csv.tmp{}", std::process::id()));
     std::fs::create_dir(&blocker).unwrap();
     let err = merge_by(false).unwrap_err();
     assert!(format!("{err:#}").contains("sobol.csv"), "{err:#}");
@@ -561,6 +581,12 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             "power of two",
         ),
         (base.replace("n = 32", "n = 1"), "sampling.n", "2"),
+        // A drawn study's traffic is its draws: listed shares would weigh its groups of runs.
+        (
+            base.replace("[[bump]]", "traffic_shares = [1.0]\n[[bump]]"),
+            "traffic_shares",
+            "drawn `vehicle`",
+        ),
         (
             base.replace("seed = 5", "seed = 4294967297"),
             "sampling.seed",

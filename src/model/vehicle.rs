@@ -145,7 +145,7 @@ pub struct PayloadBay {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Seat {
     /// Distance `x_s` of the seat behind the front axle, m (negative: ahead of it); from 2 m
-    /// ahead of the front axle to the last axle.
+    /// ahead of the front axle to the last axle of the root body, which carries it.
     pub x: f64,
 }
 
@@ -320,12 +320,19 @@ impl Vehicle {
         non_negative(bay.key("rated"), self.payload_bay.rated)?;
         positive(bay.key("cog_height"), self.payload_bay.cog_height)?;
         if let Some(seat) = &self.seat {
+            // The seat rides on the root body (the tractor of an articulated vehicle).
+            let root_axles = self.axles.iter().filter(|a| a.body == 0);
+            let last = root_axles.map(|a| a.x).fold(0.0, f64::max);
             within(
                 root.key("seat").key("x"),
                 seat.x,
                 -SEAT_AHEAD_MAX,
-                self.wheelbase(),
-                "from 2 m ahead of the front axle to the last axle",
+                last,
+                if self.bodies.len() > 1 {
+                    "from 2 m ahead of the front axle to the root body's last axle"
+                } else {
+                    "from 2 m ahead of the front axle to the last axle"
+                },
             )?;
         }
         self.validate_suspensions()

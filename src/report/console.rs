@@ -128,11 +128,17 @@ pub fn decision_lines(run: &Run<'_>) -> Vec<String> {
             .iter()
             .map(|x| format!("{:.1} mm", x * 1e3))
             .collect();
+        let objective = run
+            .study
+            .optimize
+            .as_ref()
+            .and_then(|spec| super::optimization::objective_value(spec.objective, &r.best));
         lines.push(format!(
-            "optimum: {} (worst distance {}, critical speed {}{}; {} evaluations)",
+            "optimum: {} ({}worst distance {}, critical speed {}{}; {} evaluations)",
             dims.join(" × "),
+            objective.map_or(String::new(), |v| format!("{v}, ")),
             r.best
-                .objective
+                .distance
                 .map_or("none".into(), |d| format!("{d:.2} m")),
             critical_speeds(&r.best),
             if r.best.violations.is_empty() {

@@ -87,8 +87,9 @@ fn two_distances(s: &mut String, study: &Study) {
         s,
         "**Two distances.** `v·t_s` is measured from the instant the front tyre meets the bump, \
          so it includes the time the vehicle takes to drive its own length over it: the last \
-         axle of `{}` meets the bump {:.1} m after its first, and its `v·t_s` can never be \
-         shorter. {weighed} (docs/physics.md section 13)\n",
+         axle of `{}` meets the bump {:.1} m after its first, and its `v·t_s` is at least that \
+         whenever that axle's crossing stirs the criterion's signal out of its band (it is \
+         shorter only if the signal has settled before and stays settled). {weighed} (docs/physics.md section 13)\n",
         longest.name,
         longest.wheelbase()
     );

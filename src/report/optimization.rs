@@ -50,6 +50,20 @@ fn objective_words(o: Objective) -> &'static str {
     }
 }
 
+/// The objective's value at `e` in words, when the objective is not the distance itself
+/// (which every candidate's description gives): the weighing-class distance, or the VDV.
+pub fn objective_value(o: Objective, e: &Candidate) -> Option<String> {
+    let value = e.objective.map_or("none".into(), |x| match o {
+        Objective::Vdv => format!("{x:.3} m/s^1.75"),
+        _ => format!("{x:.2} m"),
+    });
+    match o {
+        Objective::Distance => None,
+        Objective::DClass => Some(format!("worst weighing-class distance {value}")),
+        Objective::Vdv => Some(format!("worst VDV at the seat {value}")),
+    }
+}
+
 /// The bump's critical speed at `e`: one figure, or the lowest and the highest over the
 /// vehicles when their tyres make them differ.
 pub fn critical_speeds(e: &Candidate) -> String {
@@ -65,8 +79,9 @@ pub fn critical_speeds(e: &Candidate) -> String {
 
 fn describe(spec: &DesignSpec, e: &Candidate) -> String {
     format!(
-        "{}; critical speed {}; crossing at {} km/h; worst distance {}; peak body {:.3} m/s²{}{}{}",
+        "{}; {}critical speed {}; crossing at {} km/h; worst distance {}; peak body {:.3} m/s²{}{}{}",
         dims(spec, &e.params),
+        objective_value(spec.objective, e).map_or(String::new(), |v| format!("{v}; ")),
         critical_speeds(e),
         e.crossing_kmh
             .iter()

@@ -82,7 +82,7 @@ pub fn check_replaceable(dir: &Path) -> Result<(), NotResults> {
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let tmp = hidden_sibling(path, "tmp");
+    let tmp = temporary(path);
     let result = (|| {
         std::fs::create_dir_all(dir)?;
         let mut f = std::fs::File::create(&tmp)?;
@@ -103,7 +103,7 @@ pub fn write_atomic_with<E: From<WriteError>>(
     write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let tmp = hidden_sibling(path, "tmp");
+    let tmp = temporary(path);
     let made = missing_ancestor(dir);
     std::fs::create_dir_all(dir).map_err(WriteError::at(path))?;
     let result = write(&tmp).and_then(|()| {
@@ -134,7 +134,7 @@ pub struct Staged {
 impl Staged {
     /// The temporary file to write for `path`, removed on drop unless committed.
     pub fn file_for(&mut self, path: &Path) -> PathBuf {
-        let tmp = hidden_sibling(path, "tmp");
+        let tmp = temporary(path);
         self.files.push((tmp.clone(), path.to_owned()));
         tmp
     }
@@ -165,6 +165,13 @@ impl Drop for Staged {
             let _ = std::fs::remove_file(tmp);
         }
     }
+}
+
+/// The temporary name a file is written under before its rename into `path`: hidden, beside
+/// it, and this process's own (`.{name}.tmp{pid}`), so that processes writing one file at once
+/// (the shards of a study recording its study file) each rename a whole file of their own.
+fn temporary(path: &Path) -> PathBuf {
+    hidden_sibling(path, &format!("tmp{}", std::process::id()))
 }
 
 /// `.{name}.{tag}` next to `path`.

@@ -215,8 +215,9 @@ fn length_note(study: &Study) -> String {
     let example = longest.map_or(String::new(), |v| {
         format!(
             ": the last axle of `{}`, the longest vehicle here, is {wb:.2} m behind its first \
-             and meets the bump {wb:.2} m after it, so that vehicle's `v·t_s` can never be \
-             shorter than {wb:.2} m",
+             and meets the bump {wb:.2} m after it, so that vehicle's `v·t_s` is at least \
+             {wb:.2} m whenever that axle's crossing stirs the criterion's signal out of its \
+             band (shorter only if the signal has settled before and stays settled)",
             v.name,
             wb = v.wheelbase()
         )

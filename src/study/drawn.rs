@@ -199,6 +199,16 @@ pub fn resolve(
                 format!("`{}` is drawn twice: draw each input once", r.path),
             ));
         }
+        if let Some(other) = same_parameter(&inputs, &input, vehicles) {
+            return Err(src.error(
+                k.key("path"),
+                format!(
+                    "`{other}` and `{}` name the same parameter (the root body's own name and \
+                     `body` are one): draw it once",
+                    r.path
+                ),
+            ));
+        }
         inputs.push(input);
     }
     if inputs.iter().any(|i| i.target == Target::PayloadKg)
@@ -321,6 +331,25 @@ fn sampling_keys(
             .named("p")
             .check(src, key.key("p"), s.p.unwrap_or(0.95))?;
     Ok((method, n, seed, p))
+}
+
+/// The path of an input drawn before `input` that names the same vehicle parameter in some
+/// vehicle under another path (`body.mass` and `tractor.mass`, say).
+fn same_parameter<'a>(
+    inputs: &'a [RandomInput],
+    input: &RandomInput,
+    vehicles: &[Vehicle],
+) -> Option<&'a str> {
+    let Target::Parameter(path) = &input.target else {
+        return None;
+    };
+    inputs.iter().find_map(|x| match &x.target {
+        Target::Parameter(other) => vehicles
+            .iter()
+            .any(|v| matches!((v.locate(other), v.locate(path)), (Ok(a), Ok(b)) if a == b))
+            .then_some(other.as_str()),
+        _ => None,
+    })
 }
 
 /// One `[[random]]` table at `k`.

@@ -20,8 +20,8 @@ pub struct Variants {
 }
 
 /// Expands the overrides over every vehicle file. A variant that is not a valid vehicle (a
-/// negative damping, say) stays in as an `invalid` case, unless every variant of a vehicle is
-/// invalid: then the override is an input error.
+/// negative damping, say, or a pin that tips it over its axles) stays in as an `invalid`
+/// case, unless every variant of a vehicle is invalid: then the override is an input error.
 pub fn resolve(
     src: &Source,
     raw: &BTreeMap<String, BTreeMap<String, RawValues>>,
@@ -43,6 +43,16 @@ pub fn resolve(
                 let id = v
                     .locate(&path)
                     .map_err(|e| src.error(key.clone(), e.to_string()))?;
+                if let Some(j) = ids[f].iter().position(|&other| other == id) {
+                    return Err(src.error(
+                        key,
+                        format!(
+                            "`{}` and `{path}` name the same parameter of `{}` (the root \
+                             body's own name and `body` are one): override it once",
+                            params[j], v.name
+                        ),
+                    ));
+                }
                 ids[f].push(id);
             }
             params.push(path);
@@ -72,7 +82,7 @@ pub fn resolve(
             for (id, value) in ids.iter().zip(&values) {
                 v.set_value(*id, *value);
             }
-            match v.validate() {
+            match stands(&v) {
                 Ok(()) => any_valid = true,
                 Err(mut e) => {
                     if let Some(path) = by_name(&v, e.key_mut()) {
@@ -93,6 +103,18 @@ pub fn resolve(
         }
     }
     Ok(out)
+}
+
+/// Whether a variant is a vehicle as a vehicle file must be one (`vehicle_file`): valid, and
+/// standing on its axles empty and laden to its rating.
+fn stands(v: &Vehicle) -> Result<(), crate::model::ModelError> {
+    v.validate()?;
+    v.check_statically_stable()?;
+    let rated = v.payload_bay.rated;
+    if rated > v.payload {
+        v.with_payload(rated).check_statically_stable()?;
+    }
+    Ok(())
 }
 
 /// A model error's key in the override form of its element's name (`fifth_wheel.x` for

@@ -182,6 +182,18 @@ fn check_drawn(
         }
         return Ok(());
     };
+    // A drawn study's traffic is its draws (docs/physics.md section 14): listed shares would
+    // weigh its groups of runs as if each were one crossing of a listed vehicle and load.
+    let drawn_traffic = "a drawn study's traffic is its draws: give the vehicles' shares as a \
+                         drawn `vehicle` (`dist = \"discrete\"`, `shares`) and draw the payload, \
+                         or leave out `[sampling]`";
+    if raw.traffic_shares.is_some() {
+        return Err(src.error(KeyPath::root().key("traffic_shares"), drawn_traffic));
+    }
+    if let Some(i) = raw.load.iter().position(|l| l.share.is_some()) {
+        let key = KeyPath::root().key("load").index(i).key("share");
+        return Err(src.error(key, drawn_traffic));
+    }
     for (i, inp) in d.inputs.iter().enumerate() {
         let k = KeyPath::root().key("random").index(i).key("path");
         let clash = match &inp.target {

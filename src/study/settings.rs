@@ -86,7 +86,13 @@ pub fn resolve_settings(
 /// 2 <= k <= n_bodies (a further body's, docs/physics.md section 13), or `axle{i}` with
 /// 1 <= i <= n_axles.
 pub fn parse_criterion(name: &str, n_bodies: usize, n_axles: usize) -> Option<Signal> {
-    let numbered = |prefix: &str| -> Option<usize> { name.strip_prefix(prefix)?.parse().ok() };
+    // The number as it is written: digits alone, no sign and no leading zero (`body02` is not
+    // `body2`).
+    let numbered = |prefix: &str| -> Option<usize> {
+        let digits = name.strip_prefix(prefix)?;
+        let plain = digits.bytes().all(|c| c.is_ascii_digit()) && !digits.starts_with('0');
+        plain.then(|| digits.parse().ok()).flatten()
+    };
     match name {
         "body" => Some(Signal::BodyAcc),
         "pitch" => Some(Signal::PitchAcc),

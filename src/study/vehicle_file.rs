@@ -189,6 +189,20 @@ fn resolve_suspensions(
         let carried = match mount {
             Mount::Axle(i) | Mount::WalkingBeam(i, _) => axle_bodies[i],
         };
+        if let Mount::WalkingBeam(i, j) = mount
+            && axle_bodies[i] != axle_bodies[j]
+        {
+            return Err(src.error(
+                key.key("axles"),
+                format!(
+                    "a walking beam pivots on one body: `{}` is on `{}` and `{}` on `{}`",
+                    raw.axle[i].name,
+                    bodies[axle_bodies[i]].name,
+                    raw.axle[j].name,
+                    bodies[axle_bodies[j]].name
+                ),
+            ));
+        }
         if let Some(b) = &rs.body
             && *b != bodies[carried].name
         {

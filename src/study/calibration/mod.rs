@@ -410,11 +410,17 @@ fn resolve_parameters(
         let id = vehicle
             .locate(&p.path)
             .map_err(|e| src.error(k.key("path"), e.to_string()))?;
-        if out.iter().any(|o| o.path == p.path) {
-            return Err(src.error(
-                k.key("path"),
-                format!("`{}` is fitted twice: paths must be unique", p.path),
-            ));
+        if let Some(o) = out.iter().find(|o| o.id == id) {
+            let why = if o.path == p.path {
+                format!("`{}` is fitted twice: paths must be unique", p.path)
+            } else {
+                format!(
+                    "`{}` and `{}` name the same parameter (the root body's own name and \
+                     `body` are one): fit it once",
+                    o.path, p.path
+                )
+            };
+            return Err(src.error(k.key("path"), why));
         }
         for (name, v) in [("min", p.min), ("max", p.max)] {
             Range::finite().check(src, k.key(name), v)?;
