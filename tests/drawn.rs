@@ -438,7 +438,9 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
             let shard = format!("{k}/3");
             common::bin()
                 .current_dir(dir.path())
-                .args(["study", file, "--out", "sharded", "--shard", &shard, "--quiet"])
+                .args([
+                    "study", file, "--out", "sharded", "--shard", &shard, "--quiet",
+                ])
                 .args(["--threads", "1"])
                 .stderr(std::process::Stdio::piped())
                 .spawn()
@@ -454,7 +456,10 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
     // would take the folder for its own and replace it whole).
     std::fs::create_dir(dir.path().join("mine")).unwrap();
     std::fs::write(dir.path().join("mine/notes.txt"), "mine").unwrap();
-    let out = common::run_in(dir.path(), ["study", file, "--out", "mine", "--shard", "0/3"]);
+    let out = common::run_in(
+        dir.path(),
+        ["study", file, "--out", "mine", "--shard", "0/3"],
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(!dir.path().join("mine/parts").exists());
     // The recorded study file is used when none is given; a moved one must be named.
@@ -520,6 +525,13 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
     assert!(format!("{err:#}").contains("sobol.csv"), "{err:#}");
     std::fs::remove_dir(&blocker).unwrap();
     assert_eq!(listing(), before);
+    // Once its files are in place, the merge makes the folder whole: an earlier run's files
+    // beside the parts, which would contradict the merged summary, are gone.
+    std::fs::write(sharded.join("report.md"), "stale").unwrap();
+    std::fs::create_dir_all(sharded.join("plots")).unwrap();
+    merge_by(false).unwrap();
+    assert!(!sharded.join("report.md").exists() && !sharded.join("plots").exists());
+    assert!(sharded.join("parts").is_dir() && sharded.join("sobol.csv").is_file());
     // Another study's draws are not analysed as these.
     let other = "studies/other.toml";
     let text = std::fs::read_to_string(dir.path().join(file)).unwrap();
@@ -826,4 +838,43 @@ fn export_of_a_rough_road_case_is_the_bumps_own_part() {
         "{err}"
     );
     assert!(!json.exists());
+}
+
+/// Each group of runs of a drawn study is named by what tells it from the others: two listed
+/// vehicle files, and one bump swept over two heights under one name, give four groups with
+/// four labels (they gave one, `bump b`, four times), each naming its vehicle and its bump's
+/// dimensions.
+#[test]
+fn each_group_of_a_drawn_study_has_a_label_of_its_own() {
+    let dir = common::workdir();
+    let body = text("")
+        .replace(
+            "vehicles = [\"vehicles/sx3255dr434c.toml\"]",
+            "vehicles = [\"vehicles/sx3255dr434c.toml\", \"vehicles/truck_8x4.toml\"]",
+        )
+        .replace("height = 0.05", "height = [0.04, 0.05]")
+        .replace(
+            "[[random]]\npath = \"tandem.damping\"\ndist = \"normal\"\nmean = 30000.0\n\
+             sd = 3000.0\nmin = 15000.0\n",
+            "",
+        )
+        .replace("n = 32", "n = 8");
+    std::fs::write(dir.path().join("studies/d.toml"), body).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/d.toml", "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (head, rows) = common::read_csv(&dir.path().join("results/d/design.csv"));
+    let at = head.iter().position(|h| h == "group").unwrap();
+    let mut labels: Vec<&str> = rows.iter().map(|r| r[at].as_str()).collect();
+    labels.dedup();
+    let want = [
+        "vehicle sx3255dr434c, bump b 40 × 380 mm",
+        "vehicle sx3255dr434c, bump b 50 × 380 mm",
+        "vehicle truck_8x4, bump b 40 × 380 mm",
+        "vehicle truck_8x4, bump b 50 × 380 mm",
+    ];
+    assert_eq!(labels, want);
 }

@@ -338,12 +338,54 @@ fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// The words that tell case `c`'s group of runs from the study's other groups: each listed
+/// value the study has more than one of (the vehicle variant with its overrides, the load
+/// state, the model, the speed), and the bump by its name, with its dimensions when another
+/// bump has that name too (a swept height).
+fn group_label(study: &Study, c: &Case) -> String {
+    let mut parts = Vec::new();
+    if study.vehicles.len() > 1 {
+        let v = &study.vehicles[c.vehicle];
+        let set: Vec<String> = study
+            .params
+            .iter()
+            .zip(&study.param_values[c.vehicle])
+            .map(|(p, x)| format!("{p} = {x}"))
+            .collect();
+        parts.push(if set.is_empty() {
+            format!("vehicle {}", v.name)
+        } else {
+            format!("vehicle {} ({})", v.name, set.join(", "))
+        });
+    }
+    if study.loads.len() > 1 {
+        parts.push(format!("load {}", study.loads[c.load].name));
+    }
+    if study.compares_models() {
+        parts.push(format!("model {}", study.models[c.model].name));
+    }
+    let bump = &study.bumps[c.bump];
+    let shared = study.bumps.iter().filter(|b| b.name == bump.name).count() > 1;
+    parts.push(if shared {
+        let (h, w) = (bump.profile.height(), bump.profile.width());
+        format!("bump {} {:.0} × {:.0} mm", bump.name, h * 1e3, w * 1e3)
+    } else {
+        format!("bump {}", bump.name)
+    });
+    if study.speeds_kmh.len() > 1
+        && !study
+            .drawn
+            .as_ref()
+            .is_some_and(|d| d.draws(&crate::study::drawn::Target::Speed))
+    {
+        parts.push(format!("{} km/h", c.speed_kmh));
+    }
+    parts.join(", ")
+}
+
 fn analyse_group(study: &Study, c: &Case, group: &Group<'_>) -> GroupResult {
     let d = study.drawn.as_ref().expect("a drawn study");
-    let mut label = format!("bump {}", study.bumps[c.bump].name);
-    if study.compares_models() {
-        label = format!("model {}, {label}", study.models[c.model].name);
-    }
+    let label = group_label(study, c);
     let mut probabilities = PROBABILITIES.to_vec();
     if !probabilities.contains(&d.p) {
         probabilities.push(d.p);

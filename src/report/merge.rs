@@ -359,6 +359,7 @@ pub fn merge_by(
     let path = dir.join("summary.parquet");
     let csv = dir.join("summary.csv");
     let mut staged = output::Staged::default();
+    let mut written = vec!["summary.parquet".to_string(), "summary.csv".to_string()];
     let (tp, tc) = (staged.file_for(&path), staged.file_for(&csv));
     summary::write_tables(Some(&tp), Some(&tc), cases, group, &mut range)
         .map_err(|e| write_summary_error(&path, e))?;
@@ -367,6 +368,7 @@ pub fn merge_by(
         for (name, mut t) in drawn::drawn_tables(groups)? {
             let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
             staged.write(&dir.join(format!("{name}.csv")), &bytes)?;
+            written.push(format!("{name}.csv"));
         }
     }
     if stop.load(Ordering::SeqCst) {
@@ -375,12 +377,36 @@ pub fn merge_by(
         });
     }
     staged.commit()?;
+    clear_others(dir, &written)?;
     Ok(Merged {
         parts: parts.len(),
         cases,
         path,
         drawn,
     })
+}
+
+/// Removes what `dir` held beside `parts/` and the files the merge wrote (`written`): an
+/// earlier run's report, charts, record or tables, which would contradict the merged summary
+/// (a merge, like a run, makes its folder whole). Hidden entries (another process's temporary
+/// files) are left.
+fn clear_others(dir: &Path, written: &[String]) -> Result<(), WriteError> {
+    let entries = std::fs::read_dir(dir).map_err(WriteError::at(dir))?;
+    for entry in entries {
+        let entry = entry.map_err(WriteError::at(dir))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name == "parts" || name.starts_with('.') || written.contains(&name) {
+            continue;
+        }
+        let path = entry.path();
+        let removed = if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        removed.map_err(WriteError::at(&path))?;
+    }
+    Ok(())
 }
 
 /// How many cases the parts (shards `0..N` in order) hold, once each holds its own: shard K
