@@ -593,6 +593,11 @@ fn bad_drawn_inputs_are_refused_with_file_line_key_and_range() {
             "power of two",
         ),
         (base.replace("n = 32", "n = 1"), "sampling.n", "2"),
+        (
+            base.replace("n = 32", "method = \"lhs\"\nn = 2000000"),
+            "sampling.n",
+            "1 listed combination (of vehicles, loads, models, bumps, speeds) × 2000000 drawn runs",
+        ),
         // A drawn study's traffic is its draws: listed shares would weigh its groups of runs.
         (
             base.replace("[[bump]]", "traffic_shares = [1.0]\n[[bump]]"),

@@ -398,6 +398,21 @@ fn check_size(src: &Source, study: &Study, raw: &RawStudy, force: bool) -> Resul
     if force || n <= MAX_CASES {
         return Ok(());
     }
+    if let Some(d) = &study.drawn {
+        let runs = d.n_runs();
+        return Err(src.error(
+            KeyPath::root().key("sampling").key("n"),
+            format!(
+                "the study expands to {} (of vehicles, loads, models, bumps, speeds) × {runs} \
+                 drawn runs = {n} cases, more than the limit of {MAX_CASES}: draw fewer runs, \
+                 list fewer values or pass --force",
+                match n / runs.max(1) {
+                    1 => "1 listed combination".to_string(),
+                    c => format!("{c} listed combinations"),
+                }
+            ),
+        ));
+    }
     let key = if study.speeds_kmh.len() >= study.bumps.len()
         && raw.speeds_kmh.as_ref().is_some_and(|s| s.is_sweep())
     {
