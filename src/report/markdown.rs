@@ -163,9 +163,10 @@ fn what_was_run(s: &mut String, study: &Study, n_cases: usize, command: &str) {
              staircase in every parameter; the envelope distance is reported beside it)"
         }
         DecayCriterion::Envelope => {
-            "the instant the bound on the free response falls into the band (continuous, and \
-             the signal is proven inside the band after it; the paper's last crossing is \
-             reported beside it)"
+            "the instant the bound on the free response falls into the band (the signal is \
+             proven inside the band after it, and the time is continuous in every parameter \
+             while the signal is outside the band when the last tyre leaves the bump; the \
+             paper's last crossing is reported beside it)"
         }
     };
     let _ = writeln!(
