@@ -146,13 +146,7 @@ pub fn export(study: &Study, index: usize, repeats: usize) -> Result<Exported, E
         ..base.clone()
     };
     let n = plant.vehicle.n_axles();
-    let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
-    signals.extend((0..n).map(Signal::AxleAcc));
-    // Each further body's bounce and pitch after them, in the order of the summary's columns
-    // (docs/physics.md section 13).
-    for k in 1..plant.vehicle.bodies.len() {
-        signals.extend([Signal::BodyAccOf(k), Signal::PitchAccOf(k)]);
-    }
+    let signals = Signal::peaks_of(plant.vehicle.bodies.len(), n);
     let out_rows: Vec<usize> = signals
         .iter()
         .map(|s| plant.outputs.row(*s).expect("acceleration rows"))

@@ -1400,3 +1400,38 @@ fn one_field_under_two_names_and_a_padded_criterion_are_refused() {
     let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
     assert!(err.contains("settings.criterion"), "{err}");
 }
+
+/// The screening of a tractor-semitrailer gives the elasticities of every body's peaks, the
+/// semitrailer's bounce and pitch among them, and its base case must be a vehicle that stands:
+/// one that tips is refused at `sensitivity.case`, with exit code 2 and nothing written.
+#[test]
+fn screening_a_semitrailer_covers_every_body_and_needs_a_standing_base_case() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let sweep = format!(
+        "{ARTICULATED_STUDY}[overrides]\nfifth_wheel.x = [3.0, 6.5]\n[sensitivity]\ncase = 1\n"
+    );
+    std::fs::write(dir.path().join("studies/articulated.toml"), &sweep).unwrap();
+    let err = refused(dir.path(), &["study", "studies/articulated.toml"]);
+    assert!(
+        err.contains("key `sensitivity.case`") && err.contains("steer"),
+        "{err}"
+    );
+    let base = sweep.replace("case = 1", "case = 0");
+    std::fs::write(dir.path().join("studies/articulated.toml"), base).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml", "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (head, rows) = common::read_csv(&dir.path().join("results/articulated/sensitivity.csv"));
+    for column in ["elasticity_peak_body2", "elasticity_peak_pitch2"] {
+        let at = head
+            .iter()
+            .position(|h| h == column)
+            .unwrap_or_else(|| panic!("{column}"));
+        let speed = rows.iter().find(|r| r[0] == "speed_kmh").unwrap();
+        let e: f64 = speed[at].parse().unwrap();
+        assert!(e.is_finite() && e != 0.0, "{column}: {e}");
+    }
+}

@@ -354,6 +354,25 @@ impl Signal {
         }
     }
 
+    /// The accelerations whose peaks a case reports for a vehicle of `n_bodies` bodies and
+    /// `n_axles` axles, in the order of the summary's columns: the root body's bounce and
+    /// pitch, each axle's, then each further body's bounce and pitch (docs/physics.md
+    /// section 13).
+    ///
+    /// ```
+    /// use speedbump::model::Signal;
+    /// let names: Vec<String> = Signal::peaks_of(2, 2).iter().map(Signal::name).collect();
+    /// assert_eq!(names, ["body", "pitch", "axle1", "axle2", "body2", "pitch2"]);
+    /// ```
+    pub fn peaks_of(n_bodies: usize, n_axles: usize) -> Vec<Signal> {
+        let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
+        signals.extend((0..n_axles).map(Signal::AxleAcc));
+        for k in 1..n_bodies {
+            signals.extend([Signal::BodyAccOf(k), Signal::PitchAccOf(k)]);
+        }
+        signals
+    }
+
     /// Whether the signal is one of the accelerations of the degrees of freedom.
     pub fn is_acceleration(&self) -> bool {
         matches!(

@@ -148,7 +148,10 @@ impl Setup {
             .expect("bump factors are the dimensions of the profile's own shape");
         let failed = Outputs {
             distance: None,
-            peaks: vec![f64::NAN; 2 + v.variant.n_axles()],
+            peaks: vec![
+                f64::NAN;
+                Signal::peaks_of(v.variant.bodies.len(), v.variant.n_axles()).len()
+            ],
         };
         let Ok(plant) = v.plant() else {
             return failed;
@@ -168,8 +171,7 @@ impl Setup {
             &self.settings,
             &mut Workspace::default(),
         );
-        let mut signals = vec![Signal::BodyAcc, Signal::PitchAcc];
-        signals.extend((0..plant.vehicle.n_axles()).map(Signal::AxleAcc));
+        let signals = Signal::peaks_of(plant.vehicle.bodies.len(), plant.vehicle.n_axles());
         Outputs {
             distance: r.required_distance.clone().ok(),
             peaks: signals
@@ -264,8 +266,11 @@ pub fn screen_until(
     let (factors, skipped) = factors(study, &case);
     let base_x: Vec<f64> = factors.iter().map(|f| f.base).collect();
     let base = setup.run(&factors, &base_x);
-    let mut peak_names = vec!["body".to_string(), "pitch".to_string()];
-    peak_names.extend((0..n_axles).map(|i| format!("axle{}", i + 1)));
+    let n_bodies = setup.vehicle.variant.bodies.len();
+    let peak_names = Signal::peaks_of(n_bodies, n_axles)
+        .iter()
+        .map(Signal::name)
+        .collect();
     let (elasticities, morris, evaluations) = par.install(|parallel| {
         let elasticities = one_at_a_time(&setup, &factors, &base, spec, parallel, stop);
         let mut evaluations = 1 + 4 * factors.len();

@@ -95,6 +95,7 @@ pub fn resolve_study(src: &Source, dir: &Path, force: bool) -> Result<Study, Inp
     }
     if let Some(s) = raw.sensitivity.as_ref().filter(|_| !sobol) {
         study.sensitivity = Some(spec::sensitivity(src, s, study.n_cases())?);
+        check_base_case(src, &study)?;
     }
     if study
         .optimize
@@ -390,6 +391,30 @@ fn lowest_critical_kmh(o: &DesignSpec, vehicles: &[Vehicle]) -> Option<f64> {
         .map(|p| p.critical_speed() * 3.6)
         .fold(f64::INFINITY, f64::min);
     (vc > 0.0).then_some(vc)
+}
+
+/// The screening's base case must be a vehicle that stands under its load: every screening
+/// point is a small move from it, and from an invalid one every point is invalid.
+fn check_base_case(src: &Source, study: &Study) -> Result<(), InputError> {
+    let Some(spec) = &study.sensitivity else {
+        return Ok(());
+    };
+    let c = study.case(spec.case);
+    let v = &study.vehicles[c.vehicle];
+    let laden = v.with_payload(study.loads[c.load].payload.kg(v));
+    laden
+        .validate()
+        .and_then(|()| laden.check_statically_stable())
+        .map_err(|e| {
+            src.error(
+                KeyPath::root().key("sensitivity").key("case"),
+                format!(
+                    "case {} (`{}`, load `{}`) is not a vehicle that stands, so no screening \
+                     point about it is: {e}; choose a valid case",
+                    spec.case, v.name, study.loads[c.load].name
+                ),
+            )
+        })
 }
 
 /// The grid must stay below [`MAX_CASES`] unless forced.
