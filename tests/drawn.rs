@@ -883,3 +883,79 @@ fn each_group_of_a_drawn_study_has_a_label_of_its_own() {
     ];
     assert_eq!(labels, want);
 }
+
+/// Crossings drawn above the bump's critical speed under linear tyres are flagged `jumps` (or
+/// `lift_off`), and their figures, which the linear model does not give, count as serving no
+/// distance: the
+/// quantiles of `v·t_s` are the order statistics of the summary's column with those rows at
+/// `+∞`. Merged from shards, the analysis is the same.
+#[test]
+fn crossings_outside_the_model_serve_no_distance() {
+    let dir = common::workdir();
+    // Point contact on type B: critical speed 7.0 km/h; speeds drawn up to 9 km/h.
+    let body = text("").replace("max = 6.0", "max = 9.0");
+    std::fs::write(dir.path().join("studies/d.toml"), body).unwrap();
+    for args in [
+        &["study", "studies/d.toml", "-q", "--out", "whole"][..],
+        &[
+            "study",
+            "studies/d.toml",
+            "-q",
+            "--out",
+            "parts",
+            "--shard",
+            "0/2",
+        ],
+        &[
+            "study",
+            "studies/d.toml",
+            "-q",
+            "--out",
+            "parts",
+            "--shard",
+            "1/2",
+        ],
+        &["merge", "parts"],
+    ] {
+        let out = common::run_in(dir.path(), args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let summary = dir.path().join("whole/summary.csv");
+    let (head, rows) = common::read_csv(&summary);
+    let jumps: Vec<bool> = rows
+        .iter()
+        .map(|r| matches!(common::col(&head, r, "outcome"), "jumps" | "lift_off"))
+        .collect();
+    let n_jumps = jumps.iter().filter(|j| **j).count();
+    assert!(
+        n_jumps >= 3 && n_jumps < rows.len() / 2,
+        "{n_jumps} of {}",
+        rows.len()
+    );
+    let mut d: Vec<f64> = column(&summary, "required_distance_m")
+        .into_iter()
+        .zip(&jumps)
+        .map(|(x, j)| if *j { f64::INFINITY } else { x })
+        .collect();
+    d.sort_by(f64::total_cmp);
+    let (qh, qrows) = common::read_csv(&dir.path().join("whole/quantiles.csv"));
+    for r in qrows
+        .iter()
+        .filter(|r| common::col(&qh, r, "output") == "required_distance_m")
+    {
+        let p: f64 = common::col(&qh, r, "p").parse().unwrap();
+        let got: f64 = common::col(&qh, r, "value")
+            .parse()
+            .unwrap_or(f64::INFINITY);
+        let k = (p * d.len() as f64).ceil() as usize;
+        assert_eq!(got, d[k - 1], "P{p}");
+    }
+    for name in ["quantiles.csv", "design.csv"] {
+        let read = |f: &str| std::fs::read_to_string(dir.path().join(f).join(name)).unwrap();
+        assert_eq!(read("parts"), read("whole"), "{name}");
+    }
+}

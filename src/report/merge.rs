@@ -582,11 +582,12 @@ fn drawn_cases(study: &Study, cases: &[Case], df: &DataFrame) -> Result<Vec<Draw
                     .collect::<Option<Result<Vec<_>, String>>>()
                     .transpose()?,
             };
-            Ok(DrawnCase {
-                flagged: outcome.get(i) != Some("ok"),
-                figures: figures.iter().map(|f| f[i]).collect(),
+            let figures = figures.iter().map(|f| f[i]).collect();
+            Ok(DrawnCase::of_outcome(
+                outcome.get(i).unwrap_or(""),
+                figures,
                 within,
-            })
+            ))
         })
         .collect()
 }

@@ -553,9 +553,14 @@ fn discrete(
         return Err(src.error(
             k.key("shares"),
             format!(
-                "{} shares for {} values: give one share per value",
+                "{} shares for {} {}",
                 shares.len(),
-                values.len()
+                values.len(),
+                if r.values.is_none() {
+                    "vehicle files: give one share per file of `vehicles`, in its order"
+                } else {
+                    "values: give one share per value"
+                }
             ),
         ));
     }

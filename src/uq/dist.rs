@@ -315,8 +315,13 @@ impl Distribution {
         }
         Err(format!(
             "truncation to {window} leaves no probability of {}: the bounds must keep a \
-             probability above {MIN_MASS:e}, they keep {mass:e}",
-            self.law.describe()
+             probability above {MIN_MASS:e}, they keep {}",
+            self.law.describe(),
+            if mass > 0.0 {
+                format!("{mass:.3e}")
+            } else {
+                "none".into()
+            }
         ))
     }
 
