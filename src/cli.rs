@@ -431,9 +431,16 @@ fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
 
 fn run_modes(file: &Path, dt: f64) -> anyhow::Result<Outcome> {
     for state in report::modes::loaded_vehicles(file)? {
-        let text = report::modes::modes_text(&state.vehicle, &state.label, dt)
-            .context("building the model")?;
-        print!("{text}");
+        // A study's variant that cannot be built is an `invalid` case of the study, not an
+        // error of it: said where its modes would be, and the others still given.
+        match report::modes::modes_text(&state.vehicle, &state.label, dt) {
+            Ok(text) => print!("{text}"),
+            Err(e) => println!(
+                "{} · {}: no modes, the vehicle cannot be built: {e} (a study runs its cases \
+                 as `invalid`)\n",
+                state.vehicle.name, state.label
+            ),
+        }
     }
     Ok(Outcome::Ok)
 }

@@ -1435,3 +1435,25 @@ fn screening_a_semitrailer_covers_every_body_and_needs_a_standing_base_case() {
         assert!(e.is_finite() && e != 0.0, "{column}: {e}");
     }
 }
+
+/// `modes` of a study gives every variant of its overrides by its values; a variant that
+/// cannot stand (the pin at 6.5 m tips the laden tractor) is said to have no modes, as the
+/// study runs it as an `invalid` case, and the others are still given (it stopped at it with
+/// an error).
+#[test]
+fn modes_of_a_study_name_each_variant_and_pass_over_one_that_cannot_stand() {
+    let dir = study_dir(&common::shipped("vehicles/tractor_semitrailer.toml"));
+    let sweep = format!("{ARTICULATED_STUDY}[overrides]\nfifth_wheel.x = [6.5, 3.0]\n");
+    std::fs::write(dir.path().join("studies/articulated.toml"), sweep).unwrap();
+    let out = common::run_in(dir.path(), ["modes", "studies/articulated.toml"]);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(said.contains("fifth_wheel.x = 6.5: no modes"), "{said}");
+    assert!(said.contains("fifth_wheel.x = 3"), "{said}");
+    assert!(said.contains("Hz"), "{said}");
+}

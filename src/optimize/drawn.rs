@@ -94,21 +94,11 @@ pub struct DrawnCase {
 }
 
 impl DrawnCase {
-    /// From a case's row. A crossing whose model does not hold (`jumps` or `lift_off` under
-    /// linear tyres) has no figures, as one that could not be simulated has none: it serves no
-    /// distance (docs/physics.md section 14).
+    /// From a case's row.
     pub fn of(study: &Study, row: &CaseRow) -> Self {
-        let figures = figures(study);
-        if !holds(row.outcome.as_str()) {
-            return Self {
-                flagged: true,
-                figures: vec![None; figures.len()],
-                within: None,
-            };
-        }
         Self {
             flagged: row.outcome != crate::run::CaseOutcome::Ok,
-            figures: figures.iter().map(|f| (f.of)(row)).collect(),
+            figures: figures(study).iter().map(|f| (f.of)(row)).collect(),
             within: row
                 .result
                 .as_ref()
@@ -116,34 +106,6 @@ impl DrawnCase {
                 .map(|w| w.within.clone()),
         }
     }
-
-    /// The figures of a crossing flagged `outcome` (as the summary writes it), none for one
-    /// whose model does not hold (see [`DrawnCase::of`]).
-    pub fn of_outcome(
-        outcome: &str,
-        figures: Vec<Option<f64>>,
-        within: Option<Vec<Vec<u64>>>,
-    ) -> Self {
-        if holds(outcome) {
-            Self {
-                flagged: outcome != "ok",
-                figures,
-                within,
-            }
-        } else {
-            Self {
-                flagged: true,
-                figures: vec![None; figures.len()],
-                within: None,
-            }
-        }
-    }
-}
-
-/// Whether a crossing's figures stand under its outcome (as the summary writes it): all but
-/// those of a jump or a lift-off under linear tyres, where the model does not hold.
-fn holds(outcome: &str) -> bool {
-    !matches!(outcome, "jumps" | "lift_off")
 }
 
 /// What the analysis reads of every case of a drawn study, in case order, kept column by

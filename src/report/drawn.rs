@@ -359,8 +359,15 @@ fn group_section(s: &mut String, p: f64, g: &GroupResult) {
     let conf = 100.0 * CONFIDENCE;
     let _ = writeln!(
         s,
-        "\n### {} ({} cases, {} flagged)\n",
-        g.label, g.n, g.flagged
+        "\n### {} ({} cases, {} flagged{})\n",
+        g.label,
+        g.n,
+        g.flagged,
+        if g.flagged > 0 {
+            ": they enter with their figures, docs/physics.md section 14"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         s,

@@ -582,12 +582,11 @@ fn drawn_cases(study: &Study, cases: &[Case], df: &DataFrame) -> Result<Vec<Draw
                     .collect::<Option<Result<Vec<_>, String>>>()
                     .transpose()?,
             };
-            let figures = figures.iter().map(|f| f[i]).collect();
-            Ok(DrawnCase::of_outcome(
-                outcome.get(i).unwrap_or(""),
-                figures,
+            Ok(DrawnCase {
+                flagged: outcome.get(i) != Some("ok"),
+                figures: figures.iter().map(|f| f[i]).collect(),
                 within,
-            ))
+            })
         })
         .collect()
 }

@@ -331,6 +331,18 @@ pub fn study_states(study: &Study) -> Vec<LoadedVehicle> {
             } else {
                 l.name.clone()
             };
+            // A variant of the study's overrides is named by its values.
+            let set: Vec<String> = study
+                .params
+                .iter()
+                .zip(&study.param_values[vi])
+                .map(|(p, x)| format!("{p} = {x}"))
+                .collect();
+            let load = if set.is_empty() {
+                load
+            } else {
+                format!("{load}, {}", set.join(", "))
+            };
             for g in &groups {
                 let label = if named {
                     format!("{load}, tyres of model {}", g.models.join(", "))
