@@ -1122,6 +1122,15 @@ fn an_invalid_override_is_named_as_the_override_writes_it() {
             "semitrailer.cog_x = [20.0]",
             "`semitrailer.cog_x` = 20 is out of range",
         ),
+        // Past any road vehicle: a slip, whose results would be nonsense marked `ok`.
+        (
+            "semitrailer.mass = [1e300]",
+            "`semitrailer.mass` = 1e300 is out of range: must be > 0 and at most 1e6",
+        ),
+        (
+            "trailer2.tyre_stiffness = [3.5e12]",
+            "`trailer2.tyre_stiffness` = 3500000000000 is out of range: must be > 0 and at most 1e10",
+        ),
     ] {
         let study = format!("{ARTICULATED_STUDY}[overrides]\n{line}\n");
         std::fs::write(dir.path().join("studies/articulated.toml"), study).unwrap();

@@ -12,7 +12,7 @@ use crate::road::Cam;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// A number outside its physical range.
-    #[error("`{key}` = {value} is out of range: {range}")]
+    #[error("`{key}` = {} is out of range: {range}", shown(*value))]
     OutOfRange {
         key: KeyPath,
         value: f64,
@@ -21,6 +21,16 @@ pub enum ModelError {
     /// A structural problem, such as an axle with no suspension.
     #[error("`{key}`: {reason}")]
     Invalid { key: KeyPath, reason: String },
+}
+
+/// A value as a message shows it: as Rust writes it, unless it is so large or so small that it
+/// would run to hundreds of digits (`1e300`), then in scientific notation.
+fn shown(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
 }
 
 impl ModelError {
@@ -168,26 +178,50 @@ pub struct Vehicle {
     pub payload: f64,
 }
 
-fn positive(key: KeyPath, value: f64) -> Result<(), ModelError> {
-    if value.is_finite() && value > 0.0 {
+/// Upper limits of a vehicle's values, far past any road vehicle (a 1 000 t body, a 100 t
+/// axle, a 10 m high CoG): a value beyond one is a slip of the keyboard, whose results would
+/// be nonsense marked `ok` (studies/README.md gives them with each key).
+pub mod limits {
+    /// A body's mass, a payload's rating, kg.
+    pub const MASS: f64 = 1e6;
+    /// An axle's mass, kg.
+    pub const AXLE_MASS: f64 = 1e5;
+    /// A body's pitch inertia, kg·m².
+    pub const PITCH_INERTIA: f64 = 1e8;
+    /// A stiffness, N/m.
+    pub const STIFFNESS: f64 = 1e10;
+    /// A damping, N·s/m.
+    pub const DAMPING: f64 = 1e8;
+    /// A height (a CoG's, a pin's), m.
+    pub const HEIGHT: f64 = 10.0;
+    /// A tyre's radius, m.
+    pub const TYRE_RADIUS: f64 = 5.0;
+    /// A length (a payload bed's, an axle's place behind the front axle), m.
+    pub const LENGTH: f64 = 100.0;
+}
+
+/// `0 < value <= max`, finite.
+fn positive(key: KeyPath, value: f64, max: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value > 0.0 && value <= max {
         Ok(())
     } else {
         Err(ModelError::OutOfRange {
             key,
             value,
-            range: "must be finite and > 0".into(),
+            range: format!("must be > 0 and at most {max:e}"),
         })
     }
 }
 
-fn non_negative(key: KeyPath, value: f64) -> Result<(), ModelError> {
-    if value.is_finite() && value >= 0.0 {
+/// `0 <= value <= max`, finite.
+fn non_negative(key: KeyPath, value: f64, max: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value >= 0.0 && value <= max {
         Ok(())
     } else {
         Err(ModelError::OutOfRange {
             key,
             value,
-            range: "must be finite and >= 0".into(),
+            range: format!("must be >= 0 and at most {max:e}"),
         })
     }
 }
@@ -316,9 +350,13 @@ impl Vehicle {
             wb,
             "within the wheelbase",
         )?;
-        positive(bay.key("length"), self.payload_bay.length)?;
-        non_negative(bay.key("rated"), self.payload_bay.rated)?;
-        positive(bay.key("cog_height"), self.payload_bay.cog_height)?;
+        positive(bay.key("length"), self.payload_bay.length, limits::LENGTH)?;
+        non_negative(bay.key("rated"), self.payload_bay.rated, limits::MASS)?;
+        positive(
+            bay.key("cog_height"),
+            self.payload_bay.cog_height,
+            limits::HEIGHT,
+        )?;
         if let Some(seat) = &self.seat {
             // The seat rides on the root body (the tractor of an articulated vehicle).
             let root_axles = self.axles.iter().filter(|a| a.body == 0);
@@ -353,9 +391,13 @@ impl Vehicle {
         let wb = self.wheelbase();
         for (k, b) in self.bodies.iter().enumerate() {
             let key = self.body_key(k);
-            positive(key.key("mass"), b.mass)?;
-            positive(key.key("pitch_inertia"), b.pitch_inertia)?;
-            positive(key.key("cog_height"), b.cog_height)?;
+            positive(key.key("mass"), b.mass, limits::MASS)?;
+            positive(
+                key.key("pitch_inertia"),
+                b.pitch_inertia,
+                limits::PITCH_INERTIA,
+            )?;
+            positive(key.key("cog_height"), b.cog_height, limits::HEIGHT)?;
             match (&b.pin, k) {
                 (None, 0) => {}
                 (Some(_), 0) => {
@@ -377,7 +419,7 @@ impl Vehicle {
                 (Some(pin), _) => {
                     let pkey = key.key("pin");
                     within(pkey.key("x"), pin.x, 0.0, wb, "within the wheelbase")?;
-                    positive(pkey.key("height"), pin.height)?;
+                    positive(pkey.key("height"), pin.height, limits::HEIGHT)?;
                     if pin.carrier >= self.bodies.len() || pin.carrier == k {
                         return Err(ModelError::Invalid {
                             key: pkey.key("on"),
@@ -459,12 +501,14 @@ impl Vehicle {
             }
             if i > 0 {
                 let prev = self.axles[i - 1].x;
-                if !(axle.x.is_finite() && axle.x > prev) {
+                if !(axle.x.is_finite() && axle.x > prev && axle.x <= limits::LENGTH) {
                     return Err(ModelError::OutOfRange {
                         key: p.key("x"),
                         value: axle.x,
                         range: format!(
-                            "axles must be listed front to rear: x > {prev} m (axle `{}`)",
+                            "axles must be listed front to rear: {prev} m < x <= {} m (behind \
+                             axle `{}`)",
+                            limits::LENGTH,
                             self.axles[i - 1].name
                         ),
                     });
@@ -476,10 +520,14 @@ impl Vehicle {
                     reason: format!("body index {} does not exist", axle.body),
                 });
             }
-            positive(p.key("mass"), axle.mass)?;
-            positive(p.key("tyre_stiffness"), axle.tyre_stiffness)?;
-            non_negative(p.key("tyre_damping"), axle.tyre_damping)?;
-            positive(p.key("tyre_radius"), axle.tyre_radius)?;
+            positive(p.key("mass"), axle.mass, limits::AXLE_MASS)?;
+            positive(
+                p.key("tyre_stiffness"),
+                axle.tyre_stiffness,
+                limits::STIFFNESS,
+            )?;
+            non_negative(p.key("tyre_damping"), axle.tyre_damping, limits::DAMPING)?;
+            positive(p.key("tyre_radius"), axle.tyre_radius, limits::TYRE_RADIUS)?;
             if let Some(cam) = &axle.cam {
                 cam.validate().map_err(|e| ModelError::OutOfRange {
                     key: p.key("cam").key(e.field()),
@@ -496,8 +544,8 @@ impl Vehicle {
         let mut carried_by: Vec<Option<usize>> = vec![None; self.axles.len()];
         for (s, susp) in self.suspensions.iter().enumerate() {
             let p = root.key("suspension").index(s);
-            positive(p.key("stiffness"), susp.stiffness)?;
-            non_negative(p.key("damping"), susp.damping)?;
+            positive(p.key("stiffness"), susp.stiffness, limits::STIFFNESS)?;
+            non_negative(p.key("damping"), susp.damping, limits::DAMPING)?;
             let axles = match susp.mount {
                 Mount::Axle(i) => vec![i],
                 Mount::WalkingBeam(j, k) => {
