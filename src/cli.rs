@@ -421,6 +421,12 @@ fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
         merged.cases,
         merged.path.display()
     );
+    if study.as_ref().is_some_and(|s| s.traffic.is_some()) {
+        println!(
+            "the traffic's table (traffic.csv) and the report are made by a whole run, not from \
+             the parts: run the study without --shard for them"
+        );
+    }
     if let (Some(study), Some(groups)) = (&study, &merged.drawn) {
         for line in report::drawn::drawn_lines(study, groups) {
             println!("{line}");

@@ -768,6 +768,10 @@ fn the_run_record_holds_the_scale_the_road_and_the_draws() {
     assert_eq!(sampling["n"].as_integer(), Some(512));
     assert_eq!(sampling["seed"].as_integer(), Some(7));
     assert_eq!(sampling["random"].as_array().map(Vec::len), Some(4));
+    // The speed and the payload are drawn: each case's own, not the bounds nor an empty load.
+    let drawn = |v: &toml::Value| v.as_str().is_some_and(|s| s.starts_with("drawn"));
+    assert!(drawn(&doc["speeds_kmh"]), "{}", doc["speeds_kmh"]);
+    assert!(drawn(&doc["load"][0]["payload"]), "{}", doc["load"][0]);
 }
 
 /// The run record's `[optimize]` and `[sensitivity]`, put back into their study files in place

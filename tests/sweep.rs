@@ -341,6 +341,21 @@ fn merged_shards_equal_a_single_run() {
     let out = run_in(dir.path(), ["merge", "sharded"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing shards: 1"));
+    // Parts of a run split another way beside them are named as such.
+    std::fs::copy(
+        dir.path().join("sharded/parts/part-0-of-3.parquet"),
+        dir.path().join("sharded/parts/part-1-of-3.parquet"),
+    )
+    .unwrap();
+    std::fs::copy(
+        dir.path().join("sharded/parts/part-0-of-3.parquet"),
+        dir.path().join("sharded/parts/part-0-of-2.parquet"),
+    )
+    .unwrap();
+    let out = run_in(dir.path(), ["merge", "sharded"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("split 2 and 3 ways"), "{err}");
 }
 
 /// Regression: a part of another study with the same number of cases (its speeds 0.1 km/h

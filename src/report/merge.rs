@@ -148,16 +148,17 @@ pub enum MergeError {
     #[error("no part-K-of-N.parquet files in {}", dir.display())]
     NoParts { dir: PathBuf },
     /// The parts are not shards `0..N` of one `N`: `missing` are the shards of the first part's
-    /// `N` that have no file (empty when every one has, and parts of another `N` are there too).
+    /// `N` that have no file, `counts` every `N` the parts were run with.
     #[error(
-        "{}: the parts do not make one set of {count} (missing shards: {}; or parts of different N)",
+        "{}: the parts do not make one set of {count} ({})",
         dir.display(),
-        list_or_none(missing)
+        why_not_one_set(*count, missing, counts)
     )]
     NotOneSet {
         dir: PathBuf,
         count: usize,
         missing: Vec<usize>,
+        counts: Vec<usize>,
     },
     /// The parts hold a case twice or leave one out: parts of different studies.
     #[error(
@@ -632,6 +633,26 @@ fn list_parts(parts_dir: &Path) -> Result<Vec<(PartFile, PathBuf)>, MergeError> 
     Ok(parts)
 }
 
+/// Why parts are not one set of `count`: its missing shards, and the other `N`s beside it.
+fn why_not_one_set(count: usize, missing: &[usize], counts: &[usize]) -> String {
+    let mut why = Vec::new();
+    if !missing.is_empty() {
+        why.push(format!("missing shards: {}", list_or_none(missing)));
+    }
+    if counts.len() > 1 {
+        let ns: Vec<String> = counts.iter().map(usize::to_string).collect();
+        why.push(format!(
+            "the folder holds parts of runs split {} ways: remove the parts of all but one \
+             run, or run each into a folder of its own",
+            ns.join(" and ")
+        ));
+    }
+    if why.is_empty() {
+        why.push(format!("shards 0..{count} are not each there once"));
+    }
+    why.join("; ")
+}
+
 /// The part files' paths in shard order, when they are shards `0..N` of one `N`.
 fn one_set(parts_dir: &Path, parts: Vec<(PartFile, PathBuf)>) -> Result<Vec<PathBuf>, MergeError> {
     let count = parts
@@ -646,10 +667,14 @@ fn one_set(parts_dir: &Path, parts: Vec<(PartFile, PathBuf)>) -> Result<Vec<Path
         .map(|(p, _)| p.index)
         .collect();
     if parts.iter().any(|(p, _)| p.count != count) || have != (0..count).collect::<Vec<_>>() {
+        let mut counts: Vec<usize> = parts.iter().map(|(p, _)| p.count).collect();
+        counts.sort_unstable();
+        counts.dedup();
         return Err(MergeError::NotOneSet {
             dir: parts_dir.to_owned(),
             count,
             missing: (0..count).filter(|k| !have.contains(k)).collect(),
+            counts,
         });
     }
     Ok(parts.into_iter().map(|(_, path)| path).collect())

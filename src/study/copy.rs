@@ -415,7 +415,15 @@ pub fn resolved_toml(study: &Study) -> String {
         "expansion".into(),
         Value::String("vehicle variant, load, model, bump variant, speed (fastest)".into()),
     );
-    doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
+    // A drawn speed or payload is each case's own, in the summary: the record says so rather
+    // than give the bounds or the empty load the run holds in their place.
+    let drawn = |t: super::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
+    let by_draw = || Value::String("drawn, case by case: see [sampling] and the summary".into());
+    if drawn(super::drawn::Target::Speed) {
+        doc.insert("speeds_kmh".into(), by_draw());
+    } else {
+        doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
+    }
     doc.insert("settings".into(), settings_table(study));
     insert_weighing_road_and_draws(&mut doc, study);
     insert_analyses(&mut doc, study);
@@ -425,10 +433,12 @@ pub fn resolved_toml(study: &Study) -> String {
         .iter()
         .map(|l| {
             let kg: Vec<f64> = study.vehicles.iter().map(|v| l.payload.kg(v)).collect();
-            table(&[
-                ("name", Value::String(l.name.clone())),
-                ("payload_kg_per_vehicle_variant", floats(&kg)),
-            ])
+            let payload = if study.draws_payload() {
+                ("payload", by_draw())
+            } else {
+                ("payload_kg_per_vehicle_variant", floats(&kg))
+            };
+            table(&[("name", Value::String(l.name.clone())), payload])
         })
         .collect();
     doc.insert("load".into(), Value::Array(loads));
