@@ -320,12 +320,25 @@ fn quality(s: &mut String, c: &Calibration, r: &CalibrationResult) {
         .filter(|t| t.residual.abs() > 1e-3)
         .count();
     if missed > 0 {
+        let why = match c.settings.decay {
+            crate::sim::DecayCriterion::Crossing => {
+                "Under the crossing criterion a required distance is a step-like function of \
+                 every parameter: the decay time jumps by half a period when an oscillation peak \
+                 crosses the ε·peak band, so a target inside a jump cannot be met; the residual \
+                 above is what the best point of the box achieves, usually at the edge of a jump."
+            }
+            crate::sim::DecayCriterion::Envelope => {
+                "Under the envelope criterion a required distance is continuous in the \
+                 parameters while the criterion signal is outside its band when the last tyre \
+                 leaves the bump (docs/physics.md section 12), so a target missed lies beyond \
+                 what the box can reach, or where its points cannot be simulated (a vehicle \
+                 that tips, say) or the signal settles before the last axle crosses; the \
+                 residual above is what the best point of the box achieves."
+            }
+        };
         let _ = writeln!(
             s,
-            "- {missed} target{} not met to 0.1 %. A required distance is a step-like function \
-             of a damping: the decay time jumps by half a period when an oscillation peak \
-             crosses the ε·peak band, so a target inside a jump cannot be met; the residual \
-             above is what the best point of the box achieves, usually at the edge of a jump.",
+            "- {missed} target{} not met to 0.1 %. {why}",
             if missed == 1 { " is" } else { "s are" }
         );
     } else if !r.fit.targets.is_empty() {

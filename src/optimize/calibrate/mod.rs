@@ -13,10 +13,11 @@
 //!
 //! The fit minimises `S = Σ_targets w·r² + Σ_series w·mean_k(r_k²)` (so that, by default, a
 //! series of any length counts as much as one target figure) over the box. The parameters are
-//! mapped to the unit box; a scan of a grid over it comes first, because a distance at a speed
-//! is a step-like function of a damping (the decay time jumps by half a period when an
-//! oscillation peak crosses the `ε·P` band) and a local solver alone would stop on the first
-//! plateau; Nelder–Mead (argmin) then refines from the best grid point. Points outside the box
+//! mapped to the unit box; a scan of a grid over it comes first, because under the crossing
+//! criterion a distance at a speed is a step-like function of every parameter (the decay time
+//! jumps by half a period when an oscillation peak crosses the `ε·P` band), and even under the
+//! envelope criterion parts of a box may not be simulated, so a local solver alone would stop
+//! on the first plateau or edge; Nelder–Mead (argmin) then refines from the best grid point. Points outside the box
 //! are evaluated at the nearest point of the box plus a quadratic penalty, so the solver is
 //! pushed back inside. A parameter set that cannot be simulated (an invalid vehicle, such as a
 //! negative stiffness) gives every residual the value [`INVALID_RESIDUAL`]; a decay that never
