@@ -347,12 +347,7 @@ fn group_label(study: &Study, c: &Case) -> String {
     let drawn = |t: crate::study::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
     if study.vehicles.len() > 1 && !drawn(crate::study::drawn::Target::Vehicle) {
         let v = &study.vehicles[c.vehicle];
-        let set: Vec<String> = study
-            .params
-            .iter()
-            .zip(&study.param_values[c.vehicle])
-            .map(|(p, x)| format!("{p} = {x}"))
-            .collect();
+        let set = study.overrides_of(c.vehicle);
         parts.push(if set.is_empty() {
             format!("vehicle {}", v.name)
         } else {

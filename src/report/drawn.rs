@@ -357,17 +357,12 @@ fn inputs_and_road(s: &mut String, study: &Study, d: &Drawn) {
 /// One group's part of the section: its quantiles, `d_p` per class, and Sobol indices.
 fn group_section(s: &mut String, p: f64, g: &GroupResult) {
     let conf = 100.0 * CONFIDENCE;
+    let entered = ": they enter with their figures, docs/physics.md section 14";
+    let note = if g.flagged > 0 { entered } else { "" };
     let _ = writeln!(
         s,
-        "\n### {} ({} cases, {} flagged{})\n",
-        g.label,
-        g.n,
-        g.flagged,
-        if g.flagged > 0 {
-            ": they enter with their figures, docs/physics.md section 14"
-        } else {
-            ""
-        }
+        "\n### {} ({} cases, {} flagged{note})\n",
+        g.label, g.n, g.flagged
     );
     let _ = writeln!(
         s,

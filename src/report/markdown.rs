@@ -286,12 +286,7 @@ fn vehicle_tables(
         );
     }
     if !study.params.is_empty() {
-        let set: Vec<String> = study
-            .params
-            .iter()
-            .zip(&study.param_values[vi])
-            .map(|(p, x)| format!("{p} = {x}"))
-            .collect();
+        let set = study.overrides_of(vi);
         let _ = write!(s, " · {}", set.join(", "));
     }
     let _ = writeln!(s, "\n");

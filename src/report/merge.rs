@@ -313,33 +313,11 @@ pub fn merge_by(
     let parts = one_set(&parts_dir, list_parts(&parts_dir)?)?;
     one_study(&parts_dir, parts.len(), study)?;
     let cases = count_cases(&parts, &parts_dir)?;
-    let drawn_study = match (is_drawn(&parts[0])?, study) {
-        (false, _) => None,
-        (true, None) => {
-            return Err(MergeError::NeedsStudy {
-                dir: parts_dir.clone(),
-            });
-        }
-        (true, Some(study)) => Some(study),
-    };
+    let (drawn_study, mut drawn) = drawn_of(&parts[0], &parts_dir, study, cases)?;
     let other = |study: &Study, why: String| MergeError::OtherStudy {
         dir: parts_dir.clone(),
         study: study.file.clone(),
         why,
-    };
-    let mut drawn = match drawn_study {
-        Some(study) if study.n_cases() != cases => {
-            return Err(other(
-                study,
-                format!("it has {} cases, the parts {cases}", study.n_cases()),
-            ));
-        }
-        Some(study) => {
-            let mut drawn = DrawnCases::new(study);
-            drawn.reserve(cases);
-            drawn
-        }
-        None => DrawnCases::default(),
     };
     let verdicts = within_names();
     let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
@@ -385,6 +363,32 @@ pub fn merge_by(
         path,
         drawn,
     })
+}
+
+/// The study a drawn study's parts are analysed as, when they are a drawn study's (`first` is
+/// the first part), and room for its `cases` cases' figures.
+fn drawn_of<'s>(
+    first: &PathBuf,
+    parts_dir: &Path,
+    study: Option<&'s Study>,
+    cases: usize,
+) -> Result<(Option<&'s Study>, DrawnCases), MergeError> {
+    match (is_drawn(first)?, study) {
+        (false, _) => Ok((None, DrawnCases::default())),
+        (true, None) => Err(MergeError::NeedsStudy {
+            dir: parts_dir.to_owned(),
+        }),
+        (true, Some(study)) if study.n_cases() != cases => Err(MergeError::OtherStudy {
+            dir: parts_dir.to_owned(),
+            study: study.file.clone(),
+            why: format!("it has {} cases, the parts {cases}", study.n_cases()),
+        }),
+        (true, Some(study)) => {
+            let mut drawn = DrawnCases::new(study);
+            drawn.reserve(cases);
+            Ok((Some(study), drawn))
+        }
+    }
 }
 
 /// Removes what `dir` held beside `parts/` and the files the merge wrote (`written`): an

@@ -332,12 +332,7 @@ pub fn study_states(study: &Study) -> Vec<LoadedVehicle> {
                 l.name.clone()
             };
             // A variant of the study's overrides is named by its values.
-            let set: Vec<String> = study
-                .params
-                .iter()
-                .zip(&study.param_values[vi])
-                .map(|(p, x)| format!("{p} = {x}"))
-                .collect();
+            let set = study.overrides_of(vi);
             let load = if set.is_empty() {
                 load
             } else {

@@ -110,12 +110,7 @@ fn heading(study: &Study, rows: &[CaseRow], out: &mut String) {
         model.tyre.name(),
     );
     if !study.params.is_empty() {
-        let set: Vec<String> = study
-            .params
-            .iter()
-            .zip(&study.param_values[c.vehicle])
-            .map(|(p, v)| format!("{p} = {v}"))
-            .collect();
+        let set = study.overrides_of(c.vehicle);
         let _ = writeln!(out, "  overrides: {}", set.join(", "));
     }
 }

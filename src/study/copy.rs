@@ -398,6 +398,33 @@ fn models_array(study: &Study) -> Value {
     Value::Array(models)
 }
 
+/// The speeds and the load states into `doc`. A drawn speed or payload is each case's own, in
+/// the summary: the record says so rather than give the bounds or the empty load the run holds
+/// in their place.
+fn insert_speeds_and_loads(doc: &mut Table, study: &Study) {
+    let drawn = |t: super::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
+    let by_draw = || Value::String("drawn, case by case: see [sampling] and the summary".into());
+    if drawn(super::drawn::Target::Speed) {
+        doc.insert("speeds_kmh".into(), by_draw());
+    } else {
+        doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
+    }
+    let loads = study
+        .loads
+        .iter()
+        .map(|l| {
+            let kg: Vec<f64> = study.vehicles.iter().map(|v| l.payload.kg(v)).collect();
+            let payload = if study.draws_payload() {
+                ("payload", by_draw())
+            } else {
+                ("payload_kg_per_vehicle_variant", floats(&kg))
+            };
+            table(&[("name", Value::String(l.name.clone())), payload])
+        })
+        .collect();
+    doc.insert("load".into(), Value::Array(loads));
+}
+
 /// The resolved study as TOML text, headed by a comment saying how to reproduce it.
 pub fn resolved_toml(study: &Study) -> String {
     let mut doc = Table::new();
@@ -415,33 +442,11 @@ pub fn resolved_toml(study: &Study) -> String {
         "expansion".into(),
         Value::String("vehicle variant, load, model, bump variant, speed (fastest)".into()),
     );
-    // A drawn speed or payload is each case's own, in the summary: the record says so rather
-    // than give the bounds or the empty load the run holds in their place.
-    let drawn = |t: super::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
-    let by_draw = || Value::String("drawn, case by case: see [sampling] and the summary".into());
-    if drawn(super::drawn::Target::Speed) {
-        doc.insert("speeds_kmh".into(), by_draw());
-    } else {
-        doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));
-    }
+    insert_speeds_and_loads(&mut doc, study);
     doc.insert("settings".into(), settings_table(study));
     insert_weighing_road_and_draws(&mut doc, study);
     insert_analyses(&mut doc, study);
     doc.insert("model".into(), models_array(study));
-    let loads = study
-        .loads
-        .iter()
-        .map(|l| {
-            let kg: Vec<f64> = study.vehicles.iter().map(|v| l.payload.kg(v)).collect();
-            let payload = if study.draws_payload() {
-                ("payload", by_draw())
-            } else {
-                ("payload_kg_per_vehicle_variant", floats(&kg))
-            };
-            table(&[("name", Value::String(l.name.clone())), payload])
-        })
-        .collect();
-    doc.insert("load".into(), Value::Array(loads));
     doc.insert(
         "bump".into(),
         Value::Array(study.bumps.iter().map(bump_table).collect()),

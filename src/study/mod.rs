@@ -411,6 +411,16 @@ impl Study {
             .is_some_and(|d| d.draws(&Target::PayloadKg) || d.draws(&Target::PayloadFraction))
     }
 
+    /// The override values of vehicle variant `vehicle`, each as `path = value` (none for a
+    /// study without `[overrides]`).
+    pub fn overrides_of(&self, vehicle: usize) -> Vec<String> {
+        self.params
+            .iter()
+            .zip(&self.param_values[vehicle])
+            .map(|(p, x)| format!("{p} = {x}"))
+            .collect()
+    }
+
     /// Whether the study runs more than one model (tables and charts then name each).
     pub fn compares_models(&self) -> bool {
         self.models.len() > 1

@@ -40,19 +40,8 @@ pub fn resolve(
             let key = root.key(element).key(field);
             let expanded = values.expand(src, &key)?;
             for (f, v) in files.iter().enumerate() {
-                let id = v
-                    .locate(&path)
-                    .map_err(|e| src.error(key.clone(), e.to_string()))?;
-                if let Some(j) = ids[f].iter().position(|&other| other == id) {
-                    return Err(src.error(
-                        key,
-                        format!(
-                            "`{}` and `{path}` name the same parameter of `{}` (the root \
-                             body's own name and `body` are one): override it once",
-                            params[j], v.name
-                        ),
-                    ));
-                }
+                let id = locate_once(v, &path, &ids[f], &params)
+                    .map_err(|why| src.error(key.clone(), why))?;
                 ids[f].push(id);
             }
             params.push(path);
@@ -103,6 +92,25 @@ pub fn resolve(
         }
     }
     Ok(out)
+}
+
+/// Where `path` sits in `v`, unless it names no parameter or the same one as an earlier path
+/// (`located[j]` of `paths[j]`): the root body answers to its own name and to `body`.
+fn locate_once(
+    v: &Vehicle,
+    path: &str,
+    located: &[ParamId],
+    paths: &[String],
+) -> Result<ParamId, String> {
+    let id = v.locate(path).map_err(|e| e.to_string())?;
+    match located.iter().position(|&other| other == id) {
+        None => Ok(id),
+        Some(j) => Err(format!(
+            "`{}` and `{path}` name the same parameter of `{}` (the root body's own name and \
+             `body` are one): override it once",
+            paths[j], v.name
+        )),
+    }
 }
 
 /// Whether a variant is a vehicle as a vehicle file must be one (`vehicle_file`): valid, and
