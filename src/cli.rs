@@ -399,10 +399,10 @@ fn run_check(file: &Path, force: bool) -> anyhow::Result<Outcome> {
 
 fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
     // The study given, or else the one the shards recorded, if it is still there.
-    let file = study.or_else(|| {
-        let recorded = std::fs::read_to_string(report::merge::study_record(dir)).ok()?;
-        Some(PathBuf::from(recorded)).filter(|f| f.is_file())
-    });
+    let recorded = std::fs::read_to_string(report::merge::study_record(dir))
+        .ok()
+        .map(PathBuf::from);
+    let file = study.or_else(|| recorded.clone().filter(|f| f.is_file()));
     let study = file.map(|f| study::load_study_with(&f, true)).transpose()?;
     stop_on_interrupt();
     let group = report::summary::ROW_GROUP;
@@ -412,6 +412,16 @@ fn run_merge(dir: &Path, study: Option<PathBuf>) -> anyhow::Result<Outcome> {
                 out: dir.to_owned(),
             }
             .into());
+        }
+        Err(e @ report::merge::MergeError::NeedsStudy { .. }) => {
+            // Say why the recorded study was not used, when the shards recorded one.
+            return Err(match recorded.filter(|f| !f.is_file()) {
+                Some(gone) => anyhow::Error::new(e).context(format!(
+                    "the shards ran {}, which is no longer there",
+                    gone.display()
+                )),
+                None => e.into(),
+            });
         }
         merged => merged?,
     };

@@ -470,6 +470,10 @@ fn merged_shards_of_a_drawn_study_give_the_whole_runs_tables() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--study"), "{err}");
+    assert!(
+        err.contains("/nowhere/d.toml, which is no longer there"),
+        "{err}"
+    );
     assert!(!dir.path().join("sharded/summary.csv").exists());
     std::fs::write(&record, recorded).unwrap();
     let said = ok(&["merge", "sharded"]);

@@ -425,8 +425,9 @@ fn sequential_and_threaded_decisions_are_identical() {
 }
 
 /// Regression: an optimisation with no vehicle and load state that can be simulated (a payload
-/// of 1e308 kg makes the laden pitch inertia overflow to infinity) exited 3, as if the machine
-/// had failed. It is the input's fault: exit 2, naming the load, and nothing written.
+/// of 1e308 kg, past the limit of a body's mass, and which made the laden pitch inertia
+/// overflow to infinity) exited 3, as if the machine had failed. It is the input's fault:
+/// exit 2, naming the load, and nothing written.
 #[test]
 fn optimisation_without_a_valid_vehicle_is_an_input_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -443,7 +444,7 @@ fn optimisation_without_a_valid_vehicle_is_an_input_error() {
     assert!(
         err.contains("no valid vehicle and load state to optimise for")
             && err.contains("load `laden`")
-            && err.contains("`body.pitch_inertia`"),
+            && err.contains("`body.mass` = 1e308 is out of range"),
         "{err}"
     );
     assert!(!dir.path().join("results").exists());
