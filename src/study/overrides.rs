@@ -71,7 +71,9 @@ pub fn resolve(
             for (id, value) in ids.iter().zip(&values) {
                 v.set_value(*id, *value);
             }
-            match stands(&v) {
+            // Only whether some variant stands decides here (each case is judged as it runs),
+            // so once one does, the others are not checked.
+            match if any_valid { Ok(()) } else { stands(&v) } {
                 Ok(()) => any_valid = true,
                 Err(mut e) => {
                     if let Some(path) = by_name(&v, e.key_mut()) {
