@@ -1443,6 +1443,23 @@ fn screening_a_semitrailer_covers_every_body_and_needs_a_standing_base_case() {
         let e: f64 = speed[at].parse().unwrap();
         assert!(e.is_finite() && e != 0.0, "{column}: {e}");
     }
+    // About a pin 5 % short of tipping the laden tractor, the pin's row has no elasticity of
+    // the distance, and the report says why.
+    let edge = sweep
+        .replace("fifth_wheel.x = [3.0, 6.5]", "fifth_wheel.x = [5.1]")
+        .replace("case = 1", "case = 0");
+    std::fs::write(dir.path().join("studies/articulated.toml"), edge).unwrap();
+    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml", "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.path().join("results/articulated/report.md")).unwrap();
+    assert!(
+        report.contains("no elasticity of the distance for `fifth_wheel.x`"),
+        "{report}"
+    );
 }
 
 /// `modes` of a study gives every variant of its overrides by its values; a variant that

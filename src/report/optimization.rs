@@ -576,6 +576,21 @@ fn elasticity_section(step: f64, case: usize, r: &Sensitivity) -> String {
         }
         let _ = writeln!(s);
     }
+    let blank: Vec<String> = r
+        .elasticities
+        .iter()
+        .filter(|x| x.distance.is_none())
+        .map(|x| format!("`{}`", x.factor.name))
+        .collect();
+    if !blank.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n—: no elasticity of the distance for {}: at ±δ the case gives no distance (the \
+             moved vehicle cannot stand, or its signal never settles), so no difference can be \
+             taken.",
+            blank.join(", ")
+        );
+    }
     if !r.skipped.is_empty() {
         let _ = writeln!(s, "\nLeft out: {}.", r.skipped.join("; "));
     }
