@@ -850,6 +850,14 @@ fn refused(dir: &Path, args: &[&str]) -> String {
     err
 }
 
+/// Runs `study` as the folder's `studies/articulated.toml`, which must succeed.
+fn runs(dir: &Path, study: &str) {
+    std::fs::write(dir.join("studies/articulated.toml"), study).unwrap();
+    let out = common::run_in(dir, ["study", "studies/articulated.toml", "-q"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+}
+
 /// The preset's text with its `[[pin]]` table cut out.
 fn without_the_pin(text: &str) -> String {
     let start = text.find("[[pin]]").unwrap();
@@ -1425,14 +1433,7 @@ fn screening_a_semitrailer_covers_every_body_and_needs_a_standing_base_case() {
         err.contains("key `sensitivity.case`") && err.contains("steer"),
         "{err}"
     );
-    let base = sweep.replace("case = 1", "case = 0");
-    std::fs::write(dir.path().join("studies/articulated.toml"), base).unwrap();
-    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml", "-q"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    runs(dir.path(), &sweep.replace("case = 1", "case = 0"));
     let (head, rows) = common::read_csv(&dir.path().join("results/articulated/sensitivity.csv"));
     for column in ["elasticity_peak_body2", "elasticity_peak_pitch2"] {
         let at = head
@@ -1448,13 +1449,7 @@ fn screening_a_semitrailer_covers_every_body_and_needs_a_standing_base_case() {
     let edge = sweep
         .replace("fifth_wheel.x = [3.0, 6.5]", "fifth_wheel.x = [5.1]")
         .replace("case = 1", "case = 0");
-    std::fs::write(dir.path().join("studies/articulated.toml"), edge).unwrap();
-    let out = common::run_in(dir.path(), ["study", "studies/articulated.toml", "-q"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    runs(dir.path(), &edge);
     let report = std::fs::read_to_string(dir.path().join("results/articulated/report.md")).unwrap();
     assert!(
         report.contains("no elasticity of the distance for `fifth_wheel.x`"),

@@ -66,6 +66,20 @@ impl Vehicle {
         self.standing_loads(&Matrices::new(self)).map(|_| ())
     }
 
+    /// Whether the vehicle is one a vehicle file may describe: valid, and standing
+    /// ([`Vehicle::check_statically_stable`]) both as it is and laden to its rating, since a
+    /// payload whose weight lies beyond the axles that carry it tips the vehicle only when it
+    /// is aboard.
+    pub fn check_stands(&self) -> Result<(), ModelError> {
+        self.validate()?;
+        self.check_statically_stable()?;
+        let rated = self.payload_bay.rated;
+        if rated > self.payload {
+            self.with_payload(rated).check_statically_stable()?;
+        }
+        Ok(())
+    }
+
     /// The static loads of [`static_loads`] from the vehicle's matrices `m`, once
     /// [`Vehicle::check_statically_stable`]'s conditions hold; its error otherwise.
     pub fn standing_loads(&self, m: &Matrices) -> Result<StaticLoads, ModelError> {

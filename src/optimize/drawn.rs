@@ -344,8 +344,8 @@ fn sorted(values: impl Iterator<Item = f64>) -> Vec<f64> {
 /// bump has that name too (a swept height).
 fn group_label(study: &Study, c: &Case) -> String {
     let mut parts = Vec::new();
-    let drawn = |t: crate::study::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
-    if study.vehicles.len() > 1 && !drawn(crate::study::drawn::Target::Vehicle) {
+    use crate::study::drawn::Target;
+    if study.vehicles.len() > 1 && !study.draws(&Target::Vehicle) {
         let v = &study.vehicles[c.vehicle];
         let set = study.overrides_of(c.vehicle);
         parts.push(if set.is_empty() {
@@ -368,7 +368,7 @@ fn group_label(study: &Study, c: &Case) -> String {
     } else {
         format!("bump {}", bump.name)
     });
-    if study.speeds_kmh.len() > 1 && !drawn(crate::study::drawn::Target::Speed) {
+    if study.speeds_kmh.len() > 1 && !study.draws(&Target::Speed) {
         parts.push(format!("{} km/h", c.speed_kmh));
     }
     parts.join(", ")

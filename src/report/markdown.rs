@@ -107,7 +107,7 @@ pub(crate) fn count(n: usize, one: &str) -> String {
 /// drawn study its runs, a drawn vehicle or speed taking its listed dimension's place.
 pub(crate) fn case_count(study: &Study, cases: usize) -> String {
     let mut dims = Vec::new();
-    let draws = |t: &Target| study.drawn.as_ref().is_some_and(|d| d.draws(t));
+    let draws = |t: &Target| study.draws(t);
     if !draws(&Target::Vehicle) {
         dims.push(count(study.vehicles.len(), "vehicle variant"));
     }

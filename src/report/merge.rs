@@ -320,12 +320,17 @@ pub fn merge_by(
         why,
     };
     let verdicts = within_names();
-    let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
+    let heeded = || {
         if stop.load(Ordering::SeqCst) {
-            return Err(MergeError::Stopped {
+            Err(MergeError::Stopped {
                 dir: dir.to_owned(),
-            });
+            })
+        } else {
+            Ok(())
         }
+    };
+    let mut range = |r: std::ops::Range<usize>| -> Result<DataFrame, MergeError> {
+        heeded()?;
         let df = read_range(&parts, r.clone())?;
         check_case_numbers(&df, r.start, &parts_dir)?;
         if let Some(study) = drawn_study {
@@ -338,7 +343,6 @@ pub fn merge_by(
     let path = dir.join("summary.parquet");
     let csv = dir.join("summary.csv");
     let mut staged = output::Staged::default();
-    let mut written = vec!["summary.parquet".to_string(), "summary.csv".to_string()];
     let (tp, tc) = (staged.file_for(&path), staged.file_for(&csv));
     summary::write_tables(Some(&tp), Some(&tc), cases, group, &mut range)
         .map_err(|e| write_summary_error(&path, e))?;
@@ -347,15 +351,10 @@ pub fn merge_by(
         for (name, mut t) in drawn::drawn_tables(groups)? {
             let bytes = summary::to_csv(&mut t).map_err(table_error(format!("{name}.csv")))?;
             staged.write(&dir.join(format!("{name}.csv")), &bytes)?;
-            written.push(format!("{name}.csv"));
         }
     }
-    if stop.load(Ordering::SeqCst) {
-        return Err(MergeError::Stopped {
-            dir: dir.to_owned(),
-        });
-    }
-    staged.commit()?;
+    heeded()?;
+    let written = staged.commit()?;
     clear_others(dir, &written)?;
     Ok(Merged {
         parts: parts.len(),
@@ -395,15 +394,15 @@ fn drawn_of<'s>(
 /// earlier run's report, charts, record or tables, which would contradict the merged summary
 /// (a merge, like a run, makes its folder whole). Hidden entries (another process's temporary
 /// files) are left.
-fn clear_others(dir: &Path, written: &[String]) -> Result<(), WriteError> {
+fn clear_others(dir: &Path, written: &[PathBuf]) -> Result<(), WriteError> {
     let entries = std::fs::read_dir(dir).map_err(WriteError::at(dir))?;
     for entry in entries {
         let entry = entry.map_err(WriteError::at(dir))?;
+        let path = entry.path();
         let name = entry.file_name().to_string_lossy().into_owned();
-        if name == "parts" || name.starts_with('.') || written.contains(&name) {
+        if name == "parts" || name.starts_with('.') || written.contains(&path) {
             continue;
         }
-        let path = entry.path();
         let removed = if entry.file_type().is_ok_and(|t| t.is_dir()) {
             std::fs::remove_dir_all(&path)
         } else {

@@ -145,8 +145,9 @@ impl Staged {
         write_synced(&tmp, bytes).map_err(WriteError::at(path))
     }
 
-    /// Puts every file written in place, in the order written.
-    pub fn commit(mut self) -> Result<(), WriteError> {
+    /// Puts every file written in place, in the order written; returns their paths.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, WriteError> {
+        let mut placed = Vec::with_capacity(self.files.len());
         while !self.files.is_empty() {
             let (tmp, path) = self.files.remove(0);
             if let Err(e) = std::fs::rename(&tmp, &path) {
@@ -154,8 +155,9 @@ impl Staged {
                 let _ = std::fs::remove_file(&tmp);
                 return Err(WriteError::at(&path)(e));
             }
+            placed.push(path);
         }
-        Ok(())
+        Ok(placed)
     }
 }
 

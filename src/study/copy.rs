@@ -402,9 +402,8 @@ fn models_array(study: &Study) -> Value {
 /// the summary: the record says so rather than give the bounds or the empty load the run holds
 /// in their place.
 fn insert_speeds_and_loads(doc: &mut Table, study: &Study) {
-    let drawn = |t: super::drawn::Target| study.drawn.as_ref().is_some_and(|d| d.draws(&t));
     let by_draw = || Value::String("drawn, case by case: see [sampling] and the summary".into());
-    if drawn(super::drawn::Target::Speed) {
+    if study.draws(&super::drawn::Target::Speed) {
         doc.insert("speeds_kmh".into(), by_draw());
     } else {
         doc.insert("speeds_kmh".into(), floats(&study.speeds_kmh));

@@ -402,13 +402,16 @@ impl Study {
         case
     }
 
+    /// Whether a drawn input of the study sets `target`.
+    pub fn draws(&self, target: &drawn::Target) -> bool {
+        self.drawn.as_ref().is_some_and(|d| d.draws(target))
+    }
+
     /// Whether a drawn input sets the payload (`payload_kg` or `payload_fraction`): its one load
     /// state, `drawn`, stands for a payload each case draws, and is shown empty.
     pub fn draws_payload(&self) -> bool {
         use drawn::Target;
-        self.drawn
-            .as_ref()
-            .is_some_and(|d| d.draws(&Target::PayloadKg) || d.draws(&Target::PayloadFraction))
+        self.draws(&Target::PayloadKg) || self.draws(&Target::PayloadFraction)
     }
 
     /// The override values of vehicle variant `vehicle`, each as `path = value` (none for a

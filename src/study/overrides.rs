@@ -73,7 +73,7 @@ pub fn resolve(
             }
             // Only whether some variant stands decides here (each case is judged as it runs),
             // so once one does, the others are not checked.
-            match if any_valid { Ok(()) } else { stands(&v) } {
+            match if any_valid { Ok(()) } else { v.check_stands() } {
                 Ok(()) => any_valid = true,
                 Err(mut e) => {
                     if let Some(path) = by_name(&v, e.key_mut()) {
@@ -113,18 +113,6 @@ fn locate_once(
             paths[j], v.name
         )),
     }
-}
-
-/// Whether a variant is a vehicle as a vehicle file must be one (`vehicle_file`): valid, and
-/// standing on its axles empty and laden to its rating.
-fn stands(v: &Vehicle) -> Result<(), crate::model::ModelError> {
-    v.validate()?;
-    v.check_statically_stable()?;
-    let rated = v.payload_bay.rated;
-    if rated > v.payload {
-        v.with_payload(rated).check_statically_stable()?;
-    }
-    Ok(())
 }
 
 /// A model error's key in the override form of its element's name (`fifth_wheel.x` for

@@ -32,17 +32,7 @@ pub fn vehicle_from_source(src: &Source) -> Result<Vehicle, InputError> {
         pin_written_apart(&raw, &vehicle, e.key_mut());
         model_error(src, e)
     };
-    vehicle.validate().map_err(located)?;
-    vehicle.check_statically_stable().map_err(located)?;
-    // Laden to its rating too: a payload whose weight lies beyond the axles that carry it tips
-    // the vehicle only when it is aboard.
-    let rated = vehicle.payload_bay.rated;
-    if rated > vehicle.payload {
-        vehicle
-            .with_payload(rated)
-            .check_statically_stable()
-            .map_err(located)?;
-    }
+    vehicle.check_stands().map_err(located)?;
     Ok(vehicle)
 }
 
